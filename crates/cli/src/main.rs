@@ -1,0 +1,48 @@
+//! `ridepool`: command-line entry point. Parses arguments and calls the library crates;
+//! no algorithm lives here.
+
+mod network_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Ride-pooling dispatch (RTV with exact speed-ups and proactive rebalancing) and city-scale
+/// simulation.
+#[derive(Parser)]
+#[command(name = "ridepool", version, about, long_about = None)]
+struct Cli {
+    /// Worker threads for parallel phases (0 = one per core).
+    #[arg(long, global = true, default_value_t = 0)]
+    threads: usize,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Inspect, import and convert road networks.
+    #[command(subcommand)]
+    Network(network_cmd::NetworkCmd),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if cli.threads > 0 {
+        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads).build_global() {
+            eprintln!("error: cannot start {} threads: {e}", cli.threads);
+            return ExitCode::from(2);
+        }
+    }
+    let result = match cli.command {
+        Command::Network(cmd) => network_cmd::run(cmd),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the chain of causes joined.
+            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            eprintln!("error: {}", msg.join(": "));
+            ExitCode::FAILURE
+        }
+    }
+}

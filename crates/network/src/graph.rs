@@ -1,0 +1,128 @@
+//! The road network: a directed graph in compressed sparse row (CSR) arrays.
+//!
+//! Edge travel times are stored as integer milliseconds (`u32`), see [`crate::Seconds`].
+//! Forward and reverse adjacency are both kept: forward for shortest paths, reverse for
+//! backward searches and connectivity.
+
+use crate::types::{LatLon, NodeId, Seconds};
+
+/// A directed road network in CSR form. Built only by [`crate::clean::build`], so every
+/// instance is strongly connected, has no self-loops, no parallel edges, and only
+/// positive edge times.
+#[derive(Clone, Debug)]
+pub struct RoadNetwork {
+    pub(crate) name: String,
+    pub(crate) coords: Vec<LatLon>,
+    pub(crate) ext_ids: Vec<i64>,
+    pub(crate) first_out: Vec<u32>,
+    pub(crate) head: Vec<u32>,
+    pub(crate) time_ms: Vec<u32>,
+    pub(crate) length_m: Option<Vec<f32>>,
+    pub(crate) first_in: Vec<u32>,
+    pub(crate) tail: Vec<u32>,
+    pub(crate) in_time_ms: Vec<u32>,
+    /// (external id, dense index), sorted by external id.
+    pub(crate) by_ext: Vec<(i64, u32)>,
+}
+
+/// One directed edge as seen from its tail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Edge {
+    /// Head node.
+    pub to: NodeId,
+    /// Travel time.
+    pub time: Seconds,
+}
+
+impl RoadNetwork {
+    /// Human-readable source (path or spec).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+    /// Number of nodes.
+    pub fn num_nodes(&self) -> usize {
+        self.coords.len()
+    }
+    /// Number of directed edges.
+    pub fn num_edges(&self) -> usize {
+        self.head.len()
+    }
+    /// Coordinate of a node.
+    pub fn coord(&self, n: NodeId) -> LatLon {
+        self.coords[n.idx()]
+    }
+    /// All coordinates, indexed by node.
+    pub fn coords(&self) -> &[LatLon] {
+        &self.coords
+    }
+    /// The id the input used for this node.
+    pub fn external_id(&self, n: NodeId) -> i64 {
+        self.ext_ids[n.idx()]
+    }
+    /// The dense node for an input id, if it survived cleaning.
+    pub fn node_by_external(&self, ext: i64) -> Option<NodeId> {
+        self.by_ext
+            .binary_search_by_key(&ext, |&(e, _)| e)
+            .ok()
+            .map(|i| NodeId(self.by_ext[i].1))
+    }
+    /// Iterator over all node ids.
+    pub fn nodes(&self) -> impl ExactSizeIterator<Item = NodeId> {
+        (0..self.num_nodes() as u32).map(NodeId)
+    }
+    /// Outgoing edges of `n`.
+    #[inline]
+    pub fn out_edges(&self, n: NodeId) -> impl ExactSizeIterator<Item = Edge> + '_ {
+        let (a, b) = (self.first_out[n.idx()] as usize, self.first_out[n.idx() + 1] as usize);
+        self.head[a..b].iter().zip(&self.time_ms[a..b]).map(|(&h, &t)| Edge {
+            to: NodeId(h),
+            time: Seconds::from_millis(t as i64),
+        })
+    }
+    /// Incoming edges of `n`; `to` holds the *tail* of each edge.
+    #[inline]
+    pub fn in_edges(&self, n: NodeId) -> impl ExactSizeIterator<Item = Edge> + '_ {
+        let (a, b) = (self.first_in[n.idx()] as usize, self.first_in[n.idx() + 1] as usize);
+        self.tail[a..b].iter().zip(&self.in_time_ms[a..b]).map(|(&t, &w)| Edge {
+            to: NodeId(t),
+            time: Seconds::from_millis(w as i64),
+        })
+    }
+    /// The travel time of edge `a → b`, if that edge exists.
+    pub fn edge_time(&self, a: NodeId, b: NodeId) -> Option<Seconds> {
+        self.out_edges(a).find(|e| e.to == b).map(|e| e.time)
+    }
+    /// Length in metres of edge `a → b`: the input's length when it gave one, else the
+    /// great-circle distance between the end points.
+    pub fn edge_length_m(&self, a: NodeId, b: NodeId) -> Option<f64> {
+        let (s, e) = (self.first_out[a.idx()] as usize, self.first_out[a.idx() + 1] as usize);
+        let i = (s..e).find(|&i| self.head[i] == b.0)?;
+        Some(match &self.length_m {
+            Some(l) => l[i] as f64,
+            None => self.coord(a).haversine_m(self.coord(b)),
+        })
+    }
+    /// Whether the input supplied edge lengths (otherwise they are great-circle estimates).
+    pub fn has_lengths(&self) -> bool {
+        self.length_m.is_some()
+    }
+    /// Raw CSR view for hand-written hot loops: `(first_out, head, time_ms)`.
+    #[inline]
+    pub fn csr(&self) -> (&[u32], &[u32], &[u32]) {
+        (&self.first_out, &self.head, &self.time_ms)
+    }
+    /// Raw reverse CSR view: `(first_in, tail, time_ms)`.
+    #[inline]
+    pub fn reverse_csr(&self) -> (&[u32], &[u32], &[u32]) {
+        (&self.first_in, &self.tail, &self.in_time_ms)
+    }
+    /// Every edge as `(from, to, time, length_m)`, in CSR order.
+    pub fn edges(&self) -> impl Iterator<Item = (NodeId, NodeId, Seconds, f64)> + '_ {
+        self.nodes().flat_map(move |a| {
+            self.out_edges(a).map(move |e| {
+                let len = self.edge_length_m(a, e.to).unwrap_or(f64::NAN);
+                (a, e.to, e.time, len)
+            })
+        })
+    }
+}

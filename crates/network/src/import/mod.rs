@@ -1,0 +1,140 @@
+//! Importers. The format is detected from the path:
+//!
+//! | path | format |
+//! |---|---|
+//! | directory with `points.csv` + `edges.csv` | PNAS / Manhattan ([`pnas`]) |
+//! | directory with `nodes.csv` + `edges.csv` | generic CSV ([`csvdir`]) |
+//! | file ending `.osm.pbf` (or `.pbf`) | OpenStreetMap ([`osm`]) |
+//! | `grid` or `grid:ROWSxCOLS[,key=value…]` | synthetic grid city ([`grid`]) |
+//!
+//! Every importer produces a [`RawNetwork`] that [`crate::clean::build`] turns into a strongly
+//! connected [`RoadNetwork`] with a [`CleanReport`].
+
+pub mod csvdir;
+pub mod grid;
+pub mod osm;
+pub mod pnas;
+
+use crate::clean::{self, CleanReport, RawNetwork};
+use crate::error::{NetworkError, Result};
+use crate::graph::RoadNetwork;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Which day profile of hourly times to use (PNAS format only).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DayProfile {
+    /// Monday to Friday (`week.csv`).
+    #[default]
+    Weekday,
+    /// `sat.csv`.
+    Saturday,
+    /// `sun.csv`.
+    Sunday,
+}
+
+impl std::str::FromStr for DayProfile {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "weekday" | "week" => Ok(DayProfile::Weekday),
+            "saturday" | "sat" => Ok(DayProfile::Saturday),
+            "sunday" | "sun" => Ok(DayProfile::Sunday),
+            _ => Err(format!("unknown day profile `{s}` (weekday, saturday, sunday)")),
+        }
+    }
+}
+
+/// Options that select travel times from inputs that hold several.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadOptions {
+    /// Day profile (PNAS format).
+    #[serde(default)]
+    pub profile: DayProfile,
+    /// `Some(h)`: the times of hour `h` (0..=23); `None`: the mean of the 24 hours.
+    #[serde(default)]
+    pub hour: Option<u8>,
+}
+
+/// A recognised network source.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// PNAS / Manhattan directory.
+    Pnas(PathBuf),
+    /// Generic CSV directory.
+    CsvDir(PathBuf),
+    /// OpenStreetMap PBF file.
+    OsmPbf(PathBuf),
+    /// Synthetic grid.
+    Grid(grid::GridSpec),
+}
+
+/// Recognises the format of `spec` (a path or a `grid…` spec).
+pub fn detect(spec: &str) -> Result<Source> {
+    if spec == "grid" || spec.starts_with("grid:") {
+        return Ok(Source::Grid(grid::GridSpec::parse(spec)?));
+    }
+    let path = Path::new(spec);
+    if path.is_dir() {
+        if path.join("points.csv").is_file() && path.join("edges.csv").is_file() {
+            return Ok(Source::Pnas(path.to_path_buf()));
+        }
+        if path.join("nodes.csv").is_file() && path.join("edges.csv").is_file() {
+            return Ok(Source::CsvDir(path.to_path_buf()));
+        }
+        return Err(NetworkError::UnknownFormat {
+            path: path.to_path_buf(),
+            problem: "directory holds neither points.csv+edges.csv (PNAS) nor \
+                      nodes.csv+edges.csv (generic CSV)"
+                .into(),
+        });
+    }
+    if !path.exists() {
+        return Err(NetworkError::UnknownFormat {
+            path: path.to_path_buf(),
+            problem: "no such file or directory".into(),
+        });
+    }
+    let lower = spec.to_ascii_lowercase();
+    if lower.ends_with(".pbf") {
+        return Ok(Source::OsmPbf(path.to_path_buf()));
+    }
+    Err(NetworkError::UnknownFormat {
+        path: path.to_path_buf(),
+        problem: "not a network: expected a PNAS or CSV directory, an .osm.pbf file, or grid:RxC"
+            .into(),
+    })
+}
+
+/// Reads the raw (uncleaned) network of a source.
+pub fn read_raw(source: &Source, opts: &LoadOptions) -> Result<RawNetwork> {
+    match source {
+        Source::Pnas(dir) => pnas::read(dir, opts),
+        Source::CsvDir(dir) => csvdir::read(dir),
+        Source::OsmPbf(file) => osm::read(file),
+        Source::Grid(spec) => Ok(grid::generate(spec)),
+    }
+}
+
+/// Detects, reads and cleans a network.
+pub fn load(spec: &str, opts: &LoadOptions) -> Result<(RoadNetwork, CleanReport)> {
+    let source = detect(spec)?;
+    let raw = read_raw(&source, opts)?;
+    clean::build(raw, spec)
+}
+
+/// Maps input node ids to dense indices, rejecting duplicates.
+#[derive(Default)]
+pub(crate) struct IdMap(HashMap<i64, u32>);
+
+impl IdMap {
+    pub(crate) fn insert(&mut self, id: i64, idx: u32) -> bool {
+        self.0.insert(id, idx).is_none()
+    }
+    pub(crate) fn get(&self, id: i64) -> Option<u32> {
+        self.0.get(&id).copied()
+    }
+}

@@ -1,0 +1,62 @@
+//! Contraction-hierarchy oracle (the `fast_paths` crate) for networks too large for a table.
+//! Query calculators are pooled so that queries from many threads do not contend.
+
+use super::TravelTimeOracle;
+use crate::graph::RoadNetwork;
+use crate::types::{NodeId, Seconds};
+use fast_paths::{FastGraph, InputGraph, PathCalculator};
+use std::sync::{Arc, Mutex};
+
+/// A contraction hierarchy over the network's millisecond edge times.
+pub struct ChOracle {
+    net: Arc<RoadNetwork>,
+    graph: FastGraph,
+    pool: Mutex<Vec<PathCalculator>>,
+}
+
+impl ChOracle {
+    /// Prepares the hierarchy (single-threaded; seconds for city-size networks).
+    pub fn build(net: Arc<RoadNetwork>) -> Self {
+        let mut input = InputGraph::new();
+        for (a, b, t, _) in net.edges() {
+            input.add_edge(a.idx(), b.idx(), t.millis() as usize);
+        }
+        input.freeze();
+        let graph = fast_paths::prepare(&input);
+        ChOracle { net, graph, pool: Mutex::new(Vec::new()) }
+    }
+
+    fn with_calc<R>(&self, f: impl FnOnce(&mut PathCalculator, &FastGraph) -> R) -> R {
+        let calc = self.pool.lock().ok().and_then(|mut p| p.pop());
+        let mut calc = calc.unwrap_or_else(|| fast_paths::create_calculator(&self.graph));
+        let r = f(&mut calc, &self.graph);
+        if let Ok(mut p) = self.pool.lock() {
+            p.push(calc);
+        }
+        r
+    }
+}
+
+impl TravelTimeOracle for ChOracle {
+    fn tt(&self, a: NodeId, b: NodeId) -> Seconds {
+        if a == b {
+            return Seconds::ZERO;
+        }
+        self.with_calc(|c, g| c.calc_path(g, a.idx(), b.idx()))
+            .map_or(Seconds::INFINITY, |p| Seconds::from_millis(p.get_weight() as i64))
+    }
+    fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
+        if a == b {
+            return vec![a];
+        }
+        self.with_calc(|c, g| c.calc_path(g, a.idx(), b.idx()))
+            .map(|p| p.get_nodes().iter().map(|&n| NodeId(n as u32)).collect())
+            .unwrap_or_default()
+    }
+    fn network(&self) -> &RoadNetwork {
+        &self.net
+    }
+    fn backend(&self) -> &'static str {
+        "ch"
+    }
+}
