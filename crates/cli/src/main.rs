@@ -28,7 +28,10 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     if cli.threads > 0 {
-        if let Err(e) = rayon::ThreadPoolBuilder::new().num_threads(cli.threads).build_global() {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(cli.threads)
+            .build_global()
+        {
             eprintln!("error: cannot start {} threads: {e}", cli.threads);
             return ExitCode::from(2);
         }

@@ -50,7 +50,10 @@ pub struct NetworkArgs {
 impl NetworkArgs {
     /// Loads and cleans the network, printing the cleaning report to stderr.
     pub fn load(&self, quiet: bool) -> Result<RoadNetwork> {
-        let opts = LoadOptions { profile: self.profile, hour: self.hour };
+        let opts = LoadOptions {
+            profile: self.profile,
+            hour: self.hour,
+        };
         let (net, report) = import::load(&self.path, &opts)?;
         if !quiet {
             eprintln!("{report}");
@@ -113,17 +116,33 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
         ("nodes", s.nodes.to_string()),
         ("edges", s.edges.to_string()),
         ("strongly connected components", s.components.to_string()),
-        ("bbox south-west (lat, lon)", format!("{:.6}, {:.6}", s.bbox_min.lat, s.bbox_min.lon)),
-        ("bbox north-east (lat, lon)", format!("{:.6}, {:.6}", s.bbox_max.lat, s.bbox_max.lon)),
-        ("edge time min / median / max (s)", format!(
-            "{} / {} / {}",
-            s.edge_time_min, s.edge_time_median, s.edge_time_max
-        )),
-        ("median edge speed (m/s)", format!(
-            "{:.2}{}",
-            s.median_speed_mps,
-            if s.lengths_from_input { "" } else { " (lengths: great-circle estimates)" }
-        )),
+        (
+            "bbox south-west (lat, lon)",
+            format!("{:.6}, {:.6}", s.bbox_min.lat, s.bbox_min.lon),
+        ),
+        (
+            "bbox north-east (lat, lon)",
+            format!("{:.6}, {:.6}", s.bbox_max.lat, s.bbox_max.lon),
+        ),
+        (
+            "edge time min / median / max (s)",
+            format!(
+                "{} / {} / {}",
+                s.edge_time_min, s.edge_time_median, s.edge_time_max
+            ),
+        ),
+        (
+            "median edge speed (m/s)",
+            format!(
+                "{:.2}{}",
+                s.median_speed_mps,
+                if s.lengths_from_input {
+                    ""
+                } else {
+                    " (lengths: great-circle estimates)"
+                }
+            ),
+        ),
         ("load time (s)", format!("{load_s:.3}")),
     ];
     let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);

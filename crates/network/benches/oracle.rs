@@ -1,5 +1,6 @@
 //! Benchmarks: all-pairs table build on Manhattan (when `../shared/data` is present) and on
 //! the default synthetic grid.
+#![allow(missing_docs)]
 use criterion::{criterion_group, criterion_main, Criterion};
 use ridepool_network::{import, oracle};
 use std::sync::Arc;
@@ -7,7 +8,10 @@ use std::sync::Arc;
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("oracle_build");
     g.sample_size(10);
-    let manhattan = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared/data/manhattan");
+    let manhattan = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/manhattan"
+    );
     let mut specs = vec!["grid:40x40".to_string()];
     if std::path::Path::new(manhattan).is_dir() {
         specs.push(manhattan.to_string());
@@ -15,7 +19,11 @@ fn bench(c: &mut Criterion) {
     for spec in specs {
         let (net, _) = import::load(&spec, &Default::default()).expect("network");
         let net = Arc::new(net);
-        let label = if spec.starts_with("grid") { spec.clone() } else { "manhattan".into() };
+        let label = if spec.starts_with("grid") {
+            spec.clone()
+        } else {
+            "manhattan".into()
+        };
         g.bench_function(format!("matrix/{label}"), |b| {
             b.iter(|| oracle::MatrixOracle::build(net.clone()))
         });

@@ -81,14 +81,34 @@ pub struct CleanReport {
 
 impl fmt::Display for CleanReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        writeln!(f, "read {} nodes, {} edges", self.input_nodes, self.input_edges)?;
+        writeln!(
+            f,
+            "read {} nodes, {} edges",
+            self.input_nodes, self.input_edges
+        )?;
         for (what, n) in &self.notes {
             writeln!(f, "  {what}: {n}")?;
         }
-        writeln!(f, "  edges dropped, negative or non-finite time: {}", self.dropped_bad_time)?;
-        writeln!(f, "  edges dropped, self-loops: {}", self.dropped_self_loops)?;
-        writeln!(f, "  edges dropped, parallel duplicates: {}", self.dropped_duplicates)?;
-        writeln!(f, "  edges kept with 0 s time raised to 1 ms: {}", self.zero_time_raised)?;
+        writeln!(
+            f,
+            "  edges dropped, negative or non-finite time: {}",
+            self.dropped_bad_time
+        )?;
+        writeln!(
+            f,
+            "  edges dropped, self-loops: {}",
+            self.dropped_self_loops
+        )?;
+        writeln!(
+            f,
+            "  edges dropped, parallel duplicates: {}",
+            self.dropped_duplicates
+        )?;
+        writeln!(
+            f,
+            "  edges kept with 0 s time raised to 1 ms: {}",
+            self.zero_time_raised
+        )?;
         writeln!(
             f,
             "  strongly connected components: {} (kept the largest; dropped {} nodes, {} edges)",
@@ -119,7 +139,10 @@ pub fn build(raw: RawNetwork, name: &str) -> Result<(RoadNetwork, CleanReport)> 
             continue;
         }
         let ms = (e.time_s * 1000.0).round().min(u32::MAX as f64 / 4.0) as u32;
-        let len = e.length_m.filter(|l| l.is_finite() && *l >= 0.0).map_or(f32::NAN, |l| l as f32);
+        let len = e
+            .length_m
+            .filter(|l| l.is_finite() && *l >= 0.0)
+            .map_or(f32::NAN, |l| l as f32);
         edges.push((e.from, e.to, ms, len));
     }
     edges.sort_unstable_by_key(|&(a, b, t, _)| (a, b, t));
@@ -135,7 +158,11 @@ pub fn build(raw: RawNetwork, name: &str) -> Result<(RoadNetwork, CleanReport)> 
 
     // Connectivity on the full node set.
     let (fo, head) = csr_of(n, &edges);
-    let (comp, count) = if n == 0 { (Vec::new(), 0) } else { tarjan(&fo, &head) };
+    let (comp, count) = if n == 0 {
+        (Vec::new(), 0)
+    } else {
+        tarjan(&fo, &head)
+    };
     rep.components = count as u64;
     let mut sizes = vec![0u64; count as usize];
     for &c in &comp {
@@ -225,8 +252,11 @@ fn assemble(
         in_time_ms[*p as usize] = e.2;
         *p += 1;
     }
-    let mut by_ext: Vec<(i64, u32)> =
-        ext_ids.iter().enumerate().map(|(i, &e)| (e, i as u32)).collect();
+    let mut by_ext: Vec<(i64, u32)> = ext_ids
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| (e, i as u32))
+        .collect();
     by_ext.sort_unstable();
     RoadNetwork {
         name: name.to_string(),
@@ -248,10 +278,21 @@ mod tests {
     use super::*;
 
     fn node(i: i64) -> RawNode {
-        RawNode { ext_id: i, coord: LatLon { lat: 40.0 + i as f64 * 0.001, lon: -74.0 } }
+        RawNode {
+            ext_id: i,
+            coord: LatLon {
+                lat: 40.0 + i as f64 * 0.001,
+                lon: -74.0,
+            },
+        }
     }
     fn edge(a: u32, b: u32, t: f64) -> RawEdge {
-        RawEdge { from: a, to: b, time_s: t, length_m: None }
+        RawEdge {
+            from: a,
+            to: b,
+            time_s: t,
+            length_m: None,
+        }
     }
 
     #[test]
@@ -287,8 +328,10 @@ mod tests {
         assert!(net.node_by_external(3).is_none());
         // Reverse CSR mirrors forward.
         let mut fwd: Vec<_> = net.edges().map(|(a, b, t, _)| (a, b, t)).collect();
-        let mut rev: Vec<_> =
-            net.nodes().flat_map(|h| net.in_edges(h).map(move |e| (e.to, h, e.time))).collect();
+        let mut rev: Vec<_> = net
+            .nodes()
+            .flat_map(|h| net.in_edges(h).map(move |e| (e.to, h, e.time)))
+            .collect();
         fwd.sort();
         rev.sort();
         assert_eq!(fwd, rev);

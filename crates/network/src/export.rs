@@ -15,7 +15,12 @@ pub fn write_csv_dir(net: &RoadNetwork, dir: &Path) -> Result<()> {
     let mut nodes = String::from("id,lat,lon\n");
     for n in net.nodes() {
         let c = net.coord(n);
-        nodes.push_str(&format!("{},{:.7},{:.7}\n", net.external_id(n), c.lat, c.lon));
+        nodes.push_str(&format!(
+            "{},{:.7},{:.7}\n",
+            net.external_id(n),
+            c.lat,
+            c.lon
+        ));
     }
     let mut edges = String::from("from,to,travel_time_s,length_m\n");
     for (a, b, t, len) in net.edges() {

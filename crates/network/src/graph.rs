@@ -73,20 +73,32 @@ impl RoadNetwork {
     /// Outgoing edges of `n`.
     #[inline]
     pub fn out_edges(&self, n: NodeId) -> impl ExactSizeIterator<Item = Edge> + '_ {
-        let (a, b) = (self.first_out[n.idx()] as usize, self.first_out[n.idx() + 1] as usize);
-        self.head[a..b].iter().zip(&self.time_ms[a..b]).map(|(&h, &t)| Edge {
-            to: NodeId(h),
-            time: Seconds::from_millis(t as i64),
-        })
+        let (a, b) = (
+            self.first_out[n.idx()] as usize,
+            self.first_out[n.idx() + 1] as usize,
+        );
+        self.head[a..b]
+            .iter()
+            .zip(&self.time_ms[a..b])
+            .map(|(&h, &t)| Edge {
+                to: NodeId(h),
+                time: Seconds::from_millis(t as i64),
+            })
     }
     /// Incoming edges of `n`; `to` holds the *tail* of each edge.
     #[inline]
     pub fn in_edges(&self, n: NodeId) -> impl ExactSizeIterator<Item = Edge> + '_ {
-        let (a, b) = (self.first_in[n.idx()] as usize, self.first_in[n.idx() + 1] as usize);
-        self.tail[a..b].iter().zip(&self.in_time_ms[a..b]).map(|(&t, &w)| Edge {
-            to: NodeId(t),
-            time: Seconds::from_millis(w as i64),
-        })
+        let (a, b) = (
+            self.first_in[n.idx()] as usize,
+            self.first_in[n.idx() + 1] as usize,
+        );
+        self.tail[a..b]
+            .iter()
+            .zip(&self.in_time_ms[a..b])
+            .map(|(&t, &w)| Edge {
+                to: NodeId(t),
+                time: Seconds::from_millis(w as i64),
+            })
     }
     /// The travel time of edge `a → b`, if that edge exists.
     pub fn edge_time(&self, a: NodeId, b: NodeId) -> Option<Seconds> {
@@ -95,7 +107,10 @@ impl RoadNetwork {
     /// Length in metres of edge `a → b`: the input's length when it gave one, else the
     /// great-circle distance between the end points.
     pub fn edge_length_m(&self, a: NodeId, b: NodeId) -> Option<f64> {
-        let (s, e) = (self.first_out[a.idx()] as usize, self.first_out[a.idx() + 1] as usize);
+        let (s, e) = (
+            self.first_out[a.idx()] as usize,
+            self.first_out[a.idx() + 1] as usize,
+        );
         let i = (s..e).find(|&i| self.head[i] == b.0)?;
         Some(match &self.length_m {
             Some(l) => l[i] as f64,

@@ -24,11 +24,21 @@ pub struct InputError {
 impl InputError {
     /// A problem with the file as a whole.
     pub fn file(path: impl Into<PathBuf>, problem: impl Into<String>) -> Self {
-        InputError { path: path.into(), line: None, field: None, problem: problem.into() }
+        InputError {
+            path: path.into(),
+            line: None,
+            field: None,
+            problem: problem.into(),
+        }
     }
     /// A problem with one line.
     pub fn line(path: impl Into<PathBuf>, line: u64, problem: impl Into<String>) -> Self {
-        InputError { path: path.into(), line: Some(line), field: None, problem: problem.into() }
+        InputError {
+            path: path.into(),
+            line: Some(line),
+            field: None,
+            problem: problem.into(),
+        }
     }
     /// A problem with one field of one line.
     pub fn field(
@@ -96,9 +106,19 @@ impl CsvFile {
             if !got {
                 return Err(InputError::file(path, "empty file: expected a header row"));
             }
-            headers = Some(record.iter().map(|s| s.trim_start_matches('\u{feff}').to_string()).collect());
+            headers = Some(
+                record
+                    .iter()
+                    .map(|s| s.trim_start_matches('\u{feff}').to_string())
+                    .collect(),
+            );
         }
-        Ok(CsvFile { path: path.to_path_buf(), reader, headers, record })
+        Ok(CsvFile {
+            path: path.to_path_buf(),
+            reader,
+            headers,
+            record,
+        })
     }
 
     /// The header row, if one was read.
@@ -114,15 +134,19 @@ impl CsvFile {
     /// Requires the header to start with exactly these names (case-insensitive).
     pub fn expect_headers(&self, want: &[&str]) -> Result<(), InputError> {
         let got = self.headers.as_deref().unwrap_or(&[]);
-        let ok = got.len() >= want.len()
-            && want.iter().zip(got).all(|(w, g)| w.eq_ignore_ascii_case(g));
+        let ok =
+            got.len() >= want.len() && want.iter().zip(got).all(|(w, g)| w.eq_ignore_ascii_case(g));
         if ok {
             Ok(())
         } else {
             Err(InputError::line(
                 &self.path,
                 1,
-                format!("header must start with `{}`, found `{}`", want.join(","), got.join(",")),
+                format!(
+                    "header must start with `{}`, found `{}`",
+                    want.join(","),
+                    got.join(",")
+                ),
             ))
         }
     }
@@ -150,14 +174,23 @@ impl CsvFile {
             }
             let n = self.record.len();
             if n < min || n > max {
-                let want = if min == max { format!("{min}") } else { format!("{min} to {max}") };
+                let want = if min == max {
+                    format!("{min}")
+                } else {
+                    format!("{min} to {max}")
+                };
                 return Err(InputError::line(
                     &self.path,
                     line,
                     format!("expected {want} columns, found {n}"),
                 ));
             }
-            return Ok(Some(Row { path: &self.path, line, record: &self.record, names }));
+            return Ok(Some(Row {
+                path: &self.path,
+                line,
+                record: &self.record,
+                names,
+            }));
         }
     }
 }
@@ -168,7 +201,12 @@ fn csv_error(path: &Path, e: &csv::Error) -> InputError {
         csv::ErrorKind::Utf8 { .. } => "invalid UTF-8".to_string(),
         _ => e.to_string(),
     };
-    InputError { path: path.to_path_buf(), line, field: None, problem }
+    InputError {
+        path: path.to_path_buf(),
+        line,
+        field: None,
+        problem,
+    }
 }
 
 impl Row<'_> {
@@ -185,7 +223,9 @@ impl Row<'_> {
         self.record.is_empty()
     }
     fn name(&self, i: usize) -> String {
-        self.names.get(i).map_or_else(|| format!("column {}", i + 1), |s| s.to_string())
+        self.names
+            .get(i)
+            .map_or_else(|| format!("column {}", i + 1), |s| s.to_string())
     }
     /// The raw text of field `i`.
     pub fn str(&self, i: usize) -> Result<&str, InputError> {
@@ -206,7 +246,8 @@ impl Row<'_> {
         if s.is_empty() {
             return Err(self.error(i, "empty value"));
         }
-        s.parse::<T>().map_err(|e| self.error(i, format!("cannot parse `{s}`: {e}")))
+        s.parse::<T>()
+            .map_err(|e| self.error(i, format!("cannot parse `{s}`: {e}")))
     }
     /// Parses field `i` as a finite `f64`.
     pub fn finite(&self, i: usize) -> Result<f64, InputError> {
@@ -214,7 +255,10 @@ impl Row<'_> {
         if v.is_finite() {
             Ok(v)
         } else {
-            Err(self.error(i, format!("value `{}` is not a finite number", self.str(i)?)))
+            Err(self.error(
+                i,
+                format!("value `{}` is not a finite number", self.str(i)?),
+            ))
         }
     }
 }

@@ -49,7 +49,13 @@ impl Snapper {
             .enumerate()
             .map(|(i, c)| GeomWithData::new(project(*c, lat0, coslat), i as u32))
             .collect();
-        Snapper { tree: RTree::bulk_load(pts), lat0, coslat, coords, max_m }
+        Snapper {
+            tree: RTree::bulk_load(pts),
+            lat0,
+            coslat,
+            coords,
+            max_m,
+        }
     }
 
     /// The snapping limit, metres.
@@ -63,13 +69,19 @@ impl Snapper {
             return Err(SnapReject::InvalidCoordinate);
         }
         let q = project(p, self.lat0, self.coslat);
-        let near = self.tree.nearest_neighbor(&q).ok_or(SnapReject::InvalidCoordinate)?;
+        let near = self
+            .tree
+            .nearest_neighbor(&q)
+            .ok_or(SnapReject::InvalidCoordinate)?;
         let node = near.data;
         let d = p.haversine_m(self.coords[node as usize]);
         if d > self.max_m {
             return Err(SnapReject::TooFar(d));
         }
-        Ok(Snapped { node: NodeId(node), distance_m: d })
+        Ok(Snapped {
+            node: NodeId(node),
+            distance_m: d,
+        })
     }
 }
 
@@ -100,11 +112,22 @@ mod tests {
                 .expect("nodes");
             match s.snap(p) {
                 Ok(got) => assert!((got.distance_m - brute.0).abs() < 0.01, "{got:?} {brute:?}"),
-                Err(SnapReject::TooFar(d)) => assert!(brute.0 > 500.0 && (d - brute.0).abs() < 0.01),
+                Err(SnapReject::TooFar(d)) => {
+                    assert!(brute.0 > 500.0 && (d - brute.0).abs() < 0.01)
+                }
                 Err(e) => panic!("{e:?}"),
             }
         }
-        assert_eq!(s.snap(LatLon { lat: f64::NAN, lon: 0.0 }), Err(SnapReject::InvalidCoordinate));
-        assert!(matches!(s.snap(LatLon { lat: 0.0, lon: 0.0 }), Err(SnapReject::TooFar(_))));
+        assert_eq!(
+            s.snap(LatLon {
+                lat: f64::NAN,
+                lon: 0.0
+            }),
+            Err(SnapReject::InvalidCoordinate)
+        );
+        assert!(matches!(
+            s.snap(LatLon { lat: 0.0, lon: 0.0 }),
+            Err(SnapReject::TooFar(_))
+        ));
     }
 }

@@ -34,8 +34,14 @@ pub struct NetworkStats {
 pub fn stats(net: &RoadNetwork) -> NetworkStats {
     let (fo, head, w) = net.csr();
     let (_, components) = tarjan(fo, head);
-    let mut lo = LatLon { lat: f64::INFINITY, lon: f64::INFINITY };
-    let mut hi = LatLon { lat: f64::NEG_INFINITY, lon: f64::NEG_INFINITY };
+    let mut lo = LatLon {
+        lat: f64::INFINITY,
+        lon: f64::INFINITY,
+    };
+    let mut hi = LatLon {
+        lat: f64::NEG_INFINITY,
+        lon: f64::NEG_INFINITY,
+    };
     for c in net.coords() {
         lo.lat = lo.lat.min(c.lat);
         lo.lon = lo.lon.min(c.lon);
@@ -44,8 +50,11 @@ pub fn stats(net: &RoadNetwork) -> NetworkStats {
     }
     let mut times: Vec<u32> = w.to_vec();
     times.sort_unstable();
-    let mut speeds: Vec<f64> =
-        net.edges().map(|(_, _, t, len)| len / t.as_secs_f64()).filter(|s| s.is_finite()).collect();
+    let mut speeds: Vec<f64> = net
+        .edges()
+        .map(|(_, _, t, len)| len / t.as_secs_f64())
+        .filter(|s| s.is_finite())
+        .collect();
     speeds.sort_by(f64::total_cmp);
     let ms = |x: u32| Seconds::from_millis(x as i64);
     NetworkStats {

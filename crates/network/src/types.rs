@@ -156,8 +156,14 @@ mod tests {
 
     #[test]
     fn haversine_one_degree_latitude() {
-        let a = LatLon { lat: 40.0, lon: -74.0 };
-        let b = LatLon { lat: 41.0, lon: -74.0 };
+        let a = LatLon {
+            lat: 40.0,
+            lon: -74.0,
+        };
+        let b = LatLon {
+            lat: 41.0,
+            lon: -74.0,
+        };
         let d = a.haversine_m(b);
         assert!((d - 111_195.0).abs() < 50.0, "{d}");
     }

@@ -18,7 +18,10 @@ pub fn read(dir: &Path) -> Result<RawNetwork> {
     f.expect_headers(&NN)?;
     while let Some(row) = f.next_row(&NN, 3, 3)? {
         let id: i64 = row.parse(0)?;
-        let coord = LatLon { lat: row.finite(1)?, lon: row.finite(2)? };
+        let coord = LatLon {
+            lat: row.finite(1)?,
+            lon: row.finite(2)?,
+        };
         if !(-90.0..=90.0).contains(&coord.lat) {
             return Err(row.error(1, "latitude outside -90..90").into());
         }
@@ -43,7 +46,9 @@ pub fn read(dir: &Path) -> Result<RawNetwork> {
         let mut ends = [0u32; 2];
         for (k, end) in ends.iter_mut().enumerate() {
             let n: i64 = row.parse(k)?;
-            *end = ids.get(n).ok_or_else(|| row.error(k, format!("unknown node id {n}")))?;
+            *end = ids
+                .get(n)
+                .ok_or_else(|| row.error(k, format!("unknown node id {n}")))?;
         }
         // Bad times are not fatal here: cleaning drops and counts them. Unparsable text is.
         let time_s: f64 = row.parse(2)?;
@@ -56,7 +61,12 @@ pub fn read(dir: &Path) -> Result<RawNetwork> {
         } else {
             None
         };
-        raw.edges.push(RawEdge { from: ends[0], to: ends[1], time_s, length_m });
+        raw.edges.push(RawEdge {
+            from: ends[0],
+            to: ends[1],
+            time_s,
+            length_m,
+        });
     }
     if raw.edges.is_empty() {
         return Err(InputError::file(&edges, "no edges").into());

@@ -55,7 +55,10 @@ impl Default for GridSpec {
             oneway: OneWay::Alternating,
             jitter: 0.25,
             seed: 1,
-            origin: LatLon { lat: 40.75, lon: -73.99 },
+            origin: LatLon {
+                lat: 40.75,
+                lon: -73.99,
+            },
         }
     }
 }
@@ -63,23 +66,34 @@ impl Default for GridSpec {
 impl GridSpec {
     /// Parses `grid[:RxC][,key=value…]`.
     pub fn parse(spec: &str) -> Result<Self> {
-        let err = |p: String| NetworkError::Spec { spec: spec.to_string(), problem: p };
+        let err = |p: String| NetworkError::Spec {
+            spec: spec.to_string(),
+            problem: p,
+        };
         let mut g = GridSpec::default();
-        let rest = spec.strip_prefix("grid").ok_or_else(|| err("must start with `grid`".into()))?;
+        let rest = spec
+            .strip_prefix("grid")
+            .ok_or_else(|| err("must start with `grid`".into()))?;
         let rest = rest.strip_prefix(':').unwrap_or(rest);
         if rest.is_empty() {
             return Ok(g);
         }
         for (i, part) in rest.split(',').enumerate() {
             if i == 0 && !part.contains('=') {
-                let (r, c) =
-                    part.split_once('x').ok_or_else(|| err(format!("size `{part}` is not RxC")))?;
-                g.rows = r.parse().map_err(|_| err(format!("rows `{r}` is not a number")))?;
-                g.cols = c.parse().map_err(|_| err(format!("cols `{c}` is not a number")))?;
+                let (r, c) = part
+                    .split_once('x')
+                    .ok_or_else(|| err(format!("size `{part}` is not RxC")))?;
+                g.rows = r
+                    .parse()
+                    .map_err(|_| err(format!("rows `{r}` is not a number")))?;
+                g.cols = c
+                    .parse()
+                    .map_err(|_| err(format!("cols `{c}` is not a number")))?;
                 continue;
             }
-            let (k, v) =
-                part.split_once('=').ok_or_else(|| err(format!("`{part}` is not key=value")))?;
+            let (k, v) = part
+                .split_once('=')
+                .ok_or_else(|| err(format!("`{part}` is not key=value")))?;
             let num = |v: &str| -> Result<f64> {
                 v.parse::<f64>()
                     .ok()
@@ -90,7 +104,11 @@ impl GridSpec {
                 "block" => g.block_m = num(v)?,
                 "speed" => g.speed_mps = num(v)?,
                 "jitter" => g.jitter = num(v)?,
-                "seed" => g.seed = v.parse().map_err(|_| err(format!("seed `{v}` is not u64")))?,
+                "seed" => {
+                    g.seed = v
+                        .parse()
+                        .map_err(|_| err(format!("seed `{v}` is not u64")))?
+                }
                 "oneway" => {
                     g.oneway = match v {
                         "two-way" | "no" => OneWay::TwoWay,
@@ -148,7 +166,12 @@ pub fn generate(g: &GridSpec) -> RawNetwork {
     let base = g.block_m / g.speed_mps;
     let mut push = |a: u32, b: u32, rng: &mut ChaCha8Rng| {
         let f = 1.0 + g.jitter * (rng.random::<f64>() * 2.0 - 1.0);
-        raw.edges.push(RawEdge { from: a, to: b, time_s: base * f, length_m: Some(g.block_m) });
+        raw.edges.push(RawEdge {
+            from: a,
+            to: b,
+            time_s: base * f,
+            length_m: Some(g.block_m),
+        });
     };
     let two_way = |border: bool| g.oneway == OneWay::TwoWay || border;
     // East–west streets (one per row).
@@ -200,7 +223,11 @@ mod tests {
     #[test]
     fn alternating_grid_is_strongly_connected() {
         for (r, c) in [(2, 2), (3, 4), (10, 10), (7, 3)] {
-            let spec = GridSpec { rows: r, cols: c, ..Default::default() };
+            let spec = GridSpec {
+                rows: r,
+                cols: c,
+                ..Default::default()
+            };
             let (net, rep) = build(generate(&spec), "grid").expect("builds");
             assert_eq!(rep.components, 1, "{r}x{c}");
             assert_eq!(net.num_nodes(), (r * c) as usize);
@@ -211,7 +238,10 @@ mod tests {
     fn same_seed_same_times() {
         let a = generate(&GridSpec::default());
         let b = generate(&GridSpec::default());
-        let c = generate(&GridSpec { seed: 2, ..Default::default() });
+        let c = generate(&GridSpec {
+            seed: 2,
+            ..Default::default()
+        });
         let t = |r: &RawNetwork| r.edges.iter().map(|e| e.time_s).collect::<Vec<_>>();
         assert_eq!(t(&a), t(&b));
         assert_ne!(t(&a), t(&c));

@@ -42,7 +42,9 @@ impl std::str::FromStr for DayProfile {
             "weekday" | "week" => Ok(DayProfile::Weekday),
             "saturday" | "sat" => Ok(DayProfile::Saturday),
             "sunday" | "sun" => Ok(DayProfile::Sunday),
-            _ => Err(format!("unknown day profile `{s}` (weekday, saturday, sunday)")),
+            _ => Err(format!(
+                "unknown day profile `{s}` (weekday, saturday, sunday)"
+            )),
         }
     }
 }

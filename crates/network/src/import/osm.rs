@@ -42,7 +42,12 @@ pub fn parse_maxspeed(v: &str, class_default: f64) -> Option<f64> {
     // Several values (lanes, conditions): take the first.
     let v = v.split([';', '|']).next().unwrap_or(v).trim();
     if let Some(n) = v.strip_suffix("mph") {
-        return n.trim().parse::<f64>().ok().filter(|x| *x > 0.0).map(|x| x * 1.609_344);
+        return n
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| *x > 0.0)
+            .map(|x| x * 1.609_344);
     }
     if let Some(n) = v.strip_suffix("km/h").or_else(|| v.strip_suffix("kmh")) {
         return n.trim().parse::<f64>().ok().filter(|x| *x > 0.0);
@@ -114,7 +119,10 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
                     return;
                 }
                 let implied = *hw == "motorway"
-                    || matches!(tags.get("junction"), Some(&"roundabout") | Some(&"circular"));
+                    || matches!(
+                        tags.get("junction"),
+                        Some(&"roundabout") | Some(&"circular")
+                    );
                 let (forward, backward) = match tags.get("oneway").copied() {
                     Some("yes") | Some("true") | Some("1") => (true, false),
                     Some("-1") | Some("reverse") => (false, true),
@@ -134,7 +142,12 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
                 };
                 let refs: Vec<i64> = w.refs().collect();
                 if refs.len() >= 2 {
-                    ways.push(Way { refs, forward, backward, speed_mps: kmh / 3.6 });
+                    ways.push(Way {
+                        refs,
+                        forward,
+                        backward,
+                        speed_mps: kmh / 3.6,
+                    });
                 }
             }
         })
@@ -174,28 +187,58 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
     }
     for w in &ways {
         for pair in w.refs.windows(2) {
-            let (a, b) = (index[wanted[&pair[0]] as usize], index[wanted[&pair[1]] as usize]);
+            let (a, b) = (
+                index[wanted[&pair[0]] as usize],
+                index[wanted[&pair[1]] as usize],
+            );
             if a == u32::MAX || b == u32::MAX {
                 c.refs_missing += 1;
                 continue;
             }
-            let len = raw.nodes[a as usize].coord.haversine_m(raw.nodes[b as usize].coord);
+            let len = raw.nodes[a as usize]
+                .coord
+                .haversine_m(raw.nodes[b as usize].coord);
             let t = len / w.speed_mps;
             if w.forward {
-                raw.edges.push(RawEdge { from: a, to: b, time_s: t, length_m: Some(len) });
+                raw.edges.push(RawEdge {
+                    from: a,
+                    to: b,
+                    time_s: t,
+                    length_m: Some(len),
+                });
             }
             if w.backward {
-                raw.edges.push(RawEdge { from: b, to: a, time_s: t, length_m: Some(len) });
+                raw.edges.push(RawEdge {
+                    from: b,
+                    to: a,
+                    time_s: t,
+                    length_m: Some(len),
+                });
             }
         }
     }
     raw.notes = vec![
         ("OSM ways read".into(), c.ways_read),
-        ("OSM ways skipped, not drivable highways".into(), c.ways_not_drivable),
-        ("OSM ways skipped, no motor-vehicle access".into(), c.ways_no_access),
-        ("OSM ways skipped, reversible one-way".into(), c.ways_reversible),
-        ("OSM maxspeed values not understood (class default used)".into(), c.maxspeed_unparsed),
-        ("OSM way segments skipped, node missing from file".into(), c.refs_missing),
+        (
+            "OSM ways skipped, not drivable highways".into(),
+            c.ways_not_drivable,
+        ),
+        (
+            "OSM ways skipped, no motor-vehicle access".into(),
+            c.ways_no_access,
+        ),
+        (
+            "OSM ways skipped, reversible one-way".into(),
+            c.ways_reversible,
+        ),
+        (
+            "OSM maxspeed values not understood (class default used)".into(),
+            c.maxspeed_unparsed,
+        ),
+        (
+            "OSM way segments skipped, node missing from file".into(),
+            c.refs_missing,
+        ),
     ];
     if raw.edges.is_empty() {
         return Err(NetworkError::Osm {

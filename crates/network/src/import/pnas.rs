@@ -20,7 +20,10 @@ pub fn read(dir: &Path, opts: &LoadOptions) -> Result<RawNetwork> {
     const PN: [&str; 3] = ["node_id", "lat", "lon"];
     while let Some(row) = f.next_row(&PN, 3, 3)? {
         let id: i64 = row.parse(0)?;
-        let coord = LatLon { lat: row.finite(1)?, lon: row.finite(2)? };
+        let coord = LatLon {
+            lat: row.finite(1)?,
+            lon: row.finite(2)?,
+        };
         if !coord.is_valid() {
             return Err(row.error(1, "coordinate outside WGS84 range").into());
         }
@@ -43,13 +46,20 @@ pub fn read(dir: &Path, opts: &LoadOptions) -> Result<RawNetwork> {
         let mut ends = [0u32; 2];
         for (k, end) in ends.iter_mut().enumerate() {
             let n: i64 = row.parse(k + 1)?;
-            *end = ids.get(n).ok_or_else(|| row.error(k + 1, format!("unknown node id {n}")))?;
+            *end = ids
+                .get(n)
+                .ok_or_else(|| row.error(k + 1, format!("unknown node id {n}")))?;
         }
         if seen.insert(id, edge_ids.len()).is_some() {
             return Err(row.error(0, format!("duplicate edge id {id}")).into());
         }
         edge_ids.push(id);
-        raw.edges.push(RawEdge { from: ends[0], to: ends[1], time_s: f64::NAN, length_m: None });
+        raw.edges.push(RawEdge {
+            from: ends[0],
+            to: ends[1],
+            time_s: f64::NAN,
+            length_m: None,
+        });
     }
     if raw.edges.is_empty() {
         return Err(InputError::file(&edges_path, "no edges").into());
@@ -68,20 +78,29 @@ pub fn read(dir: &Path, opts: &LoadOptions) -> Result<RawNetwork> {
     }
     if !times.is_file() {
         for e in &mut raw.edges {
-            let (a, b) = (raw.nodes[e.from as usize].coord, raw.nodes[e.to as usize].coord);
+            let (a, b) = (
+                raw.nodes[e.from as usize].coord,
+                raw.nodes[e.to as usize].coord,
+            );
             e.time_s = a.haversine_m(b) / 10.0;
         }
-        raw.notes.push((format!("no {times_name}: edges timed at 10 m/s"), raw.edges.len() as u64));
+        raw.notes.push((
+            format!("no {times_name}: edges timed at 10 m/s"),
+            raw.edges.len() as u64,
+        ));
         return Ok(raw);
     }
     let mut f = CsvFile::open(&times, false)?;
-    let names: Vec<String> =
-        std::iter::once("edge_id".to_string()).chain((0..24).map(|h| format!("t{h}"))).collect();
+    let names: Vec<String> = std::iter::once("edge_id".to_string())
+        .chain((0..24).map(|h| format!("t{h}")))
+        .collect();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut filled = vec![false; raw.edges.len()];
     while let Some(row) = f.next_row(&names, 25, 25)? {
         let id: i64 = row.parse(0)?;
-        let &k = seen.get(&id).ok_or_else(|| row.error(0, format!("unknown edge id {id}")))?;
+        let &k = seen
+            .get(&id)
+            .ok_or_else(|| row.error(0, format!("unknown edge id {id}")))?;
         if filled[k] {
             return Err(row.error(0, format!("duplicate edge id {id}")).into());
         }
@@ -99,9 +118,11 @@ pub fn read(dir: &Path, opts: &LoadOptions) -> Result<RawNetwork> {
         filled[k] = true;
     }
     if let Some(k) = filled.iter().position(|f| !f) {
-        return Err(
-            InputError::file(&times, format!("no travel times for edge id {}", edge_ids[k])).into()
-        );
+        return Err(InputError::file(
+            &times,
+            format!("no travel times for edge id {}", edge_ids[k]),
+        )
+        .into());
     }
     Ok(raw)
 }

@@ -23,7 +23,11 @@ impl ChOracle {
         }
         input.freeze();
         let graph = fast_paths::prepare(&input);
-        ChOracle { net, graph, pool: Mutex::new(Vec::new()) }
+        ChOracle {
+            net,
+            graph,
+            pool: Mutex::new(Vec::new()),
+        }
     }
 
     fn with_calc<R>(&self, f: impl FnOnce(&mut PathCalculator, &FastGraph) -> R) -> R {
@@ -43,7 +47,9 @@ impl TravelTimeOracle for ChOracle {
             return Seconds::ZERO;
         }
         self.with_calc(|c, g| c.calc_path(g, a.idx(), b.idx()))
-            .map_or(Seconds::INFINITY, |p| Seconds::from_millis(p.get_weight() as i64))
+            .map_or(Seconds::INFINITY, |p| {
+                Seconds::from_millis(p.get_weight() as i64)
+            })
     }
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
         if a == b {

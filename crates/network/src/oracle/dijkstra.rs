@@ -21,7 +21,11 @@ pub struct Search {
 impl Search {
     /// State for a network of `n` nodes.
     pub fn new(n: usize) -> Self {
-        Search { dist: vec![UNREACHED; n], parent: vec![u32::MAX; n], heap: BinaryHeap::new() }
+        Search {
+            dist: vec![UNREACHED; n],
+            parent: vec![u32::MAX; n],
+            heap: BinaryHeap::new(),
+        }
     }
 
     /// One-to-all search from `src` over `(first_out, head, time_ms)`; the result is written

@@ -59,7 +59,9 @@ impl std::str::FromStr for Backend {
             "matrix" => Ok(Backend::Matrix),
             "ch" => Ok(Backend::Ch),
             "dijkstra" => Ok(Backend::Dijkstra),
-            _ => Err(format!("unknown oracle backend `{s}` (auto, matrix, ch, dijkstra)")),
+            _ => Err(format!(
+                "unknown oracle backend `{s}` (auto, matrix, ch, dijkstra)"
+            )),
         }
     }
 }

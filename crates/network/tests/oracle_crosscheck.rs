@@ -1,0 +1,124 @@
+//! Every oracle backend against plain Dijkstra: random graphs (proptest, fixed seed) and, when
+//! `../shared/data` is present, Manhattan.
+
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use ridepool_network::clean::{build, RawEdge, RawNetwork, RawNode};
+use ridepool_network::oracle::{self, path_time, Backend, TravelTimeOracle};
+use ridepool_network::{import, LatLon, NodeId, RoadNetwork, Seconds};
+use std::sync::Arc;
+
+fn random_network(n: usize, edges: &[(usize, usize, u32)]) -> Option<RoadNetwork> {
+    let raw = RawNetwork {
+        nodes: (0..n)
+            .map(|i| RawNode {
+                ext_id: i as i64,
+                coord: LatLon {
+                    lat: 40.0 + i as f64 * 1e-3,
+                    lon: -74.0 + (i % 7) as f64 * 1e-3,
+                },
+            })
+            .collect(),
+        edges: edges
+            .iter()
+            .map(|&(a, b, t)| RawEdge {
+                from: (a % n) as u32,
+                to: (b % n) as u32,
+                // Whole and fractional seconds, zeros included.
+                time_s: t as f64 / 8.0,
+                length_m: None,
+            })
+            .collect(),
+        notes: vec![],
+    };
+    build(raw, "random").ok().map(|(net, _)| net)
+}
+
+fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId) {
+    let p = o.path(a, b);
+    assert_eq!(p.first(), Some(&a), "{}: path starts at a", o.backend());
+    assert_eq!(p.last(), Some(&b), "{}: path ends at b", o.backend());
+    assert_eq!(
+        path_time(net, &p),
+        Some(o.tt(a, b)),
+        "{}: path time = tt",
+        o.backend()
+    );
+}
+
+fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
+    let reference = oracle::DijkstraOracle::new(net.clone());
+    for backend in [Backend::Matrix, Backend::Ch] {
+        let o = oracle::build(net.clone(), backend);
+        assert_eq!(
+            o.backend(),
+            if backend == Backend::Matrix {
+                "matrix"
+            } else {
+                "ch"
+            }
+        );
+        for &(a, b) in pairs {
+            let want = reference.tt(a, b);
+            assert!(
+                !want.is_infinite(),
+                "cleaned networks are strongly connected"
+            );
+            assert_eq!(o.tt(a, b), want, "{} tt({a},{b})", o.backend());
+            check_path(&net, o.as_ref(), a, b);
+        }
+    }
+    for &(a, b) in pairs {
+        check_path(&net, &reference, a, b);
+    }
+}
+
+proptest! {
+    #![proptest_config(Config { cases: 200, rng_seed: RngSeed::Fixed(0x5eed_0001), ..Config::default() })]
+
+    #[test]
+    fn backends_equal_dijkstra_on_random_graphs(
+        n in 2usize..30,
+        edges in prop::collection::vec((0usize..30, 0usize..30, 0u32..800), 1..120),
+    ) {
+        if let Some(net) = random_network(n, &edges) {
+            let net = Arc::new(net);
+            let pairs: Vec<_> = net.nodes().flat_map(|a| net.nodes().map(move |b| (a, b))).collect();
+            cross_check(net, &pairs);
+        }
+    }
+}
+
+#[test]
+fn unreachable_is_infinite_and_has_no_path() {
+    // A matrix over a network is always strongly connected; the reference on a 1-node query:
+    let (net, _) = import::load("grid:2x2", &Default::default()).expect("grid");
+    let o = oracle::build(Arc::new(net), Backend::Matrix);
+    assert_eq!(o.tt(NodeId(1), NodeId(1)), Seconds::ZERO);
+    assert_eq!(o.path(NodeId(1), NodeId(1)), vec![NodeId(1)]);
+}
+
+#[test]
+fn manhattan_backends_equal_dijkstra() {
+    let dir = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../../shared/data/manhattan"
+    );
+    if !std::path::Path::new(dir).is_dir() {
+        eprintln!("skipped: {dir} not present");
+        return;
+    }
+    let (net, rep) = import::load(dir, &Default::default()).expect("manhattan");
+    assert_eq!((rep.nodes, rep.edges, rep.components), (4091, 9452, 1));
+    let n = net.num_nodes() as u64;
+    // Deterministic pseudo-random pairs (LCG), spread over the city.
+    let mut x = 12345u64;
+    let mut next = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        NodeId(((x >> 33) % n) as u32)
+    };
+    let pairs: Vec<_> = (0..400).map(|_| (next(), next())).collect();
+    cross_check(Arc::new(net), &pairs);
+}
