@@ -1,6 +1,7 @@
 //! `ridepool`: command-line entry point. Parses arguments and calls the library crates;
 //! no algorithm lives here.
 
+mod demand_cmd;
 mod network_cmd;
 
 use clap::{Parser, Subcommand};
@@ -9,7 +10,7 @@ use std::process::ExitCode;
 /// Ride-pooling dispatch (RTV with exact speed-ups and proactive rebalancing) and city-scale
 /// simulation.
 #[derive(Parser)]
-#[command(name = "ridepool", version, about, long_about = None)]
+#[command(name = "ridepool", version)]
 struct Cli {
     /// Worker threads for parallel phases (0 = one per core).
     #[arg(long, global = true, default_value_t = 0)]
@@ -23,10 +24,31 @@ enum Command {
     /// Inspect, import and convert road networks.
     #[command(subcommand)]
     Network(network_cmd::NetworkCmd),
+    /// Read, inspect and synthesize ride requests.
+    #[command(subcommand)]
+    Demand(demand_cmd::DemandCmd),
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                let _ = e.print();
+                return ExitCode::SUCCESS;
+            }
+            if e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand {
+                let _ = e.print();
+                return ExitCode::from(2);
+            }
+            // One line, like every other error.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments");
+            eprintln!("error: {}", first.trim_start_matches("error: "));
+            return ExitCode::from(2);
+        }
+    };
     if cli.threads > 0 {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(cli.threads)
@@ -38,6 +60,7 @@ fn main() -> ExitCode {
     }
     let result = match cli.command {
         Command::Network(cmd) => network_cmd::run(cmd),
+        Command::Demand(cmd) => demand_cmd::run(cmd),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

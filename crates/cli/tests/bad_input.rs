@@ -1,8 +1,9 @@
 //! The bad-input corpus (`tests/corpus/<kind>/<case>/`): every case must make `ridepool` exit
 //! non-zero with a single `error:` line naming the file, line and field, and never panic.
 //!
-//! A case holds `args.txt` (the argument, relative to the case directory), `expect.txt` (text
-//! the error line must contain) and the input files.
+//! A case holds `args.txt` (the command line after `ridepool`, run in the case directory),
+//! `expect.txt` (text the error line must contain) and the input files. No file named `out*`
+//! may be left behind (no partial output that looks complete).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,11 +14,10 @@ fn corpus(kind: &str) -> PathBuf {
         .join(kind)
 }
 
-/// Runs `ridepool <pre…> <arg>` in `dir`; returns (exit code, stdout, stderr).
-fn run(dir: &Path, pre: &[&str], arg: &str) -> (i32, String, String) {
+/// Runs `ridepool <args…>` in `dir`; returns (exit code, stdout, stderr).
+fn run(dir: &Path, args: &[&str]) -> (i32, String, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_ridepool"))
-        .args(pre)
-        .arg(arg)
+        .args(args)
         .current_dir(dir)
         .output()
         .expect("run ridepool");
@@ -28,7 +28,7 @@ fn run(dir: &Path, pre: &[&str], arg: &str) -> (i32, String, String) {
     )
 }
 
-fn check_case(dir: &Path, pre: &[&str]) -> Result<(), String> {
+fn check_case(dir: &Path) -> Result<(), String> {
     let read = |f: &str| {
         std::fs::read_to_string(dir.join(f))
             .map(|s| s.trim().to_string())
@@ -36,7 +36,8 @@ fn check_case(dir: &Path, pre: &[&str]) -> Result<(), String> {
     };
     let arg = read("args.txt")?;
     let expect = read("expect.txt")?;
-    let (code, stdout, stderr) = run(dir, pre, &arg);
+    let args: Vec<&str> = arg.split_whitespace().collect();
+    let (code, stdout, stderr) = run(dir, &args);
     let name = dir
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -59,13 +60,25 @@ fn check_case(dir: &Path, pre: &[&str]) -> Result<(), String> {
             errors[0]
         ));
     }
+    let leftovers: Vec<_> = std::fs::read_dir(dir)
+        .map_err(|e| e.to_string())?
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().starts_with("out"))
+        .map(|e| e.path())
+        .collect();
+    for p in &leftovers {
+        let _ = std::fs::remove_file(p);
+    }
+    if !leftovers.is_empty() {
+        return Err(format!("{name}: left output behind: {leftovers:?}"));
+    }
     if !stdout.is_empty() {
         return Err(format!("{name}: printed to stdout on failure: {stdout}"));
     }
     Ok(())
 }
 
-fn check_corpus(kind: &str, pre: &[&str]) {
+fn check_corpus(kind: &str) {
     let mut cases: Vec<PathBuf> = std::fs::read_dir(corpus(kind))
         .expect("corpus dir")
         .map(|e| e.expect("entry").path())
@@ -77,10 +90,7 @@ fn check_corpus(kind: &str, pre: &[&str]) {
         "corpus {kind} has only {} cases",
         cases.len()
     );
-    let failures: Vec<String> = cases
-        .iter()
-        .filter_map(|c| check_case(c, pre).err())
-        .collect();
+    let failures: Vec<String> = cases.iter().filter_map(|c| check_case(c).err()).collect();
     assert!(
         failures.is_empty(),
         "{} of {} cases failed:\n{}",
@@ -92,7 +102,17 @@ fn check_corpus(kind: &str, pre: &[&str]) {
 
 #[test]
 fn network_corpus() {
-    check_corpus("network", &["network", "info"]);
+    check_corpus("network");
+}
+
+#[test]
+fn trips_corpus() {
+    check_corpus("trips");
+}
+
+#[test]
+fn zones_and_od_corpus() {
+    check_corpus("zones");
 }
 
 #[test]
@@ -109,8 +129,7 @@ fn truncated_osm_extract_is_an_error_not_a_panic() {
         std::fs::write(&path, &bytes[..cut]).expect("write");
         let (code, _, stderr) = run(
             dir.path(),
-            &["network", "info"],
-            path.to_str().expect("utf8"),
+            &["network", "info", path.to_str().expect("utf8")],
         );
         assert_ne!(code, 0, "cut at {cut}");
         assert!(!stderr.contains("panicked"), "cut at {cut}: {stderr}");

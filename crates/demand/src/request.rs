@@ -1,0 +1,152 @@
+//! The request model and the accounting of every input row.
+
+use ridepool_network::{LatLon, NodeId, Seconds};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Dense index of a request within one [`Demand`] (`0..n`, in time order).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct RequestId(pub u32);
+
+impl RequestId {
+    /// As `usize`, for indexing.
+    #[inline]
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl fmt::Display for RequestId {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "r{}", self.0)
+    }
+}
+
+/// One ride request.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Request {
+    /// Dense id.
+    pub id: RequestId,
+    /// Id in the source file (its `request_id` column, or the 1-based data row).
+    pub source_id: u64,
+    /// Request time, seconds of the simulated day.
+    pub time: Seconds,
+    /// Origin node.
+    pub origin: NodeId,
+    /// Destination node.
+    pub destination: NodeId,
+    /// Pickup coordinate, when the source gave coordinates.
+    pub origin_coord: Option<LatLon>,
+    /// Drop-off coordinate, when the source gave coordinates.
+    pub destination_coord: Option<LatLon>,
+    /// The source's date column, when it has one (used to split history files into days).
+    pub date: Option<String>,
+}
+
+/// Why an input row did not become a request.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DropReason {
+    /// Request time outside the selected window.
+    OutsideWindow,
+    /// Removed by `--sample`.
+    SampledOut,
+    /// Pickup coordinate invalid (NaN, out of range, or 0,0).
+    OriginInvalid,
+    /// Drop-off coordinate invalid.
+    DestinationInvalid,
+    /// Pickup farther than the snapping limit from any node.
+    OriginTooFar,
+    /// Drop-off farther than the snapping limit.
+    DestinationTooFar,
+    /// Origin and destination are the same node.
+    SameNode,
+    /// A node id that is not in the (cleaned) network.
+    NodeNotInNetwork,
+}
+
+impl DropReason {
+    /// Human-readable explanation.
+    pub fn describe(self) -> &'static str {
+        match self {
+            DropReason::OutsideWindow => "outside the time window",
+            DropReason::SampledOut => "removed by sampling",
+            DropReason::OriginInvalid => "pickup coordinate invalid",
+            DropReason::DestinationInvalid => "drop-off coordinate invalid",
+            DropReason::OriginTooFar => "pickup beyond snapping distance",
+            DropReason::DestinationTooFar => "drop-off beyond snapping distance",
+            DropReason::SameNode => "origin and destination on the same node",
+            DropReason::NodeNotInNetwork => "node id not in the network",
+        }
+    }
+}
+
+/// Accounting of an import: `rows_read = kept + Σ dropped`.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DemandReport {
+    /// Data rows read.
+    pub rows_read: u64,
+    /// Requests kept.
+    pub kept: u64,
+    /// Rows dropped, by reason.
+    pub dropped: BTreeMap<DropReason, u64>,
+}
+
+impl DemandReport {
+    /// Counts one dropped row.
+    pub fn drop_row(&mut self, why: DropReason) {
+        *self.dropped.entry(why).or_default() += 1;
+    }
+    /// Total dropped.
+    pub fn total_dropped(&self) -> u64 {
+        self.dropped.values().sum()
+    }
+    /// Whether every row is accounted for.
+    pub fn balanced(&self) -> bool {
+        self.rows_read == self.kept + self.total_dropped()
+    }
+}
+
+impl fmt::Display for DemandReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "rows read: {}", self.rows_read)?;
+        writeln!(f, "requests kept: {}", self.kept)?;
+        for (why, n) in &self.dropped {
+            writeln!(f, "  dropped, {}: {n}", why.describe())?;
+        }
+        write!(f, "kept + dropped = {}", self.kept + self.total_dropped())
+    }
+}
+
+/// A set of requests in time order, with how they were obtained.
+#[derive(Clone, Debug, Default)]
+pub struct Demand {
+    /// Requests sorted by time (ties: source order); `requests[i].id == RequestId(i)`.
+    pub requests: Vec<Request>,
+    /// Accounting.
+    pub report: DemandReport,
+}
+
+impl Demand {
+    /// Sorts by time (stable) and assigns dense ids.
+    pub fn from_unsorted(mut requests: Vec<Request>, report: DemandReport) -> Self {
+        requests.sort_by_key(|r| r.time);
+        for (i, r) in requests.iter_mut().enumerate() {
+            r.id = RequestId(i as u32);
+        }
+        Demand { requests, report }
+    }
+
+    /// Splits by the `date` column into separate days (sorted by date string; requests
+    /// without a date go into one group keyed by the empty string).
+    pub fn split_by_date(&self) -> Vec<(String, Vec<Request>)> {
+        let mut by: BTreeMap<String, Vec<Request>> = BTreeMap::new();
+        for r in &self.requests {
+            by.entry(r.date.clone().unwrap_or_default())
+                .or_default()
+                .push(r.clone());
+        }
+        by.into_iter().collect()
+    }
+}
