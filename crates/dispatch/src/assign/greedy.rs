@@ -1,0 +1,57 @@
+//! Greedy assignment: larger trips first, then cheaper; a vehicle or request once used is
+//! skipped. If that leaves a must-cover request uncovered, a second pass first gives every
+//! vehicle the trip equal to its earlier assignment (always feasible with consistent travel
+//! times) and then fills in greedily. The better valid selection is returned.
+
+use super::{AssignmentProblem, Selection};
+
+fn fill(p: &AssignmentProblem, order: &[usize], mut sel: Vec<usize>) -> Selection {
+    let mut vused = vec![false; p.n_vehicles];
+    let mut rused = vec![false; p.n_requests];
+    for &c in &sel {
+        vused[p.columns[c].vehicle as usize] = true;
+        for &r in &p.columns[c].requests {
+            rused[r as usize] = true;
+        }
+    }
+    for &c in order {
+        let col = &p.columns[c];
+        if vused[col.vehicle as usize] || col.requests.iter().any(|&r| rused[r as usize]) {
+            continue;
+        }
+        vused[col.vehicle as usize] = true;
+        for &r in &col.requests {
+            rused[r as usize] = true;
+        }
+        sel.push(c);
+    }
+    sel.sort_unstable();
+    Selection { columns: sel }
+}
+
+/// The greedy selection; `keep[c]` marks columns that repeat a vehicle's earlier assignment.
+pub fn solve(p: &AssignmentProblem, keep: &[bool]) -> Selection {
+    let mut order: Vec<usize> = (0..p.columns.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (x, y) = (&p.columns[a], &p.columns[b]);
+        y.requests
+            .len()
+            .cmp(&x.requests.len())
+            .then(x.cost.total_cmp(&y.cost))
+            .then(a.cmp(&b))
+    });
+    let plain = fill(p, &order, Vec::new());
+    let plain_obj = p.evaluate(&plain);
+    let kept: Vec<usize> = (0..p.columns.len())
+        .filter(|&c| keep.get(c).copied().unwrap_or(false))
+        .collect();
+    if kept.is_empty() && plain_obj.is_some() {
+        return plain;
+    }
+    let sq = fill(p, &order, kept);
+    match (plain_obj, p.evaluate(&sq)) {
+        (Some(a), Some(b)) if b < a => sq,
+        (Some(_), _) => plain,
+        (None, _) => sq,
+    }
+}

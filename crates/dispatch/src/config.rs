@@ -1,0 +1,166 @@
+//! The dispatcher's configuration: a typed struct read from TOML (unknown keys rejected).
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// How the route planner checks deadlines while enumerating stop orders.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Pruning {
+    /// PNAS: a deadline is checked when the route reaches that stop.
+    #[default]
+    AtArrival,
+    /// Liu & Samaranayake: after each stop, every remaining stop is checked against a lower
+    /// bound of its arrival time; the branch is pruned at the first violation. Exact.
+    Proactive,
+}
+
+/// Route planner options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlannerConfig {
+    /// Exhaustive search when a route has at most this many stops; insertion heuristic above.
+    pub exhaustive_max_stops: usize,
+    /// Deadline-check strategy of the exhaustive search.
+    pub pruning: Pruning,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig {
+            exhaustive_max_stops: 12,
+            pruning: Pruning::AtArrival,
+        }
+    }
+}
+
+/// Assignment ILP solver options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverConfig {
+    /// Wall-clock limit per epoch in seconds (0 = none).
+    pub time_limit_s: f64,
+    /// Relative MIP gap at which HiGHS may stop.
+    pub mip_gap: f64,
+    /// HiGHS threads (1 keeps results deterministic).
+    pub threads: u32,
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        SolverConfig {
+            time_limit_s: 0.0,
+            mip_gap: 1e-9,
+            threads: 1,
+        }
+    }
+}
+
+/// Everything the dispatcher is configured with.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DispatchConfig {
+    /// Ω: pickup by `t_r + Ω`, seconds.
+    pub max_wait_s: f64,
+    /// Δ: drop-off by `t_r + t*_r + Δ`, seconds (total delay, wait included).
+    pub max_delay_s: f64,
+    /// Penalty per unassigned request in the ILP, seconds of delay.
+    pub c_ko_s: f64,
+    /// Largest trip considered (0 = vehicle capacity).
+    pub max_trip_size: usize,
+    /// Keep only the nearest N candidate vehicles per request (0 = all).
+    pub max_vehicles_per_request: usize,
+    /// Keep only the nearest N requests per vehicle in the RV graph (0 = all).
+    pub max_requests_per_vehicle: usize,
+    /// RTV search budget per vehicle, milliseconds (0 = none: exact).
+    pub rtv_budget_ms: u64,
+    /// Route planner.
+    pub planner: PlannerConfig,
+    /// ILP solver.
+    pub solver: SolverConfig,
+}
+
+impl Default for DispatchConfig {
+    fn default() -> Self {
+        DispatchConfig {
+            max_wait_s: 300.0,
+            max_delay_s: 600.0,
+            c_ko_s: 10_000.0,
+            max_trip_size: 0,
+            max_vehicles_per_request: 0,
+            max_requests_per_vehicle: 0,
+            rtv_budget_ms: 0,
+            planner: PlannerConfig::default(),
+            solver: SolverConfig::default(),
+        }
+    }
+}
+
+/// A configuration value that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("config key `{key}`: {problem}")]
+pub struct ConfigError {
+    /// The key.
+    pub key: String,
+    /// What is wrong.
+    pub problem: String,
+}
+
+impl DispatchConfig {
+    /// Checks values and their consistency.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let err = |k: &str, p: String| {
+            Err(ConfigError {
+                key: k.into(),
+                problem: p,
+            })
+        };
+        let finite_pos = |x: f64| x.is_finite() && x > 0.0;
+        if !finite_pos(self.max_wait_s) {
+            return err(
+                "max_wait_s",
+                format!("{} must be positive", self.max_wait_s),
+            );
+        }
+        if !finite_pos(self.max_delay_s) {
+            return err(
+                "max_delay_s",
+                format!("{} must be positive", self.max_delay_s),
+            );
+        }
+        if self.max_delay_s < self.max_wait_s {
+            return err(
+                "max_delay_s",
+                format!(
+                    "Δ = {} is less than Ω = {}: total delay includes the wait",
+                    self.max_delay_s, self.max_wait_s
+                ),
+            );
+        }
+        if !finite_pos(self.c_ko_s) {
+            return err("c_ko_s", format!("{} must be positive", self.c_ko_s));
+        }
+        if !(self.solver.time_limit_s.is_finite() && self.solver.time_limit_s >= 0.0) {
+            return err("solver.time_limit_s", "must be ≥ 0".into());
+        }
+        if !(self.solver.mip_gap.is_finite() && self.solver.mip_gap >= 0.0) {
+            return err("solver.mip_gap", "must be ≥ 0".into());
+        }
+        if self.solver.threads == 0 {
+            return err("solver.threads", "must be ≥ 1".into());
+        }
+        if !(2..=32).contains(&self.planner.exhaustive_max_stops) {
+            return err("planner.exhaustive_max_stops", "must be in 2..=32".into());
+        }
+        Ok(())
+    }
+}
+
+impl fmt::Display for Pruning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Pruning::AtArrival => "at-arrival",
+            Pruning::Proactive => "proactive",
+        })
+    }
+}

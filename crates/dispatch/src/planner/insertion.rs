@@ -1,0 +1,84 @@
+//! Insertion heuristic for routes too long for exhaustive search (high capacity).
+//!
+//! Passengers' drop-offs are ordered first (exhaustively when few enough, else by deadline);
+//! then each request, in the given order, is inserted at the cheapest feasible pair of
+//! positions (pickup before drop-off). Ties go to the earliest positions. Deterministic.
+
+use super::{exhaustive, Spec};
+use crate::snapshot::VehicleState;
+use ridepool_network::TravelTimeOracle;
+
+/// Cost of a complete order, or `None` if infeasible.
+fn evaluate(
+    oracle: &dyn TravelTimeOracle,
+    v: &VehicleState,
+    specs: &[Spec],
+    order: &[u8],
+) -> Option<i64> {
+    let mut node = v.node;
+    let mut t = v.time;
+    let mut load = v.onboard.len() as i32;
+    let mut cost = 0i64;
+    for &i in order {
+        let s = &specs[i as usize];
+        t += oracle.tt(node, s.node);
+        node = s.node;
+        if t > s.deadline {
+            return None;
+        }
+        if s.pickup {
+            load += 1;
+            if load > v.capacity as i32 {
+                return None;
+            }
+        } else {
+            load -= 1;
+            cost += (t - s.ideal).millis();
+        }
+    }
+    Some(cost)
+}
+
+pub(crate) fn search(
+    oracle: &dyn TravelTimeOracle,
+    v: &VehicleState,
+    specs: &[Spec],
+    exhaustive_max: usize,
+    nodes: &mut u64,
+) -> Option<Vec<u8>> {
+    let n_on = v.onboard.len();
+    let mut order: Vec<u8> = if n_on <= exhaustive_max {
+        exhaustive::search(oracle, v, &specs[..n_on], false, nodes)?
+    } else {
+        let mut o: Vec<u8> = (0..n_on as u8).collect();
+        o.sort_by_key(|&i| (specs[i as usize].deadline, i));
+        evaluate(oracle, v, specs, &o)?;
+        o
+    };
+    let mut i = n_on;
+    while i < specs.len() {
+        let (p, d) = (i as u8, i as u8 + 1);
+        let mut best: Option<(i64, usize, usize)> = None;
+        for a in 0..=order.len() {
+            for b in a..=order.len() {
+                let mut cand = Vec::with_capacity(order.len() + 2);
+                cand.extend_from_slice(&order[..a]);
+                cand.push(p);
+                cand.extend_from_slice(&order[a..b]);
+                cand.push(d);
+                cand.extend_from_slice(&order[b..]);
+                *nodes += 1;
+                if let Some(c) = evaluate(oracle, v, specs, &cand) {
+                    if best.is_none_or(|(bc, _, _)| c < bc) {
+                        best = Some((c, a, b));
+                    }
+                }
+            }
+        }
+        let (_, a, b) = best?;
+        order.insert(b, d);
+        order.insert(a, p);
+        i += 2;
+    }
+    Some(order)
+}

@@ -1,0 +1,61 @@
+//! PNAS rebalancing: `min Σ τ(v, r) y(v, r)` with `Σ y = min(|V_idle|, |R_ko|)`, each idle
+//! vehicle at most one target, targets shareable.
+//!
+//! With only the per-vehicle constraint the problem separates: a chosen vehicle goes to its
+//! nearest unserved origin, and the optimum picks the `min(|V|, |R|)` vehicles whose nearest
+//! origin is closest. That is exact (an exchange argument: swapping any chosen vehicle for an
+//! unchosen one with a smaller nearest time lowers the objective), so no LP is needed; ties
+//! go to lower vehicle and request ids.
+
+use super::{Move, RebalanceInput, Rebalancer};
+use ridepool_network::Seconds;
+
+/// The PNAS formulation.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PnasRebalancer;
+
+impl Rebalancer for PnasRebalancer {
+    fn name(&self) -> &'static str {
+        "pnas"
+    }
+
+    fn rebalance(&self, inp: &RebalanceInput<'_>) -> Vec<Move> {
+        let snap = inp.snapshot;
+        if inp.idle.is_empty() || inp.unassigned.is_empty() {
+            return Vec::new();
+        }
+        let mut best: Vec<(Seconds, u32, u32)> = inp
+            .idle
+            .iter()
+            .map(|&v| {
+                let veh = &snap.vehicles[v as usize];
+                let (t, r) = inp
+                    .unassigned
+                    .iter()
+                    .map(|&r| {
+                        (
+                            veh.time + inp.oracle.tt(veh.node, snap.requests[r as usize].origin),
+                            r,
+                        )
+                    })
+                    .min()
+                    .unwrap_or((Seconds::INFINITY, 0));
+                (t, v, r)
+            })
+            .collect();
+        best.sort_unstable();
+        let k = inp.idle.len().min(inp.unassigned.len());
+        best.truncate(k);
+        best.sort_unstable_by_key(|&(_, v, _)| v);
+        best.into_iter()
+            .map(|(_, v, r)| {
+                let req = &snap.requests[r as usize];
+                Move {
+                    vehicle: snap.vehicles[v as usize].id,
+                    target: req.origin,
+                    request: Some(req.id),
+                }
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,219 @@
+//! The RTV graph: per vehicle, the feasible trips of size 1..=capacity.
+//!
+//! Size 1 comes from the vehicle's RV edges; size 2 from pairs of them joined by an RR edge;
+//! size k ≥ 3 from two size-(k−1) trips sharing their first k−2 requests (apriori join, so each
+//! candidate is generated once) whose every (k−1)-subset is feasible. Every candidate is
+//! checked by the route planner. A per-vehicle time budget makes the search anytime; without
+//! one it is exhaustive. Vehicles are processed in parallel; results are in vehicle order.
+
+use crate::config::DispatchConfig;
+use crate::planner::Planner;
+use crate::route::Route;
+use crate::rv::RvGraph;
+use crate::snapshot::{PoolRequest, Snapshot, VehicleState};
+use rayon::prelude::*;
+use std::collections::HashSet;
+use std::time::{Duration, Instant};
+
+/// A feasible trip for one vehicle.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Trip {
+    /// Pool indices of its requests, sorted.
+    pub requests: Vec<u32>,
+    /// The cheapest route (passengers included).
+    pub route: Route,
+}
+
+/// The trips of one vehicle.
+#[derive(Clone, Debug, Default)]
+pub struct VehicleTrips {
+    /// Route serving only the passengers on board (the "no new trip" option).
+    pub base: Route,
+    /// Whether `base` met every deadline (it always should; otherwise it is a best effort).
+    pub base_feasible: bool,
+    /// Feasible trips, by size then generation order.
+    pub trips: Vec<Trip>,
+    /// Whether the time budget cut the search short.
+    pub truncated: bool,
+    /// Planner search nodes spent.
+    pub search_nodes: u64,
+}
+
+/// The RTV graph.
+#[derive(Clone, Debug, Default)]
+pub struct RtvGraph {
+    /// Per vehicle, in vehicle order.
+    pub vehicles: Vec<VehicleTrips>,
+}
+
+impl RtvGraph {
+    /// Number of trips of each size (index 0 = size 1).
+    pub fn trips_by_size(&self) -> Vec<u64> {
+        let mut out = Vec::new();
+        for v in &self.vehicles {
+            for t in &v.trips {
+                let k = t.requests.len();
+                if out.len() < k {
+                    out.resize(k, 0);
+                }
+                out[k - 1] += 1;
+            }
+        }
+        out
+    }
+    /// Planner search nodes over all vehicles.
+    pub fn search_nodes(&self) -> u64 {
+        self.vehicles.iter().map(|v| v.search_nodes).sum()
+    }
+}
+
+/// A route that delivers the passengers in deadline order, ignoring feasibility: the fallback
+/// when even the passengers-only plan is infeasible (it never is with consistent travel times).
+fn best_effort(planner: &Planner<'_>, v: &VehicleState) -> Route {
+    let mut onboard = v.onboard.clone();
+    onboard.sort_by_key(|p| (p.deadline, p.request));
+    let relaxed = VehicleState {
+        onboard: onboard
+            .iter()
+            .map(|p| crate::snapshot::Passenger {
+                deadline: ridepool_network::Seconds::INFINITY,
+                ..p.clone()
+            })
+            .collect(),
+        ..v.clone()
+    };
+    let mut n = 0;
+    planner.plan(&relaxed, &[], &mut n).unwrap_or_default()
+}
+
+fn vehicle_trips(
+    planner: &Planner<'_>,
+    snap: &Snapshot,
+    rv: &RvGraph,
+    cfg: &DispatchConfig,
+    vi: usize,
+) -> VehicleTrips {
+    let v = &snap.vehicles[vi];
+    let mut out = VehicleTrips::default();
+    let mut nodes = 0u64;
+    match planner.plan(v, &[], &mut nodes) {
+        Some(r) => {
+            out.base = r;
+            out.base_feasible = true;
+        }
+        None => out.base = best_effort(planner, v),
+    }
+    let start = Instant::now();
+    let budget = (cfg.rtv_budget_ms > 0).then(|| Duration::from_millis(cfg.rtv_budget_ms));
+    let over = |out: &mut VehicleTrips| {
+        if budget.is_some_and(|b| start.elapsed() > b) {
+            out.truncated = true;
+            true
+        } else {
+            false
+        }
+    };
+    let max_k = match cfg.max_trip_size {
+        0 => v.capacity as usize,
+        m => m.min(v.capacity as usize),
+    };
+    let reqs = |ids: &[u32]| -> Vec<&PoolRequest> {
+        ids.iter().map(|&i| &snap.requests[i as usize]).collect()
+    };
+    // Size 1: the RV edges.
+    let mut level: Vec<Vec<u32>> = Vec::new();
+    for &r in &rv.by_vehicle[vi] {
+        if let Some((_, route)) = rv.rv[r as usize].iter().find(|(w, _)| *w as usize == vi) {
+            out.trips.push(Trip {
+                requests: vec![r],
+                route: route.clone(),
+            });
+            level.push(vec![r]);
+        }
+    }
+    let mut k = 2;
+    while k <= max_k && level.len() >= 2 && !out.truncated {
+        let known: HashSet<&[u32]> = level.iter().map(Vec::as_slice).collect();
+        let mut next: Vec<Vec<u32>> = Vec::new();
+        'outer: for i in 0..level.len() {
+            for j in i + 1..level.len() {
+                let (a, b) = (&level[i], &level[j]);
+                if a[..k - 2] != b[..k - 2] {
+                    // Sorted lexicographically: no later j shares the prefix either.
+                    break;
+                }
+                let (x, y) = (a[k - 2], b[k - 2]);
+                if k == 2 && !rv.shareable(x, y) {
+                    continue;
+                }
+                let mut cand = a.clone();
+                cand.push(y);
+                if k > 2 {
+                    // Every (k-1)-subset must be a feasible trip of this vehicle.
+                    let mut sub = Vec::with_capacity(k - 1);
+                    let all = (0..k).all(|skip| {
+                        sub.clear();
+                        sub.extend(
+                            cand.iter()
+                                .enumerate()
+                                .filter(|(p, _)| *p != skip)
+                                .map(|(_, r)| *r),
+                        );
+                        known.contains(sub.as_slice())
+                    });
+                    if !all {
+                        continue;
+                    }
+                }
+                if over(&mut out) {
+                    break 'outer;
+                }
+                if let Some(route) = planner.plan(v, &reqs(&cand), &mut nodes) {
+                    out.trips.push(Trip {
+                        requests: cand.clone(),
+                        route,
+                    });
+                    next.push(cand);
+                }
+            }
+        }
+        level = next;
+        k += 1;
+    }
+    // The requests assigned to this vehicle earlier must remain servable by it.
+    let mut prev: Vec<u32> = v
+        .assigned
+        .iter()
+        .filter_map(|id| {
+            snap.requests
+                .binary_search_by_key(id, |r| r.id)
+                .ok()
+                .map(|i| i as u32)
+        })
+        .collect();
+    prev.sort_unstable();
+    if !prev.is_empty() && !out.trips.iter().any(|t| t.requests == prev) {
+        if let Some(route) = planner.plan(v, &reqs(&prev), &mut nodes) {
+            out.trips.push(Trip {
+                requests: prev,
+                route,
+            });
+        }
+    }
+    out.search_nodes = nodes;
+    out
+}
+
+/// Builds the RTV graph for every vehicle (in parallel).
+pub fn build(
+    planner: &Planner<'_>,
+    snap: &Snapshot,
+    rv: &RvGraph,
+    cfg: &DispatchConfig,
+) -> RtvGraph {
+    let vehicles = (0..snap.vehicles.len())
+        .into_par_iter()
+        .map(|vi| vehicle_trips(planner, snap, rv, cfg, vi))
+        .collect();
+    RtvGraph { vehicles }
+}
