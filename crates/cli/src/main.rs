@@ -3,6 +3,7 @@
 
 mod demand_cmd;
 mod network_cmd;
+mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -27,6 +28,8 @@ enum Command {
     /// Read, inspect and synthesize ride requests.
     #[command(subcommand)]
     Demand(demand_cmd::DemandCmd),
+    /// Simulate a fleet over a window (no arguments: the embedded default scenario).
+    Simulate(Box<simulate_cmd::SimulateArgs>),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +64,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Network(cmd) => network_cmd::run(cmd),
         Command::Demand(cmd) => demand_cmd::run(cmd),
+        Command::Simulate(args) => simulate_cmd::run(*args, cli.threads),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

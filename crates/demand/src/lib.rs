@@ -18,6 +18,7 @@ pub mod history;
 pub mod request;
 pub mod synth;
 pub mod trips;
+pub mod uniform;
 pub mod window;
 pub mod write;
 pub mod zones;

@@ -173,7 +173,17 @@ impl Dispatcher {
         st.ilp_columns =
             problem.columns.len() + problem.slack.iter().filter(|s| s.is_some()).count();
         st.ilp_rows = problem.rows();
-        let selection = match self.solver.solve(&problem, &warm, &self.cfg.solver) {
+        let solved = if problem.columns.is_empty() {
+            // Nothing to choose: every request pays its slack (or none are open).
+            Ok(crate::assign::SolverOutput {
+                columns: Vec::new(),
+                status: "Empty".into(),
+                gap: 0.0,
+            })
+        } else {
+            self.solver.solve(&problem, &warm, &self.cfg.solver)
+        };
+        let selection = match solved {
             Ok(out) => {
                 let sel = Selection {
                     columns: out.columns,

@@ -1,0 +1,216 @@
+//! `ridepool simulate`: one scenario, with a progress bar, a summary table and output files.
+
+use anyhow::{Context, Result};
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use ridepool_demand::TimeWindow;
+use ridepool_sim::{load, output, Method, Scenario, Summary};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Options of `simulate`; every flag overrides the scenario file's value.
+#[derive(Args, Clone, Default)]
+pub struct SimulateArgs {
+    /// Scenario TOML file (absent keys: the embedded default scenario).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Network (as for `network info`).
+    #[arg(long)]
+    pub network: Option<String>,
+    /// Trip file (nyc2016, TLC, or time_s,origin,destination).
+    #[arg(long)]
+    pub requests: Option<PathBuf>,
+    /// Simulated window, HH:MM-HH:MM.
+    #[arg(long)]
+    pub window: Option<TimeWindow>,
+    /// Fleet size.
+    #[arg(long)]
+    pub vehicles: Option<usize>,
+    /// Seats per vehicle.
+    #[arg(long)]
+    pub capacity: Option<u8>,
+    /// Ω, maximum wait in seconds.
+    #[arg(long)]
+    pub max_wait: Option<f64>,
+    /// Δ, maximum total delay in seconds (wait included).
+    #[arg(long)]
+    pub max_delay: Option<f64>,
+    /// Epoch length in seconds.
+    #[arg(long)]
+    pub epoch: Option<f64>,
+    /// Dispatch method: original.
+    #[arg(long)]
+    pub method: Option<Method>,
+    /// Seed for fleet placement, synthetic demand and sampling.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Keep each request of the trip file with this probability.
+    #[arg(long)]
+    pub sample: Option<f64>,
+    /// Turn the per-epoch auditor off.
+    #[arg(long)]
+    pub no_audit: bool,
+    /// Output directory (summary.json, requests.csv, epochs.csv).
+    #[arg(long, default_value = "out/simulate")]
+    pub out: PathBuf,
+}
+
+impl SimulateArgs {
+    /// The scenario: file (or default) with flags applied.
+    pub fn scenario(&self) -> Result<Scenario> {
+        let mut s = match &self.config {
+            Some(p) => Scenario::from_file(p)?,
+            None => Scenario::default(),
+        };
+        if let Some(v) = &self.network {
+            s.network = v.clone();
+        }
+        if let Some(v) = &self.requests {
+            s.requests = Some(v.clone());
+        }
+        if let Some(v) = self.window {
+            s.window = v.to_string();
+        }
+        macro_rules! set {
+            ($($f:ident => $g:ident),*) => { $( if let Some(v) = self.$f { s.$g = v; } )* };
+        }
+        set!(vehicles => vehicles, capacity => capacity, max_wait => max_wait_s, max_delay => max_delay_s,
+             epoch => epoch_s, method => method, seed => seed);
+        if self.sample.is_some() {
+            s.sample = self.sample;
+        }
+        if self.no_audit {
+            s.audit = false;
+        }
+        s.validate()?;
+        Ok(s)
+    }
+}
+
+/// Runs `simulate`.
+pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
+    let mut s = args.scenario()?;
+    s.threads = threads;
+    let inputs = load::load(&s)?;
+    eprintln!(
+        "network {}: {} nodes, {} edges | {} requests in {} | {} vehicles x {} seats | method {}",
+        s.network,
+        inputs.net.num_nodes(),
+        inputs.net.num_edges(),
+        inputs.demand.requests.len(),
+        inputs.window,
+        s.vehicles,
+        s.capacity,
+        s.method
+    );
+    if inputs.demand.report.total_dropped() > 0 {
+        eprintln!("{}", inputs.demand.report);
+    }
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C kills the process the usual way.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+    let span = inputs.window.len().as_secs_f64();
+    let bar = ProgressBar::new(span.ceil() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} sim {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let start = inputs.window.start.as_secs_f64();
+    let mut progress = |p: &ridepool_sim::Progress| {
+        let t = p.time.as_secs_f64();
+        bar.set_position(((t - start).max(0.0) as u64).min(span as u64));
+        let s = t as u64;
+        bar.set_message(format!(
+            "{:02}:{:02}:{:02} | served {}/{} ({:.1} %) | epoch {:.3} s",
+            s / 3600,
+            (s % 3600) / 60,
+            s % 60,
+            p.served,
+            p.total,
+            100.0 * p.served as f64 / p.total.max(1) as f64,
+            p.epoch_s
+        ));
+    };
+    let res = ridepool_sim::simulate(&s, &inputs, &stop, &mut progress);
+    bar.finish_and_clear();
+    output::write(&args.out, &res).with_context(|| format!("writing {}", args.out.display()))?;
+    print_summary(&res.summary);
+    for m in &res.audit_messages {
+        eprintln!("audit: {m}");
+    }
+    println!("outputs in {}", args.out.display());
+    if !res.summary.complete {
+        anyhow::bail!(
+            "interrupted: outputs are marked incomplete (summary.json: complete = false)"
+        );
+    }
+    Ok(())
+}
+
+/// Prints the summary as a two-column table.
+pub fn print_summary(s: &Summary) {
+    let rows = [
+        ("method", s.method.clone()),
+        (
+            "vehicles x capacity",
+            format!("{} x {}", s.vehicles, s.capacity),
+        ),
+        (
+            "max wait / max delay (s)",
+            format!("{} / {}", s.max_wait_s, s.max_delay_s),
+        ),
+        ("requests", s.n_requests.to_string()),
+        (
+            "served / rejected",
+            format!("{} / {}", s.n_served, s.n_rejected),
+        ),
+        ("service rate", format!("{:.4}", s.service_rate)),
+        ("mean wait (s)", format!("{:.2}", s.mean_wait_s)),
+        (
+            "mean in-vehicle delay (s)",
+            format!("{:.2}", s.mean_in_vehicle_delay_s),
+        ),
+        (
+            "mean total delay (s)",
+            format!("{:.2}", s.mean_total_delay_s),
+        ),
+        ("epochs", s.n_epochs.to_string()),
+        (
+            "epoch time mean / p95 / max (s)",
+            format!(
+                "{:.4} / {:.4} / {:.4}",
+                s.mean_epoch_s, s.p95_epoch_s, s.max_epoch_s
+            ),
+        ),
+        (
+            "vehicle km (empty, rebalancing)",
+            format!(
+                "{:.1} ({:.1}, {:.1})",
+                s.vehicle_km, s.empty_km, s.rebalancing_km
+            ),
+        ),
+        ("mean occupancy", format!("{:.3}", s.mean_occupancy)),
+        ("ILP fallbacks", s.ilp_fallbacks.to_string()),
+        (
+            "audit violations",
+            if s.audited {
+                s.audit_violations.to_string()
+            } else {
+                "not audited".into()
+            },
+        ),
+        ("wall time (s)", format!("{:.2}", s.wall_s)),
+    ];
+    let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
+    for (k, v) in rows {
+        println!("{k:<w$}  {v}");
+    }
+}

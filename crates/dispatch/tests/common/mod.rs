@@ -1,0 +1,197 @@
+//! Shared test helpers: a small network, random instances, and an independent brute-force
+//! route evaluator (every stop order, no pruning).
+#![allow(dead_code)]
+
+use ridepool_demand::RequestId;
+use ridepool_dispatch::{Passenger, PoolRequest, VehicleId, VehicleState};
+use ridepool_network::oracle::{self, Backend, TravelTimeOracle};
+use ridepool_network::{import, NodeId, Seconds};
+use std::sync::Arc;
+
+/// A 6x6 synthetic grid with jittered times, as a table oracle.
+pub fn grid_oracle() -> Arc<dyn TravelTimeOracle> {
+    let (net, _) =
+        import::load("grid:6x6,block=120,speed=6,seed=9", &Default::default()).expect("grid");
+    oracle::build(Arc::new(net), Backend::Matrix)
+}
+
+/// One stop for the brute force: (node, deadline, is_pickup, partner index, ideal).
+#[derive(Clone, Copy, Debug)]
+struct BStop {
+    node: NodeId,
+    deadline: Seconds,
+    pickup: bool,
+    /// For a drop-off of a new request, the index of its pickup.
+    after: Option<usize>,
+    ideal: Seconds,
+}
+
+/// Minimum cost over every valid stop order (precedence respected), `None` if none is feasible.
+pub fn brute_force(
+    o: &dyn TravelTimeOracle,
+    v: &VehicleState,
+    reqs: &[&PoolRequest],
+) -> Option<Seconds> {
+    let mut stops = Vec::new();
+    for p in &v.onboard {
+        stops.push(BStop {
+            node: p.destination,
+            deadline: p.deadline,
+            pickup: false,
+            after: None,
+            ideal: p.ideal_dropoff,
+        });
+    }
+    for r in reqs {
+        let pi = stops.len();
+        stops.push(BStop {
+            node: r.origin,
+            deadline: r.pickup_deadline,
+            pickup: true,
+            after: None,
+            ideal: Seconds::ZERO,
+        });
+        stops.push(BStop {
+            node: r.destination,
+            deadline: r.dropoff_deadline,
+            pickup: false,
+            after: Some(pi),
+            ideal: r.time + r.direct,
+        });
+    }
+    let mut perm: Vec<usize> = (0..stops.len()).collect();
+    let mut best: Option<Seconds> = None;
+    permute(&mut perm, 0, &mut |order| {
+        // Precedence.
+        let pos: Vec<usize> = {
+            let mut p = vec![0; order.len()];
+            for (k, &s) in order.iter().enumerate() {
+                p[s] = k;
+            }
+            p
+        };
+        if stops
+            .iter()
+            .enumerate()
+            .any(|(i, s)| s.after.is_some_and(|a| pos[a] > pos[i]))
+        {
+            return;
+        }
+        let (mut node, mut t, mut load, mut cost) =
+            (v.node, v.time, v.onboard.len() as i32, Seconds::ZERO);
+        for &i in order {
+            let s = stops[i];
+            t += o.tt(node, s.node);
+            node = s.node;
+            if t > s.deadline {
+                return;
+            }
+            if s.pickup {
+                load += 1;
+                if load > v.capacity as i32 {
+                    return;
+                }
+            } else {
+                load -= 1;
+                cost += t - s.ideal;
+            }
+        }
+        if best.is_none_or(|b| cost < b) {
+            best = Some(cost);
+        }
+    });
+    best
+}
+
+fn permute(p: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+    if k == p.len() {
+        f(p);
+        return;
+    }
+    for i in k..p.len() {
+        p.swap(k, i);
+        permute(p, k + 1, f);
+        p.swap(k, i);
+    }
+}
+
+/// Deterministic pseudo-random numbers for building instances.
+pub struct Lcg(pub u64);
+impl Lcg {
+    pub fn next(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        self.0 >> 33
+    }
+    pub fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+}
+
+/// A random request at time ≤ now with Ω, Δ.
+pub fn request(
+    o: &dyn TravelTimeOracle,
+    rng: &mut Lcg,
+    id: u32,
+    now: Seconds,
+    omega: i64,
+    delta: i64,
+) -> PoolRequest {
+    let n = o.network().num_nodes() as u64;
+    let origin = NodeId(rng.below(n) as u32);
+    let mut destination = NodeId(rng.below(n) as u32);
+    if destination == origin {
+        destination = NodeId((origin.0 + 1) % n as u32);
+    }
+    let time = now - Seconds::new(rng.below(omega as u64 / 2) as i64);
+    let direct = o.tt(origin, destination);
+    PoolRequest {
+        id: RequestId(id),
+        origin,
+        destination,
+        time,
+        direct,
+        pickup_deadline: time + Seconds::new(omega),
+        dropoff_deadline: time + direct + Seconds::new(delta),
+        assigned_to: None,
+    }
+}
+
+/// A random vehicle with up to `max_onboard` passengers whose deadlines are reachable directly.
+pub fn vehicle(
+    o: &dyn TravelTimeOracle,
+    rng: &mut Lcg,
+    id: u32,
+    now: Seconds,
+    cap: u8,
+    max_onboard: usize,
+) -> VehicleState {
+    let n = o.network().num_nodes() as u64;
+    let node = NodeId(rng.below(n) as u32);
+    let time = now + Seconds::new(rng.below(20) as i64);
+    let k = (rng.below(max_onboard as u64 + 1) as usize).min(cap as usize);
+    let onboard = (0..k)
+        .map(|j| {
+            let d = NodeId(rng.below(n) as u32);
+            let direct = o.tt(node, d);
+            let ideal = time + direct - Seconds::new(rng.below(60) as i64);
+            Passenger {
+                request: RequestId(1000 + id * 10 + j as u32),
+                destination: d,
+                deadline: time + direct + Seconds::new(rng.below(400) as i64),
+                ideal_dropoff: ideal,
+            }
+        })
+        .collect();
+    VehicleState {
+        id: VehicleId(id),
+        node,
+        time,
+        capacity: cap,
+        onboard,
+        assigned: vec![],
+        rebalancing: false,
+    }
+}

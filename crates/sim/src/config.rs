@@ -1,0 +1,318 @@
+//! The scenario: everything a simulation run is made of, as one typed struct read from TOML
+//! (unknown keys rejected). Absent keys take the embedded default scenario's values.
+
+use ridepool_dispatch::config::{PlannerConfig, SolverConfig};
+use ridepool_network::import::DayProfile;
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The dispatch method (presets; later issues add the paper's variants).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// PNAS 2017: RTV, at-arrival deadline checks, PNAS rebalancing.
+    #[default]
+    Original,
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "original" => Ok(Method::Original),
+            _ => Err(format!("unknown method `{s}` (original)")),
+        }
+    }
+}
+
+impl std::fmt::Display for Method {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Method::Original => "original",
+        })
+    }
+}
+
+/// Where requests come from when no trip file is given.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+pub enum DemandSpec {
+    /// Uniform random origins and destinations at a constant rate.
+    Uniform {
+        /// Requests per hour.
+        per_hour: f64,
+        /// Minimum origin–destination distance, metres.
+        #[serde(default = "default_min_m")]
+        min_distance_m: f64,
+    },
+    /// Poisson synthesis from zone-level OD counts.
+    Zones {
+        /// GeoJSON zones.
+        zones: PathBuf,
+        /// OD counts CSV.
+        od: PathBuf,
+        /// Weekday, `mon`..`fri`.
+        #[serde(default = "default_weekday")]
+        weekday: String,
+        /// Expected total in the window.
+        #[serde(default)]
+        total: Option<f64>,
+        /// Scale on the counts (default 1/50).
+        #[serde(default)]
+        scale: Option<f64>,
+    },
+}
+
+fn default_min_m() -> f64 {
+    500.0
+}
+fn default_weekday() -> String {
+    "mon".into()
+}
+
+/// Dispatcher knobs beyond Ω and Δ.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DispatchKnobs {
+    /// ILP penalty per unassigned request, seconds.
+    pub c_ko_s: f64,
+    /// Largest trip (0 = capacity).
+    pub max_trip_size: usize,
+    /// Nearest N vehicles per request (0 = all).
+    pub max_vehicles_per_request: usize,
+    /// Nearest N requests per vehicle (0 = all).
+    pub max_requests_per_vehicle: usize,
+    /// RTV budget per vehicle, ms (0 = none).
+    pub rtv_budget_ms: u64,
+    /// Planner.
+    pub planner: PlannerConfig,
+    /// Solver.
+    pub solver: SolverConfig,
+}
+
+impl Default for DispatchKnobs {
+    fn default() -> Self {
+        let d = ridepool_dispatch::DispatchConfig::default();
+        DispatchKnobs {
+            c_ko_s: d.c_ko_s,
+            max_trip_size: d.max_trip_size,
+            max_vehicles_per_request: d.max_vehicles_per_request,
+            max_requests_per_vehicle: d.max_requests_per_vehicle,
+            rtv_budget_ms: d.rtv_budget_ms,
+            planner: d.planner,
+            solver: d.solver,
+        }
+    }
+}
+
+/// A simulation scenario. `Scenario::default()` is the embedded default scenario.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Scenario {
+    /// Network path or `grid…` spec.
+    pub network: String,
+    /// PNAS networks: hour of the day's link times (none = daily mean).
+    pub network_hour: Option<u8>,
+    /// PNAS networks: day profile.
+    pub network_profile: DayProfile,
+    /// Trip file (none = use `demand`).
+    pub requests: Option<PathBuf>,
+    /// Synthetic demand when there is no trip file.
+    pub demand: DemandSpec,
+    /// Trip files: keep each request with this probability.
+    pub sample: Option<f64>,
+    /// Trip files: snapping limit, metres.
+    pub max_snap_m: f64,
+    /// Simulated window, `HH:MM-HH:MM` (requests outside are not loaded).
+    pub window: String,
+    /// Fleet size.
+    pub vehicles: usize,
+    /// Seats per vehicle.
+    pub capacity: u8,
+    /// Initial vehicle nodes: a CSV with a `node` column of network node ids (none = random).
+    pub initial_positions: Option<PathBuf>,
+    /// Ω, seconds.
+    pub max_wait_s: f64,
+    /// Δ, seconds.
+    pub max_delay_s: f64,
+    /// Epoch length, seconds.
+    pub epoch_s: f64,
+    /// Dispatch method.
+    pub method: Method,
+    /// Seed for everything random (fleet placement, synthetic demand, sampling).
+    pub seed: u64,
+    /// Worker threads (0 = one per core).
+    pub threads: usize,
+    /// Run the auditor after every epoch.
+    pub audit: bool,
+    /// Dispatcher knobs.
+    pub dispatch: DispatchKnobs,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            network: "grid:20x20".into(),
+            network_hour: None,
+            network_profile: DayProfile::Weekday,
+            requests: None,
+            demand: DemandSpec::Uniform {
+                per_hour: 1200.0,
+                min_distance_m: default_min_m(),
+            },
+            sample: None,
+            max_snap_m: 250.0,
+            window: "08:00-08:15".into(),
+            vehicles: 40,
+            capacity: 4,
+            initial_positions: None,
+            max_wait_s: 300.0,
+            max_delay_s: 600.0,
+            epoch_s: 30.0,
+            method: Method::Original,
+            seed: 1,
+            threads: 0,
+            audit: true,
+            dispatch: DispatchKnobs::default(),
+        }
+    }
+}
+
+/// A scenario that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    /// TOML that does not parse or has unknown keys.
+    #[error("{path}: {problem}")]
+    Toml {
+        /// File.
+        path: PathBuf,
+        /// Parser message (names the key and line).
+        problem: String,
+    },
+    /// A value out of range or inconsistent with another.
+    #[error("scenario key `{key}`: {problem}")]
+    Value {
+        /// Key.
+        key: String,
+        /// What is wrong.
+        problem: String,
+    },
+}
+
+impl Scenario {
+    /// Reads a TOML scenario file.
+    pub fn from_file(path: &std::path::Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Toml {
+            path: path.into(),
+            problem: e.to_string(),
+        })?;
+        Self::from_toml(&text).map_err(|problem| ScenarioError::Toml {
+            path: path.into(),
+            problem,
+        })
+    }
+
+    /// Parses TOML text; the error is one line.
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e: toml::de::Error| {
+            let line = e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let msg = e.message().replace('\n', " ");
+            match line {
+                Some(l) => format!("line {l}: {msg}"),
+                None => msg,
+            }
+        })
+    }
+
+    /// The dispatcher configuration this scenario implies.
+    pub fn dispatch_config(&self) -> ridepool_dispatch::DispatchConfig {
+        let k = &self.dispatch;
+        ridepool_dispatch::DispatchConfig {
+            max_wait_s: self.max_wait_s,
+            max_delay_s: self.max_delay_s,
+            c_ko_s: k.c_ko_s,
+            max_trip_size: k.max_trip_size,
+            max_vehicles_per_request: k.max_vehicles_per_request,
+            max_requests_per_vehicle: k.max_requests_per_vehicle,
+            rtv_budget_ms: k.rtv_budget_ms,
+            planner: k.planner.clone(),
+            solver: k.solver.clone(),
+        }
+    }
+
+    /// Checks every value and the consistency between them.
+    pub fn validate(&self) -> Result<(), ScenarioError> {
+        let err = |k: &str, p: String| {
+            Err(ScenarioError::Value {
+                key: k.into(),
+                problem: p,
+            })
+        };
+        if self.vehicles == 0 {
+            return err("vehicles", "must be at least 1".into());
+        }
+        if !(1..=20).contains(&self.capacity) {
+            return err("capacity", format!("{} is not in 1..=20", self.capacity));
+        }
+        if !(self.epoch_s.is_finite() && self.epoch_s >= 1.0) {
+            return err("epoch_s", format!("{} must be at least 1 s", self.epoch_s));
+        }
+        if !(self.max_snap_m.is_finite() && self.max_snap_m > 0.0) {
+            return err("max_snap_m", "must be positive".into());
+        }
+        if let Some(p) = self.sample {
+            if !(p > 0.0 && p <= 1.0) {
+                return err("sample", format!("{p} is not in (0, 1]"));
+            }
+        }
+        ridepool_demand::TimeWindow::parse(&self.window).map_err(|e| ScenarioError::Value {
+            key: "window".into(),
+            problem: e.to_string(),
+        })?;
+        if let DemandSpec::Uniform { per_hour, .. } = self.demand {
+            if !(per_hour.is_finite() && per_hour > 0.0) {
+                return err("demand.per_hour", format!("{per_hour} must be positive"));
+            }
+        }
+        self.dispatch_config().validate().map_err(|e| {
+            let key = match e.key.as_str() {
+                "max_wait_s" | "max_delay_s" => e.key.clone(),
+                k => format!("dispatch.{k}"),
+            };
+            ScenarioError::Value {
+                key,
+                problem: e.problem,
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_round_trips_and_unknown_keys_fail() {
+        let d = Scenario::default();
+        let text = toml::to_string(&d).expect("ser");
+        assert_eq!(Scenario::from_toml(&text).expect("de"), d);
+        let e = Scenario::from_toml("vehicles = 10\ncolour = 3\n").expect_err("unknown");
+        assert!(e.contains("line 2") && e.contains("colour"), "{e}");
+        assert!(Scenario::from_toml("[dispatch]\nfoo = 1").is_err());
+        let s = Scenario {
+            max_delay_s: 100.0,
+            max_wait_s: 200.0,
+            ..Default::default()
+        };
+        assert!(s.validate().is_err());
+        assert!(Scenario {
+            capacity: 0,
+            ..Default::default()
+        }
+        .validate()
+        .is_err());
+        assert!(Scenario::default().validate().is_ok());
+    }
+}

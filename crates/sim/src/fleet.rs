@@ -1,0 +1,230 @@
+//! Vehicles in motion: a vehicle follows a list of waypoints (consecutive nodes of shortest
+//! paths, each with departure and arrival times) and performs the stops attached to them.
+//! A vehicle between two nodes always finishes the edge it is on: re-planning starts from the
+//! next node it reaches.
+
+use crate::events::{Event, Purpose};
+use ridepool_demand::RequestId;
+use ridepool_dispatch::{Passenger, Route, Stop, StopKind, VehicleId, VehicleState};
+use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimeOracle};
+use std::collections::VecDeque;
+
+/// One step of a vehicle's plan: reach `node` at `arrive` (having left the previous node at
+/// `depart`), then perform `stop` if any. A waypoint at the node the vehicle is already at is
+/// a stop with no movement.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Waypoint {
+    /// Node reached.
+    pub node: NodeId,
+    /// Departure from the previous node.
+    pub depart: Seconds,
+    /// Arrival.
+    pub arrive: Seconds,
+    /// Stop performed on arrival.
+    pub stop: Option<Stop>,
+}
+
+/// What a request looks like to the vehicle that picks it up.
+pub trait PassengerInfo {
+    /// The passenger record for `r` at pickup (destination, deadline, ideal drop-off).
+    fn passenger(&self, r: RequestId) -> Passenger;
+}
+
+/// A vehicle's runtime state.
+#[derive(Clone, Debug)]
+pub struct Vehicle {
+    /// Id.
+    pub id: VehicleId,
+    /// Seats.
+    pub capacity: u8,
+    /// Last node reached.
+    pub pos: NodeId,
+    /// When it was reached.
+    pub pos_time: Seconds,
+    /// Passengers on board.
+    pub onboard: Vec<Passenger>,
+    /// Requests in the plan not yet picked up.
+    pub assigned: Vec<RequestId>,
+    /// Remaining waypoints.
+    pub plan: VecDeque<Waypoint>,
+    /// Whether the plan is a rebalancing trip.
+    pub rebalancing: bool,
+}
+
+impl Vehicle {
+    /// An idle vehicle at `node` at time `t`.
+    pub fn new(id: VehicleId, capacity: u8, node: NodeId, t: Seconds) -> Self {
+        Vehicle {
+            id,
+            capacity,
+            pos: node,
+            pos_time: t,
+            onboard: Vec::new(),
+            assigned: Vec::new(),
+            plan: VecDeque::new(),
+            rebalancing: false,
+        }
+    }
+
+    /// The next node it reaches and when (its current node and `now` if it is standing).
+    pub fn next_node(&self, now: Seconds) -> (NodeId, Seconds) {
+        match self.plan.front() {
+            Some(w) if w.node != self.pos => (w.node, w.arrive),
+            _ => (self.pos, now.max(self.pos_time)),
+        }
+    }
+
+    /// The dispatcher's view at `now`.
+    pub fn snapshot(&self, now: Seconds) -> VehicleState {
+        let (node, time) = self.next_node(now);
+        VehicleState {
+            id: self.id,
+            node,
+            time,
+            capacity: self.capacity,
+            onboard: self.onboard.clone(),
+            assigned: self.assigned.clone(),
+            rebalancing: self.rebalancing && !self.plan.is_empty(),
+        }
+    }
+
+    /// Keeps only the edge in progress (if any), dropping the rest of the plan.
+    fn truncate_to_next_node(&mut self) {
+        let keep = match self.plan.front() {
+            Some(w) if w.node != self.pos => Some(Waypoint { stop: None, ..*w }),
+            _ => None,
+        };
+        self.plan.clear();
+        self.plan.extend(keep);
+    }
+
+    /// Appends the shortest path from the plan's end to `to`, the last waypoint carrying `stop`.
+    fn extend_path(
+        &mut self,
+        oracle: &dyn TravelTimeOracle,
+        net: &RoadNetwork,
+        to: NodeId,
+        stop: Option<Stop>,
+        now: Seconds,
+    ) {
+        let (from, mut t) = match self.plan.back() {
+            Some(w) => (w.node, w.arrive),
+            None => (self.pos, now.max(self.pos_time)),
+        };
+        let path = oracle.path(from, to);
+        if path.len() <= 1 {
+            self.plan.push_back(Waypoint {
+                node: to,
+                depart: t,
+                arrive: t,
+                stop,
+            });
+            return;
+        }
+        let last = path.len() - 1;
+        for (i, w) in path.windows(2).enumerate() {
+            let dt = net
+                .edge_time(w[0], w[1])
+                .unwrap_or_else(|| oracle.tt(w[0], w[1]));
+            let depart = t;
+            t += dt;
+            self.plan.push_back(Waypoint {
+                node: w[1],
+                depart,
+                arrive: t,
+                stop: if i + 1 == last { stop } else { None },
+            });
+        }
+    }
+
+    /// Replaces the plan with `route` (which starts at [`Vehicle::next_node`]).
+    pub fn set_route(
+        &mut self,
+        oracle: &dyn TravelTimeOracle,
+        net: &RoadNetwork,
+        route: &Route,
+        requests: &[RequestId],
+        now: Seconds,
+    ) {
+        self.truncate_to_next_node();
+        self.rebalancing = false;
+        for s in &route.stops {
+            self.extend_path(oracle, net, s.node, Some(*s), now);
+        }
+        self.assigned = requests.to_vec();
+    }
+
+    /// Sends the (idle) vehicle to `target`.
+    pub fn set_rebalance(
+        &mut self,
+        oracle: &dyn TravelTimeOracle,
+        net: &RoadNetwork,
+        target: NodeId,
+        now: Seconds,
+    ) {
+        self.truncate_to_next_node();
+        self.assigned.clear();
+        self.extend_path(oracle, net, target, None, now);
+        self.rebalancing = true;
+    }
+
+    /// Drops every plan but the edge in progress (no trip, no passengers, no move).
+    pub fn stop_after_edge(&mut self) {
+        self.truncate_to_next_node();
+        self.assigned.clear();
+        self.rebalancing = false;
+    }
+
+    /// Moves along the plan up to and including `until`, emitting events.
+    pub fn advance(&mut self, until: Seconds, info: &dyn PassengerInfo, events: &mut Vec<Event>) {
+        while let Some(w) = self.plan.front().copied() {
+            if w.arrive > until {
+                break;
+            }
+            self.plan.pop_front();
+            if w.node != self.pos {
+                events.push(Event::Move {
+                    vehicle: self.id,
+                    from: self.pos,
+                    to: w.node,
+                    depart: w.depart,
+                    arrive: w.arrive,
+                    load: self.onboard.len() as u8,
+                    purpose: if self.rebalancing {
+                        Purpose::Rebalancing
+                    } else {
+                        Purpose::Service
+                    },
+                });
+                self.pos = w.node;
+            }
+            self.pos_time = w.arrive;
+            if let Some(s) = w.stop {
+                match s.kind {
+                    StopKind::Pickup => {
+                        self.assigned.retain(|&r| r != s.request);
+                        self.onboard.push(info.passenger(s.request));
+                        events.push(Event::Pickup {
+                            vehicle: self.id,
+                            request: s.request,
+                            node: w.node,
+                            time: w.arrive,
+                        });
+                    }
+                    StopKind::Dropoff => {
+                        self.onboard.retain(|p| p.request != s.request);
+                        events.push(Event::Dropoff {
+                            vehicle: self.id,
+                            request: s.request,
+                            node: w.node,
+                            time: w.arrive,
+                        });
+                    }
+                }
+            }
+        }
+        if self.plan.is_empty() {
+            self.rebalancing = false;
+        }
+    }
+}

@@ -1,0 +1,98 @@
+//! # ridepool-sim
+//!
+//! The fourth stage of the pipeline: simulate a fleet over a window, epoch by epoch, with the
+//! dispatcher in the loop, and measure it.
+//!
+//! * [`config`]: the [`Scenario`] (TOML, unknown keys rejected; its `Default` is the embedded
+//!   default scenario);
+//! * [`load`]: scenario → network, oracle, requests, fleet;
+//! * [`engine`]: the epoch loop; [`fleet`]: vehicles moving node by node; [`events`]: what
+//!   happens;
+//! * [`audit`]: an independent checker of every epoch's events;
+//! * [`metrics`] and [`output`]: per-request, per-epoch and summary figures, written atomically;
+//! * [`simulate`]: all of it for one scenario.
+
+pub mod audit;
+pub mod config;
+pub mod engine;
+pub mod events;
+pub mod fleet;
+pub mod load;
+pub mod metrics;
+pub mod output;
+
+pub use config::{Method, Scenario, ScenarioError};
+pub use engine::{Progress, RunParams, SimResult};
+pub use metrics::Summary;
+
+use ridepool_dispatch::Dispatcher;
+use ridepool_network::Seconds;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+/// The simulation crate's errors.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Bad scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Network problem.
+    #[error(transparent)]
+    Network(#[from] ridepool_network::NetworkError),
+    /// Demand problem.
+    #[error(transparent)]
+    Demand(#[from] ridepool_demand::DemandError),
+    /// Malformed input file.
+    #[error(transparent)]
+    Input(#[from] ridepool_network::input::InputError),
+    /// Writing outputs failed.
+    #[error("{path}: {problem}")]
+    Output {
+        /// File or directory.
+        path: PathBuf,
+        /// What failed.
+        problem: String,
+    },
+}
+
+/// The dispatcher a scenario's method implies.
+pub fn dispatcher_for(s: &Scenario) -> Dispatcher {
+    match s.method {
+        Method::Original => Dispatcher::new(s.dispatch_config()),
+    }
+}
+
+/// Runs a loaded scenario.
+pub fn simulate(
+    s: &Scenario,
+    inputs: &load::Loaded,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> SimResult {
+    let params = RunParams {
+        window: inputs.window,
+        epoch: Seconds::from_secs_f64(s.epoch_s),
+        omega: Seconds::from_secs_f64(s.max_wait_s),
+        delta: Seconds::from_secs_f64(s.max_delay_s),
+        capacity: s.capacity,
+        audit: s.audit,
+    };
+    let d = dispatcher_for(s);
+    let mut r = engine::run(
+        &inputs.net,
+        inputs.oracle.as_ref(),
+        &d,
+        &inputs.demand.requests,
+        &inputs.fleet,
+        &params,
+        stop,
+        progress,
+    );
+    r.summary.method = s.method.to_string();
+    r.summary.vehicles = s.vehicles;
+    r.summary.capacity = s.capacity;
+    r.summary.max_wait_s = s.max_wait_s;
+    r.summary.max_delay_s = s.max_delay_s;
+    r.summary.seed = s.seed;
+    r
+}

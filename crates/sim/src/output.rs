@@ -1,0 +1,53 @@
+//! Writing a run's outputs (`summary.json`, `requests.csv`, `epochs.csv`) atomically: each
+//! file is written under a temporary name and renamed, so a file that exists is complete.
+
+use crate::engine::SimResult;
+use crate::SimError;
+use serde::Serialize;
+use std::io::Write;
+use std::path::Path;
+
+fn atomic_write(path: &Path, bytes: &[u8]) -> Result<(), SimError> {
+    let werr = |e: std::io::Error| SimError::Output {
+        path: path.to_path_buf(),
+        problem: e.to_string(),
+    };
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let mut f = std::fs::File::create(&tmp).map_err(werr)?;
+    f.write_all(bytes).map_err(werr)?;
+    f.sync_all().map_err(werr)?;
+    std::fs::rename(&tmp, path).map_err(werr)
+}
+
+/// CSV text of records.
+pub fn csv_bytes<T: Serialize>(rows: &[T]) -> Result<Vec<u8>, SimError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| SimError::Output {
+            path: "csv".into(),
+            problem: e.to_string(),
+        })?;
+    }
+    w.into_inner().map_err(|e| SimError::Output {
+        path: "csv".into(),
+        problem: e.to_string(),
+    })
+}
+
+/// Writes the three files into `dir` (created if needed).
+pub fn write(dir: &Path, res: &SimResult) -> Result<(), SimError> {
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Output {
+        path: dir.to_path_buf(),
+        problem: e.to_string(),
+    })?;
+    atomic_write(&dir.join("requests.csv"), &csv_bytes(&res.requests)?)?;
+    atomic_write(&dir.join("epochs.csv"), &csv_bytes(&res.epochs)?)?;
+    let json = serde_json::to_vec_pretty(&res.summary).map_err(|e| SimError::Output {
+        path: dir.join("summary.json"),
+        problem: e.to_string(),
+    })?;
+    atomic_write(&dir.join("summary.json"), &json)
+}
