@@ -111,6 +111,11 @@ fn trips_corpus() {
 }
 
 #[test]
+fn scenario_corpus() {
+    check_corpus("scenario");
+}
+
+#[test]
 fn zones_and_od_corpus() {
     check_corpus("zones");
 }

@@ -296,3 +296,167 @@ impl<'a> Auditor<'a> {
         &self.first
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridepool_network::import;
+
+    /// A 3x3 two-way grid; one request from node 0 to node 2 at t = 100 s; one vehicle at 0.
+    fn setup() -> (RoadNetwork, AuditRequest) {
+        let (net, _) =
+            import::load("grid:3x3,oneway=two-way,jitter=0", &Default::default()).expect("grid");
+        let r = AuditRequest {
+            origin: NodeId(0),
+            destination: NodeId(2),
+            time: Seconds::new(100),
+            direct: Seconds::from_millis(2 * 18_750),
+        };
+        (net, r)
+    }
+
+    fn mv(net: &RoadNetwork, a: u32, b: u32, depart: Seconds, load: u8) -> (Event, Seconds) {
+        let t = net.edge_time(NodeId(a), NodeId(b)).expect("edge");
+        let e = Event::Move {
+            vehicle: VehicleId(0),
+            from: NodeId(a),
+            to: NodeId(b),
+            depart,
+            arrive: depart + t,
+            load,
+            purpose: crate::events::Purpose::Service,
+        };
+        (e, depart + t)
+    }
+
+    /// A clean trip: pickup at 0 at 110 s, drive 0→1→2, drop at 2.
+    fn clean(net: &RoadNetwork) -> Vec<Event> {
+        let t0 = Seconds::new(110);
+        let pick = Event::Pickup {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(0),
+            time: t0,
+        };
+        let (m1, t1) = mv(net, 0, 1, t0, 1);
+        let (m2, t2) = mv(net, 1, 2, t1, 1);
+        let drop = Event::Dropoff {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(2),
+            time: t2,
+        };
+        vec![pick, m1, m2, drop]
+    }
+
+    fn audit(
+        net: &RoadNetwork,
+        r: AuditRequest,
+        cap: u8,
+        events: &[Event],
+    ) -> BTreeMap<Violation, u64> {
+        let mut a = Auditor::new(
+            net,
+            vec![r],
+            Seconds::new(300),
+            Seconds::new(600),
+            &[(NodeId(0), cap)],
+            Seconds::ZERO,
+        );
+        a.check(events);
+        a.finish();
+        a.counts().clone()
+    }
+
+    #[test]
+    fn clean_trace_passes() {
+        let (net, r) = setup();
+        assert!(audit(&net, r, 1, &clean(&net)).is_empty());
+    }
+
+    #[test]
+    fn catches_each_kind() {
+        let (net, r) = setup();
+        let has = |c: &BTreeMap<Violation, u64>, v| c.get(&v).copied().unwrap_or(0) > 0;
+        // Capacity: a zero-seat vehicle.
+        assert!(has(&audit(&net, r, 0, &clean(&net)), Violation::Capacity));
+        // Wait: pickup after t_r + Ω.
+        let mut ev = clean(&net);
+        let late = Seconds::new(100 + 301);
+        ev[0] = Event::Pickup {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(0),
+            time: late,
+        };
+        let (m1, t1) = mv(&net, 0, 1, late, 1);
+        let (m2, t2) = mv(&net, 1, 2, t1, 1);
+        ev[1] = m1;
+        ev[2] = m2;
+        ev[3] = Event::Dropoff {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(2),
+            time: t2,
+        };
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Wait));
+        // Delay: drop-off after t_r + t* + Δ (a long wait at node 2 before dropping).
+        let mut ev = clean(&net);
+        ev[3] = Event::Dropoff {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(2),
+            time: Seconds::new(100 + 38 + 601),
+        };
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Delay));
+        // Teleport: a move 0→2 is not an edge; a move at the wrong speed; from the wrong node.
+        let mut ev = clean(&net);
+        ev[1] = Event::Move {
+            vehicle: VehicleId(0),
+            from: NodeId(0),
+            to: NodeId(2),
+            depart: Seconds::new(110),
+            arrive: Seconds::new(120),
+            load: 1,
+            purpose: crate::events::Purpose::Service,
+        };
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Teleport));
+        let mut ev = clean(&net);
+        if let Event::Move { ref mut arrive, .. } = ev[1] {
+            *arrive -= Seconds::new(1);
+        }
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Teleport));
+        let ev2 = vec![mv(&net, 4, 5, Seconds::new(0), 0).0];
+        assert!(has(&audit(&net, r, 1, &ev2), Violation::Teleport));
+        // Outcome: never ended; and rejected after being served.
+        assert!(has(&audit(&net, r, 1, &[]), Violation::Outcome));
+        let mut ev = clean(&net);
+        ev.push(Event::Reject {
+            request: RequestId(0),
+            time: Seconds::new(1000),
+        });
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Outcome));
+        // Rejected before its deadline.
+        assert!(has(
+            &audit(
+                &net,
+                r,
+                1,
+                &[Event::Reject {
+                    request: RequestId(0),
+                    time: Seconds::new(150)
+                }]
+            ),
+            Violation::Outcome
+        ));
+        // Inconsistent: drop-off at the wrong node.
+        let mut ev = clean(&net);
+        ev[3] = Event::Dropoff {
+            vehicle: VehicleId(0),
+            request: RequestId(0),
+            node: NodeId(1),
+            time: Seconds::new(200),
+        };
+        assert!(has(&audit(&net, r, 1, &ev), Violation::Inconsistent));
+    }
+}

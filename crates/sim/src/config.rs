@@ -199,6 +199,18 @@ pub enum ScenarioError {
     },
 }
 
+/// A TOML error as one line: `line N: message`.
+pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
+    let line = e
+        .span()
+        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+    let msg = e.message().replace('\n', " ");
+    match line {
+        Some(l) => format!("line {l}: {msg}"),
+        None => msg,
+    }
+}
+
 impl Scenario {
     /// Reads a TOML scenario file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ScenarioError> {
@@ -214,16 +226,7 @@ impl Scenario {
 
     /// Parses TOML text; the error is one line.
     pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e: toml::de::Error| {
-            let line = e
-                .span()
-                .map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-            let msg = e.message().replace('\n', " ");
-            match line {
-                Some(l) => format!("line {l}: {msg}"),
-                None => msg,
-            }
-        })
+        toml::from_str(text).map_err(|e: toml::de::Error| toml_error(text, &e))
     }
 
     /// The dispatcher configuration this scenario implies.

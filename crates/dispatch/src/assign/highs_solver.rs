@@ -39,7 +39,7 @@ impl AssignmentSolver for HighsSolver {
         let mut slack_cols = Vec::new();
         for (r, s) in p.slack.iter().enumerate() {
             if let Some(cost) = s {
-                pb.add_integer_column(*cost, 0.0..=1.0, &[(rrow[r], 1.0)]);
+                pb.add_integer_column(*cost, 0.0..=1.0, [(rrow[r], 1.0)]);
                 slack_cols.push(r);
             }
         }

@@ -1,0 +1,103 @@
+//! End-to-end simulations with the auditor on: the embedded default scenario, a real-data
+//! window on Manhattan, and determinism across thread counts.
+
+use ridepool_sim::{load, output, Scenario};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+fn run(s: &Scenario) -> ridepool_sim::SimResult {
+    let inputs = load::load(s).expect("inputs");
+    ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {})
+}
+
+fn check(res: &ridepool_sim::SimResult) {
+    let s = &res.summary;
+    assert!(s.audited && s.complete);
+    assert_eq!(s.audit_violations, 0, "{:?}", res.audit_messages);
+    assert_eq!(s.n_served + s.n_rejected, s.n_requests);
+    assert_eq!(s.ilp_fallbacks, 0);
+    assert!(res.epochs.iter().all(|e| e.lost_assigned == 0));
+}
+
+#[test]
+fn default_scenario_is_clean() {
+    let res = run(&Scenario::default());
+    check(&res);
+    assert!(res.summary.n_requests > 200);
+    assert!(
+        res.summary.service_rate > 0.5,
+        "{}",
+        res.summary.service_rate
+    );
+    assert!(
+        res.summary.mean_occupancy > 1.0,
+        "pooling happens: {}",
+        res.summary.mean_occupancy
+    );
+}
+
+#[test]
+fn same_seed_same_bytes_across_thread_counts() {
+    let s = Scenario {
+        vehicles: 25,
+        window: "08:00-08:10".into(),
+        ..Default::default()
+    };
+    let bytes = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let res = pool.install(|| run(&s));
+        check(&res);
+        let dir = tempfile::tempdir().expect("tmp");
+        output::write(dir.path(), &res).expect("write");
+        (
+            std::fs::read(dir.path().join("requests.csv")).expect("read"),
+            res.summary,
+        )
+    };
+    let (a, sa) = bytes(1);
+    let (b, sb) = bytes(2);
+    assert_eq!(a, b, "requests.csv differs between 1 and 2 threads");
+    assert_eq!(
+        (sa.n_served, sa.vehicle_km.to_bits()),
+        (sb.n_served, sb.vehicle_km.to_bits())
+    );
+    let (c, _) = {
+        let other = Scenario {
+            seed: 2,
+            ..s.clone()
+        };
+        let res = run(&other);
+        let dir = tempfile::tempdir().expect("tmp");
+        output::write(dir.path(), &res).expect("write");
+        (
+            std::fs::read(dir.path().join("requests.csv")).expect("read"),
+            (),
+        )
+    };
+    assert_ne!(a, c, "another seed gives another day");
+}
+
+#[test]
+fn manhattan_real_data_window_is_clean() {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if !data.join("manhattan").is_dir() {
+        eprintln!("skipped: {} not present", data.display());
+        return;
+    }
+    let s = Scenario {
+        network: data.join("manhattan").to_string_lossy().into_owned(),
+        requests: Some(data.join("nyc-2016-01/requests_10.csv")),
+        window: "07:30-07:50".into(),
+        vehicles: 150,
+        max_wait_s: 120.0,
+        max_delay_s: 240.0,
+        ..Default::default()
+    };
+    let res = run(&s);
+    check(&res);
+    assert!(res.summary.n_requests > 300, "{}", res.summary.n_requests);
+    assert!(res.summary.n_served > 100);
+}
