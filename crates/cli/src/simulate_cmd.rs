@@ -4,6 +4,8 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ridepool_demand::TimeWindow;
+use ridepool_dispatch::config::{Partition, RebalancerKind};
+use ridepool_sim::config::HistorySpec;
 use ridepool_sim::{load, output, Method, Scenario, Summary};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -39,9 +41,31 @@ pub struct SimulateArgs {
     /// Epoch length in seconds.
     #[arg(long)]
     pub epoch: Option<f64>,
-    /// Dispatch method: original.
+    /// Dispatch method: original (PNAS), speedup (the paper's speed-ups and one-to-one
+    /// rebalancing), proactive (speedup + proactive rebalancing; needs --history).
     #[arg(long)]
     pub method: Option<Method>,
+    /// Override the method's rebalancer: none, pnas, one-to-one, proactive.
+    #[arg(long, value_parser = parse_rebalancer)]
+    pub rebalancer: Option<RebalancerKind>,
+    /// Override the feasibility cache: on or off.
+    #[arg(long, value_parser = parse_on_off)]
+    pub cache: Option<bool>,
+    /// Override the planner's proactive constraint checks: on or off.
+    #[arg(long, value_parser = parse_on_off)]
+    pub early_pruning: Option<bool>,
+    /// Override the RV partition: none, kmeans, round-robin.
+    #[arg(long, value_parser = parse_partition)]
+    pub partition: Option<Partition>,
+    /// History for proactive rebalancing: comma-separated trip files (one day each) or synth:N.
+    #[arg(long)]
+    pub history: Option<String>,
+    /// Remove from the history every request that is also in this file.
+    #[arg(long)]
+    pub history_minus: Option<PathBuf>,
+    /// Split history files into days by their date column.
+    #[arg(long)]
+    pub history_by_date: bool,
     /// Seed for fleet placement, synthetic demand and sampling.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -77,6 +101,30 @@ impl SimulateArgs {
         }
         set!(vehicles => vehicles, capacity => capacity, max_wait => max_wait_s, max_delay => max_delay_s,
              epoch => epoch_s, method => method, seed => seed);
+        let t = &mut s.techniques;
+        if self.rebalancer.is_some() {
+            t.rebalancer = self.rebalancer;
+        }
+        if self.cache.is_some() {
+            t.cache = self.cache;
+        }
+        if self.early_pruning.is_some() {
+            t.early_pruning = self.early_pruning;
+        }
+        if self.partition.is_some() {
+            t.partition = self.partition;
+        }
+        if let Some(h) = &self.history {
+            let mut spec = HistorySpec::parse(h).map_err(anyhow::Error::msg)?;
+            spec.minus = self.history_minus.clone();
+            spec.split_by_date = self.history_by_date;
+            s.history = Some(spec);
+        } else if let Some(h) = s.history.as_mut() {
+            if self.history_minus.is_some() {
+                h.minus = self.history_minus.clone();
+            }
+            h.split_by_date |= self.history_by_date;
+        }
         if self.sample.is_some() {
             s.sample = self.sample;
         }
@@ -85,6 +133,33 @@ impl SimulateArgs {
         }
         s.validate()?;
         Ok(s)
+    }
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" | "true" | "yes" => Ok(true),
+        "off" | "false" | "no" => Ok(false),
+        _ => Err(format!("`{s}`: use on or off")),
+    }
+}
+
+fn parse_rebalancer(s: &str) -> Result<RebalancerKind, String> {
+    match s {
+        "none" => Ok(RebalancerKind::None),
+        "pnas" => Ok(RebalancerKind::Pnas),
+        "one-to-one" => Ok(RebalancerKind::OneToOne),
+        "proactive" => Ok(RebalancerKind::Proactive),
+        _ => Err(format!("`{s}`: use none, pnas, one-to-one or proactive")),
+    }
+}
+
+fn parse_partition(s: &str) -> Result<Partition, String> {
+    match s {
+        "none" => Ok(Partition::None),
+        "kmeans" => Ok(Partition::Kmeans),
+        "round-robin" => Ok(Partition::RoundRobin),
+        _ => Err(format!("`{s}`: use none, kmeans or round-robin")),
     }
 }
 

@@ -24,6 +24,36 @@ fn project(net: &RoadNetwork) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// k-means labels (k-means++ initialisation, seeded) of 2-D points; `k` is clamped to the
+/// number of points. Deterministic for a given seed.
+pub fn kmeans_points(points: &[[f64; 2]], k: usize, seed: u64) -> Result<(Vec<u32>, Vec<[f64; 2]>)> {
+    let k = k.min(points.len());
+    if k == 0 {
+        return Ok((Vec::new(), Vec::new()));
+    }
+    let mut data = Array2::<f64>::zeros((points.len(), 2));
+    for (i, p) in points.iter().enumerate() {
+        data[[i, 0]] = p[0];
+        data[[i, 1]] = p[1];
+    }
+    let dataset = DatasetBase::from(data);
+    let model = KMeans::params_with_rng(k, Xoshiro256Plus::seed_from_u64(seed))
+        .max_n_iterations(200)
+        .tolerance(1e-3)
+        .fit(&dataset)
+        .map_err(|e| DemandError::option("clusters", format!("k-means failed: {e}")))?;
+    let labels = model.predict(&dataset).iter().map(|&l| l as u32).collect();
+    let c = model.centroids();
+    let cents = (0..k).map(|i| [c[[i, 0]], c[[i, 1]]]).collect();
+    Ok((labels, cents))
+}
+
+/// Projects coordinates to local metres (equirectangular around latitude `lat0`).
+pub fn project_m(coords: &[LatLon], lat0: f64) -> Vec<[f64; 2]> {
+    let cl = lat0.to_radians().cos();
+    coords.iter().map(|c| [c.lon * cl * M_PER_DEG, c.lat * M_PER_DEG]).collect()
+}
+
 /// Convex-hull area of the network's nodes, m².
 pub fn network_area_m2(net: &RoadNetwork) -> f64 {
     let mp: MultiPoint<f64> = project(net)
@@ -75,26 +105,13 @@ impl NodeClusters {
             ));
         }
         let pts = project(net);
-        let mut data = Array2::<f64>::zeros((pts.len(), 2));
-        for (i, p) in pts.iter().enumerate() {
-            data[[i, 0]] = p[0];
-            data[[i, 1]] = p[1];
-        }
-        let dataset = DatasetBase::from(data);
-        let model = KMeans::params_with_rng(k, Xoshiro256Plus::seed_from_u64(seed))
-            .max_n_iterations(200)
-            .tolerance(1e-3)
-            .fit(&dataset)
-            .map_err(|e| DemandError::option("clusters", format!("k-means failed: {e}")))?;
-        let labels = model.predict(&dataset);
-        let of_node: Vec<u32> = labels.iter().map(|&l| l as u32).collect();
-        let cents = model.centroids();
+        let (of_node, cents) = kmeans_points(&pts, k, seed)?;
         let lat0 = net.coords().iter().map(|c| c.lat).sum::<f64>() / net.num_nodes() as f64;
         let cl = lat0.to_radians().cos();
         let mut centroids = Vec::with_capacity(k);
         let mut representative = Vec::with_capacity(k);
         for c in 0..k {
-            let (x, y) = (cents[[c, 0]], cents[[c, 1]]);
+            let [x, y] = cents[c];
             centroids.push(LatLon {
                 lat: y / M_PER_DEG,
                 lon: x / (cl * M_PER_DEG),

@@ -138,6 +138,33 @@ impl Demand {
         Demand { requests, report }
     }
 
+    /// The requests of `self` that do not appear in `other` (same time, coordinates and date;
+    /// for coordinate-free requests, same time and nodes). For nested samples such as
+    /// `requests_20 ∖ requests_10`, whose ids are numbered independently.
+    pub fn minus(&self, other: &Demand) -> Vec<Request> {
+        type Key = (i64, [u64; 4], Option<String>, u32, u32);
+        let key = |r: &Request| -> Key {
+            let c = |p: Option<LatLon>| p.map_or([u64::MAX; 2], |p| [p.lat.to_bits(), p.lon.to_bits()]);
+            let (o, d) = (c(r.origin_coord), c(r.destination_coord));
+            (r.time.millis(), [o[0], o[1], d[0], d[1]], r.date.clone(), r.origin.0, r.destination.0)
+        };
+        let mut drop: std::collections::HashMap<Key, usize> = std::collections::HashMap::new();
+        for r in &other.requests {
+            *drop.entry(key(r)).or_default() += 1;
+        }
+        self.requests
+            .iter()
+            .filter(|r| match drop.get_mut(&key(r)) {
+                Some(n) if *n > 0 => {
+                    *n -= 1;
+                    false
+                }
+                _ => true,
+            })
+            .cloned()
+            .collect()
+    }
+
     /// Splits by the `date` column into separate days (sorted by date string; requests
     /// without a date go into one group keyed by the empty string).
     pub fn split_by_date(&self) -> Vec<(String, Vec<Request>)> {

@@ -70,12 +70,14 @@ fn bench(c: &mut Criterion) {
             onboard: vec![],
             assigned: vec![],
             rebalancing: false,
+            rebalance_target: None,
         })
         .collect();
     let snap = Snapshot {
         now,
         vehicles,
         requests,
+        travel_time_version: 0,
     };
     let cfg = DispatchConfig {
         max_wait_s: 120.0,

@@ -56,6 +56,83 @@ impl Default for SolverConfig {
     }
 }
 
+/// How the RV work is split across workers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Partition {
+    /// No explicit partition: requests are spread over the thread pool one by one (PNAS).
+    #[default]
+    None,
+    /// k-means on request origins, k = workers; each worker gets a self-contained package.
+    Kmeans,
+    /// Requests dealt out in turn; each worker gets a self-contained package.
+    RoundRobin,
+}
+
+/// Which rebalancing policy to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RebalancerKind {
+    /// No rebalancing.
+    None,
+    /// PNAS: shared targets, rebalancing vehicles re-routed every epoch.
+    #[default]
+    Pnas,
+    /// Liu & Samaranayake: one-to-one, capped by sampling, no re-routing.
+    OneToOne,
+    /// One-to-one plus virtual requests from historical demand.
+    Proactive,
+}
+
+/// Caps of the one-to-one rebalancing (paper defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OneToOneConfig {
+    /// At most this many target requests (sampled if more).
+    pub r_max: usize,
+    /// At most this many vehicles …
+    pub v_max: usize,
+    /// … and at most γ per target.
+    pub gamma: f64,
+}
+
+impl Default for OneToOneConfig {
+    fn default() -> Self {
+        OneToOneConfig { r_max: 600, v_max: 300, gamma: 3.0 }
+    }
+}
+
+/// Proactive rebalancing parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ProactiveConfig {
+    /// Walking range α in metres; `k = area / (2π α²)` clusters.
+    pub alpha_m: f64,
+    /// Number of clusters (0 = from α).
+    pub clusters: usize,
+    /// Keep virtual requests with marginal probability ≥ this.
+    pub p_min: f64,
+    /// Interval length of the history model, seconds.
+    pub interval_s: f64,
+    /// Virtual requests are those of the interval containing `now + lookahead_s`.
+    pub lookahead_s: f64,
+    /// Skip a cluster with an idle vehicle within this fraction of Ω of its representative.
+    pub idle_range_factor: f64,
+}
+
+impl Default for ProactiveConfig {
+    fn default() -> Self {
+        ProactiveConfig {
+            alpha_m: 400.0,
+            clusters: 0,
+            p_min: 0.75,
+            interval_s: 300.0,
+            lookahead_s: 0.0,
+            idle_range_factor: 0.5,
+        }
+    }
+}
+
 /// Everything the dispatcher is configured with.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -78,6 +155,20 @@ pub struct DispatchConfig {
     pub planner: PlannerConfig,
     /// ILP solver.
     pub solver: SolverConfig,
+    /// Feasibility cache of single-request trips (exact while travel times do not decrease).
+    pub cache: bool,
+    /// How RV work is split.
+    pub partition: Partition,
+    /// Workers for the partitioned RV step (0 = the thread pool's size).
+    pub workers: usize,
+    /// Rebalancing policy.
+    pub rebalancer: RebalancerKind,
+    /// One-to-one caps.
+    pub one_to_one: OneToOneConfig,
+    /// Proactive rebalancing.
+    pub proactive: ProactiveConfig,
+    /// Seed of the rebalancing samples and the request k-means.
+    pub seed: u64,
 }
 
 impl Default for DispatchConfig {
@@ -92,6 +183,13 @@ impl Default for DispatchConfig {
             rtv_budget_ms: 0,
             planner: PlannerConfig::default(),
             solver: SolverConfig::default(),
+            cache: false,
+            partition: Partition::None,
+            workers: 0,
+            rebalancer: RebalancerKind::Pnas,
+            one_to_one: OneToOneConfig::default(),
+            proactive: ProactiveConfig::default(),
+            seed: 1,
         }
     }
 }
@@ -148,6 +246,26 @@ impl DispatchConfig {
         }
         if self.solver.threads == 0 {
             return err("solver.threads", "must be ≥ 1".into());
+        }
+        let p = &self.proactive;
+        if !(p.p_min > 0.0 && p.p_min <= 1.0) {
+            return err("proactive.p_min", format!("{} is not in (0, 1]", p.p_min));
+        }
+        if !(p.interval_s.is_finite() && p.interval_s >= 1.0) {
+            return err("proactive.interval_s", "must be at least 1 s".into());
+        }
+        if !(p.alpha_m.is_finite() && p.alpha_m > 0.0) {
+            return err("proactive.alpha_m", "must be positive".into());
+        }
+        if !(p.lookahead_s.is_finite() && p.lookahead_s >= 0.0) {
+            return err("proactive.lookahead_s", "must be ≥ 0".into());
+        }
+        if !(p.idle_range_factor.is_finite() && p.idle_range_factor >= 0.0) {
+            return err("proactive.idle_range_factor", "must be ≥ 0".into());
+        }
+        let o = &self.one_to_one;
+        if o.r_max == 0 || o.v_max == 0 || !(o.gamma.is_finite() && o.gamma > 0.0) {
+            return err("one_to_one", "r_max, v_max and gamma must be positive".into());
         }
         if !(2..=32).contains(&self.planner.exhaustive_max_stops) {
             return err("planner.exhaustive_max_stops", "must be in 2..=32".into());

@@ -1,9 +1,11 @@
 //! One epoch of dispatch: RV graph → RTV graph → assignment ILP → rebalancing.
 
 use crate::assign::greedy;
+use crate::cache::FeasibilityCache;
 use crate::assign::highs_solver::HighsSolver;
 use crate::assign::{AssignmentProblem, AssignmentSolver, Column, Selection};
-use crate::config::DispatchConfig;
+use crate::config::{DispatchConfig, RebalancerKind};
+use crate::rebalance::one_to_one::OneToOneRebalancer;
 use crate::planner::Planner;
 use crate::rebalance::pnas::PnasRebalancer;
 use crate::rebalance::{Move, RebalanceInput, Rebalancer};
@@ -14,6 +16,7 @@ use crate::snapshot::{Snapshot, VehicleId};
 use ridepool_demand::RequestId;
 use ridepool_network::TravelTimeOracle;
 use serde::{Deserialize, Serialize};
+use std::sync::Mutex;
 use std::time::Instant;
 
 /// The plan of one vehicle for the coming epoch.
@@ -74,6 +77,18 @@ pub struct EpochStats {
     pub ilp_s: f64,
     /// Rebalancing phase.
     pub rebalance_s: f64,
+    /// Candidate vehicles over all requests (single-request checks without the cache).
+    pub rv_candidates: usize,
+    /// Single-request checks made.
+    pub rv_checks: usize,
+    /// Vehicle states shipped by a k-means split (partitioned mode only).
+    pub shipped_kmeans: usize,
+    /// Vehicle states shipped by a round-robin split (partitioned mode only).
+    pub shipped_round_robin: usize,
+    /// Requests with no feasible vehicle.
+    pub unserviceable: usize,
+    /// Virtual (predicted) rebalancing targets.
+    pub virtual_targets: usize,
 }
 
 /// The dispatcher's answer for one epoch.
@@ -94,12 +109,21 @@ pub struct Dispatcher {
     cfg: DispatchConfig,
     solver: Box<dyn AssignmentSolver>,
     rebalancer: Box<dyn Rebalancer>,
+    cache: Mutex<FeasibilityCache>,
 }
 
 impl Dispatcher {
-    /// PNAS defaults: HiGHS and PNAS rebalancing.
+    /// HiGHS and the configured rebalancer (PNAS, one-to-one or none; proactive needs a
+    /// history model: build it with [`Dispatcher::with_parts`]).
     pub fn new(cfg: DispatchConfig) -> Self {
-        Self::with_parts(cfg, Box::new(HighsSolver), Box::new(PnasRebalancer))
+        let reb: Box<dyn Rebalancer> = match cfg.rebalancer {
+            RebalancerKind::Pnas => Box::new(PnasRebalancer),
+            RebalancerKind::None => Box::new(crate::rebalance::NoRebalancing),
+            RebalancerKind::OneToOne | RebalancerKind::Proactive => {
+                Box::new(OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed))
+            }
+        };
+        Self::with_parts(cfg, Box::new(HighsSolver), reb)
     }
 
     /// With a chosen solver and rebalancer.
@@ -108,10 +132,25 @@ impl Dispatcher {
         solver: Box<dyn AssignmentSolver>,
         rebalancer: Box<dyn Rebalancer>,
     ) -> Self {
-        Dispatcher {
-            cfg,
-            solver,
-            rebalancer,
+        Dispatcher { cfg, solver, rebalancer, cache: Mutex::new(FeasibilityCache::default()) }
+    }
+
+    /// Times the feasibility cache was cleared by a travel-time change.
+    pub fn cache_invalidations(&self) -> u64 {
+        self.cache.lock().map_or(0, |c| c.invalidations)
+    }
+
+    fn rv(
+        &self,
+        planner: &Planner<'_>,
+        snap: &Snapshot,
+        oracle: &dyn TravelTimeOracle,
+    ) -> (RvGraph, rv::RvStats) {
+        if self.cfg.cache {
+            let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+            rv::build(planner, snap, &self.cfg, oracle, Some(&mut guard))
+        } else {
+            rv::build(planner, snap, &self.cfg, oracle, None)
         }
     }
 
@@ -123,7 +162,7 @@ impl Dispatcher {
     /// RV and RTV graphs and the ILP instance (exposed for tests and benchmarks).
     pub fn graphs(&self, snap: &Snapshot, oracle: &dyn TravelTimeOracle) -> (RvGraph, RtvGraph) {
         let planner = Planner::new(oracle, self.cfg.planner.clone());
-        let rvg = rv::build(&planner, snap, &self.cfg, oracle);
+        let (rvg, _) = self.rv(&planner, snap, oracle);
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         (rvg, rtvg)
     }
@@ -136,8 +175,13 @@ impl Dispatcher {
         };
         let planner = Planner::new(oracle, self.cfg.planner.clone());
         let t = Instant::now();
-        let rvg = rv::build(&planner, snap, &self.cfg, oracle);
+        let (rvg, rs) = self.rv(&planner, snap, oracle);
         st.rv_s = t.elapsed().as_secs_f64();
+        st.rv_candidates = rs.candidates;
+        st.rv_checks = rs.checks;
+        st.shipped_kmeans = rs.shipped_kmeans;
+        st.shipped_round_robin = rs.shipped_round_robin;
+        st.unserviceable = rs.unserviceable;
         let t = Instant::now();
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         st.rtv_s = t.elapsed().as_secs_f64();
@@ -258,12 +302,14 @@ impl Dispatcher {
         st.assigned = snap.requests.len() - unassigned_idx.len();
         st.idle_vehicles = idle.len();
         let t = Instant::now();
-        let moves = self.rebalancer.rebalance(&RebalanceInput {
+        let reb = self.rebalancer.rebalance(&RebalanceInput {
             snapshot: snap,
             idle: &idle,
             unassigned: &unassigned_idx,
             oracle,
         });
+        let moves = reb.moves;
+        st.virtual_targets = reb.virtual_targets;
         st.rebalance_s = t.elapsed().as_secs_f64();
         st.rebalancing_moves = moves.len();
         EpochPlan {

@@ -12,8 +12,10 @@
 //! * [`dispatcher`]: one epoch end to end.
 
 pub mod assign;
+pub mod cache;
 pub mod config;
 pub mod dispatcher;
+pub mod partition;
 pub mod planner;
 pub mod rebalance;
 pub mod route;

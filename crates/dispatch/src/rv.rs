@@ -6,7 +6,9 @@
 //! soonest (ties: lower vehicle id) and, per vehicle, the `max_requests_per_vehicle` requests
 //! it reaches soonest; with caps the search is no longer exhaustive.
 
-use crate::config::DispatchConfig;
+use crate::cache::FeasibilityCache;
+use crate::config::{DispatchConfig, Partition};
+use crate::partition;
 use crate::planner::Planner;
 use crate::route::Route;
 use crate::snapshot::{Snapshot, VehicleState};
@@ -92,11 +94,21 @@ pub fn request_edges(
 }
 
 /// RR edges of request `a` with every later request.
-fn rr_row(planner: &Planner<'_>, snap: &Snapshot, a: usize, cap: u8, nodes: &mut u64) -> Vec<u32> {
+fn rr_row(
+    planner: &Planner<'_>,
+    snap: &Snapshot,
+    a: usize,
+    cap: u8,
+    live: &[bool],
+    nodes: &mut u64,
+) -> Vec<u32> {
     let oracle = planner.oracle();
     let ra = &snap.requests[a];
     let mut out = Vec::new();
     for (b, rb) in snap.requests.iter().enumerate().skip(a + 1) {
+        if !live[b] {
+            continue;
+        }
         let ab = snap.now + oracle.tt(ra.origin, rb.origin) <= rb.pickup_deadline;
         let ba = snap.now + oracle.tt(rb.origin, ra.origin) <= ra.pickup_deadline;
         if !ab && !ba {
@@ -110,6 +122,7 @@ fn rr_row(planner: &Planner<'_>, snap: &Snapshot, a: usize, cap: u8, nodes: &mut
             onboard: Vec::new(),
             assigned: Vec::new(),
             rebalancing: false,
+            rebalance_target: None,
         };
         let ok = (ab && planner.plan(&virt(ra.origin), &[ra, rb], nodes).is_some())
             || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
@@ -120,8 +133,23 @@ fn rr_row(planner: &Planner<'_>, snap: &Snapshot, a: usize, cap: u8, nodes: &mut
     out
 }
 
+/// Figures of the RV step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RvStats {
+    /// Candidate vehicles over all requests (the checks without the cache).
+    pub candidates: usize,
+    /// Single-request checks actually made.
+    pub checks: usize,
+    /// Vehicle states shipped by the k-means split (partitioned mode only).
+    pub shipped_kmeans: usize,
+    /// Vehicle states shipped by the round-robin split (partitioned mode only).
+    pub shipped_round_robin: usize,
+    /// Requests left out of the trip search (no feasible vehicle).
+    pub unserviceable: usize,
+}
+
 /// Assembles the graph from per-request RV edges, applying the per-vehicle cap, and computes
-/// the RR edges.
+/// the RR edges (skipping requests without RV edges when `skip_unserviceable`).
 pub fn assemble(
     planner: &Planner<'_>,
     snap: &Snapshot,
@@ -129,6 +157,7 @@ pub fn assemble(
     candidates: Vec<Vec<u32>>,
     mut rv: Vec<Vec<(u32, Route)>>,
     mut search_nodes: u64,
+    skip_unserviceable: bool,
 ) -> RvGraph {
     let nv = snap.vehicles.len();
     let mut by_vehicle: Vec<Vec<(Seconds, u32)>> = vec![Vec::new(); nv];
@@ -162,18 +191,17 @@ pub fn assemble(
             ids
         })
         .collect();
-    let cap = snap
-        .vehicles
-        .iter()
-        .map(|v| v.capacity)
-        .max()
-        .unwrap_or(0)
-        .max(2);
+    let cap = snap.vehicles.iter().map(|v| v.capacity).max().unwrap_or(0).max(2);
+    let live: Vec<bool> = rv.iter().map(|e| !skip_unserviceable || !e.is_empty()).collect();
     let half: Vec<(Vec<u32>, u64)> = (0..snap.requests.len())
         .into_par_iter()
         .map(|a| {
             let mut n = 0;
-            let row = rr_row(planner, snap, a, cap, &mut n);
+            if !live[a] {
+                return (Vec::new(), 0);
+            }
+            let mut row = rr_row(planner, snap, a, cap, &live, &mut n);
+            row.retain(|&b| live[b as usize]);
             (row, n)
         })
         .collect();
@@ -188,32 +216,81 @@ pub fn assemble(
     for row in &mut rr {
         row.sort_unstable();
     }
-    RvGraph {
-        candidates,
-        rv,
-        by_vehicle,
-        rr,
-        search_nodes,
-    }
+    RvGraph { candidates, rv, by_vehicle, rr, search_nodes }
 }
 
-/// The whole RV graph, RV edges computed request by request in parallel.
+/// The whole RV graph. With a cache, each request is checked only against its cached
+/// vehicles (new requests against all candidates) and the cache is updated. With a partition,
+/// the checks run as one self-contained work package per worker; both splits' shipped
+/// vehicle-state counts are reported.
 pub fn build(
     planner: &Planner<'_>,
     snap: &Snapshot,
     cfg: &DispatchConfig,
     oracle: &dyn TravelTimeOracle,
-) -> RvGraph {
+    mut cache: Option<&mut FeasibilityCache>,
+) -> (RvGraph, RvStats) {
     let cands = candidates(snap, oracle, cfg);
-    let per: Vec<(Vec<(u32, Route)>, u64)> = (0..snap.requests.len() as u32)
-        .into_par_iter()
-        .map(|r| {
-            let mut n = 0;
-            let e = request_edges(planner, snap, r, &cands[r as usize], &mut n);
-            (e, n)
-        })
-        .collect();
-    let nodes = per.iter().map(|p| p.1).sum();
-    let rv = per.into_iter().map(|p| p.0).collect();
-    assemble(planner, snap, cfg, cands, rv, nodes)
+    let check: Vec<Vec<u32>> = match cache.as_deref_mut() {
+        Some(c) => {
+            c.begin_epoch(snap);
+            snap.requests.iter().zip(&cands).map(|(r, cv)| c.filter(r.id, cv)).collect()
+        }
+        None => cands.clone(),
+    };
+    let mut stats = RvStats {
+        candidates: cands.iter().map(Vec::len).sum(),
+        checks: check.iter().map(Vec::len).sum(),
+        ..Default::default()
+    };
+    let (rv, nodes): (Vec<Vec<(u32, Route)>>, u64) = match cfg.partition {
+        Partition::None => {
+            let per: Vec<(Vec<(u32, Route)>, u64)> = (0..snap.requests.len() as u32)
+                .into_par_iter()
+                .map(|r| {
+                    let mut n = 0;
+                    let e = request_edges(planner, snap, r, &check[r as usize], &mut n);
+                    (e, n)
+                })
+                .collect();
+            let nodes = per.iter().map(|p| p.1).sum();
+            (per.into_iter().map(|p| p.0).collect(), nodes)
+        }
+        kind => {
+            let k = if cfg.workers > 0 { cfg.workers } else { rayon::current_num_threads() };
+            let nv = snap.vehicles.len();
+            let km = partition::split(Partition::Kmeans, snap, oracle, k, cfg.seed);
+            let rr = partition::split(Partition::RoundRobin, snap, oracle, k, cfg.seed);
+            stats.shipped_kmeans = partition::shipped(&km, &check, nv);
+            stats.shipped_round_robin = partition::shipped(&rr, &check, nv);
+            let groups = if kind == Partition::Kmeans { km } else { rr };
+            let packages: Vec<partition::WorkPackage> =
+                groups.iter().map(|g| partition::package(snap, g, &check)).collect();
+            let results: Vec<(partition::WorkResult, u64)> = packages
+                .par_iter()
+                .map(|p| {
+                    let mut n = 0;
+                    let r = partition::run(planner, p, &mut n);
+                    (r, n)
+                })
+                .collect();
+            let mut rv: Vec<Vec<(u32, Route)>> = vec![Vec::new(); snap.requests.len()];
+            let mut nodes = 0;
+            for (pkg, (res, n)) in packages.iter().zip(results) {
+                nodes += n;
+                for (&pi, edges) in pkg.pool_index.iter().zip(res) {
+                    rv[pi as usize] = edges;
+                }
+            }
+            (rv, nodes)
+        }
+    };
+    if let Some(c) = cache {
+        for (r, edges) in snap.requests.iter().zip(&rv) {
+            c.store(r.id, edges.iter().map(|e| e.0).collect());
+        }
+    }
+    stats.unserviceable = rv.iter().filter(|e| e.is_empty()).count();
+    let g = assemble(planner, snap, cfg, cands, rv, nodes, cfg.cache);
+    (g, stats)
 }

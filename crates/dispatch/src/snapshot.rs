@@ -53,6 +53,9 @@ pub struct VehicleState {
     pub assigned: Vec<RequestId>,
     /// Whether it is driving to a rebalancing target.
     pub rebalancing: bool,
+    /// That target, while rebalancing.
+    #[serde(default)]
+    pub rebalance_target: Option<NodeId>,
 }
 
 impl VehicleState {
@@ -99,4 +102,8 @@ pub struct Snapshot {
     pub vehicles: Vec<VehicleState>,
     /// Open requests (new, waiting, or assigned but not picked up), in id order.
     pub requests: Vec<PoolRequest>,
+    /// Changes whenever travel times change (e.g. a new hour of a time-of-day profile); the
+    /// feasibility cache is cleared when it does.
+    #[serde(default)]
+    pub travel_time_version: u64,
 }

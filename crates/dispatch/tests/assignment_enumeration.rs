@@ -73,6 +73,7 @@ fn instance(o: &dyn TravelTimeOracle, seed: u64) -> Snapshot {
         now,
         vehicles,
         requests,
+        travel_time_version: 0,
     }
 }
 

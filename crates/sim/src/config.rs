@@ -1,18 +1,25 @@
 //! The scenario: everything a simulation run is made of, as one typed struct read from TOML
 //! (unknown keys rejected). Absent keys take the embedded default scenario's values.
 
-use ridepool_dispatch::config::{PlannerConfig, SolverConfig};
+use ridepool_dispatch::config::{
+    OneToOneConfig, Partition, PlannerConfig, ProactiveConfig, Pruning, RebalancerKind, SolverConfig,
+};
 use ridepool_network::import::DayProfile;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-/// The dispatch method (presets; later issues add the paper's variants).
+/// The dispatch method: a preset of techniques (each can be overridden for ablations).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// PNAS 2017: RTV, at-arrival deadline checks, PNAS rebalancing.
+    /// PNAS 2017: at-arrival deadline checks, no cache, no partition, PNAS rebalancing.
     #[default]
     Original,
+    /// The paper's speed-ups: proactive checks, feasibility cache, k-means partition, and the
+    /// one-to-one capped rebalancing.
+    Speedup,
+    /// `speedup` plus proactive rebalancing from historical demand.
+    Proactive,
 }
 
 impl std::str::FromStr for Method {
@@ -20,7 +27,9 @@ impl std::str::FromStr for Method {
     fn from_str(s: &str) -> Result<Self, String> {
         match s {
             "original" => Ok(Method::Original),
-            _ => Err(format!("unknown method `{s}` (original)")),
+            "speedup" | "speed-up" => Ok(Method::Speedup),
+            "proactive" | "speedup+proactive" => Ok(Method::Proactive),
+            _ => Err(format!("unknown method `{s}` (original, speedup, proactive)")),
         }
     }
 }
@@ -29,8 +38,57 @@ impl std::fmt::Display for Method {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
             Method::Original => "original",
+            Method::Speedup => "speedup",
+            Method::Proactive => "proactive",
         })
     }
+}
+
+/// Historical days for proactive rebalancing.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HistorySpec {
+    /// Trip files, each one day (or split by their date column with `split_by_date`).
+    pub files: Vec<PathBuf>,
+    /// Requests also in this file are removed from the history (e.g. the test day itself,
+    /// for nested samples: `requests_20 ∖ requests_10`).
+    pub minus: Option<PathBuf>,
+    /// Split each file into days by its date column.
+    pub split_by_date: bool,
+    /// N days synthesized from the scenario's zone demand, with seeds other than the test day's.
+    pub synth: Option<usize>,
+}
+
+impl HistorySpec {
+    /// Parses the `--history` flag: `synth:N` or comma-separated files.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        if let Some(n) = s.strip_prefix("synth:") {
+            let n: usize = n.parse().map_err(|_| format!("--history `{s}`: N must be a whole number"))?;
+            if n == 0 {
+                return Err("--history synth:N needs N ≥ 1".into());
+            }
+            return Ok(HistorySpec { synth: Some(n), ..Default::default() });
+        }
+        let files: Vec<PathBuf> = s.split(',').filter(|f| !f.is_empty()).map(PathBuf::from).collect();
+        if files.is_empty() {
+            return Err("--history: give files or synth:N".into());
+        }
+        Ok(HistorySpec { files, ..Default::default() })
+    }
+}
+
+/// Overrides of a method's preset, for ablations (absent: the preset's choice).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Techniques {
+    /// Rebalancing policy.
+    pub rebalancer: Option<RebalancerKind>,
+    /// Feasibility cache.
+    pub cache: Option<bool>,
+    /// Proactive constraint checks in the planner.
+    pub early_pruning: Option<bool>,
+    /// RV partition.
+    pub partition: Option<Partition>,
 }
 
 /// Where requests come from when no trip file is given.
@@ -88,6 +146,12 @@ pub struct DispatchKnobs {
     pub planner: PlannerConfig,
     /// Solver.
     pub solver: SolverConfig,
+    /// Workers of the partitioned RV step (0 = threads).
+    pub workers: usize,
+    /// One-to-one rebalancing caps.
+    pub one_to_one: OneToOneConfig,
+    /// Proactive rebalancing parameters.
+    pub proactive: ProactiveConfig,
 }
 
 impl Default for DispatchKnobs {
@@ -101,6 +165,9 @@ impl Default for DispatchKnobs {
             rtv_budget_ms: d.rtv_budget_ms,
             planner: d.planner,
             solver: d.solver,
+            workers: d.workers,
+            one_to_one: d.one_to_one,
+            proactive: d.proactive,
         }
     }
 }
@@ -139,6 +206,10 @@ pub struct Scenario {
     pub epoch_s: f64,
     /// Dispatch method.
     pub method: Method,
+    /// Overrides of the method's techniques.
+    pub techniques: Techniques,
+    /// History for proactive rebalancing.
+    pub history: Option<HistorySpec>,
     /// Seed for everything random (fleet placement, synthetic demand, sampling).
     pub seed: u64,
     /// Worker threads (0 = one per core).
@@ -170,6 +241,8 @@ impl Default for Scenario {
             max_delay_s: 600.0,
             epoch_s: 30.0,
             method: Method::Original,
+            techniques: Techniques::default(),
+            history: None,
             seed: 1,
             threads: 0,
             audit: true,
@@ -229,10 +302,33 @@ impl Scenario {
         toml::from_str(text).map_err(|e: toml::de::Error| toml_error(text, &e))
     }
 
+    /// The method's techniques with the overrides applied:
+    /// `(rebalancer, cache, early pruning, partition)`.
+    pub fn techniques(&self) -> (RebalancerKind, bool, bool, Partition) {
+        let (r, c, e, p) = match self.method {
+            Method::Original => (RebalancerKind::Pnas, false, false, Partition::None),
+            Method::Speedup => (RebalancerKind::OneToOne, true, true, Partition::Kmeans),
+            Method::Proactive => (RebalancerKind::Proactive, true, true, Partition::Kmeans),
+        };
+        let t = &self.techniques;
+        (t.rebalancer.unwrap_or(r), t.cache.unwrap_or(c), t.early_pruning.unwrap_or(e), t.partition.unwrap_or(p))
+    }
+
     /// The dispatcher configuration this scenario implies.
     pub fn dispatch_config(&self) -> ridepool_dispatch::DispatchConfig {
         let k = &self.dispatch;
+        let (rebalancer, cache, early, partition) = self.techniques();
+        let mut planner = k.planner.clone();
+        planner.pruning = if early { Pruning::Proactive } else { Pruning::AtArrival };
         ridepool_dispatch::DispatchConfig {
+            planner,
+            cache,
+            partition,
+            rebalancer,
+            workers: k.workers,
+            one_to_one: k.one_to_one.clone(),
+            proactive: k.proactive.clone(),
+            seed: self.seed,
             max_wait_s: self.max_wait_s,
             max_delay_s: self.max_delay_s,
             c_ko_s: k.c_ko_s,
@@ -240,7 +336,6 @@ impl Scenario {
             max_vehicles_per_request: k.max_vehicles_per_request,
             max_requests_per_vehicle: k.max_requests_per_vehicle,
             rtv_budget_ms: k.rtv_budget_ms,
-            planner: k.planner.clone(),
             solver: k.solver.clone(),
         }
     }
@@ -268,6 +363,18 @@ impl Scenario {
         if let Some(p) = self.sample {
             if !(p > 0.0 && p <= 1.0) {
                 return err("sample", format!("{p} is not in (0, 1]"));
+            }
+        }
+        if self.techniques().0 == RebalancerKind::Proactive {
+            match &self.history {
+                None => return err("history", "proactive rebalancing needs history (files or synth = N)".into()),
+                Some(h) if h.synth.is_some() && !matches!(self.demand, DemandSpec::Zones { .. }) => {
+                    return err("history.synth", "synthesized history needs `demand.kind = \"zones\"`".into())
+                }
+                Some(h) if h.synth.is_none() && h.files.is_empty() => {
+                    return err("history", "give files or synth = N".into())
+                }
+                _ => {}
             }
         }
         ridepool_demand::TimeWindow::parse(&self.window).map_err(|e| ScenarioError::Value {

@@ -211,6 +211,7 @@ pub fn run(
             now: t,
             vehicles: fleet.iter().map(|v| v.snapshot(t)).collect(),
             requests: pool,
+            travel_time_version: 0,
         };
         let t_dispatch = Instant::now();
         let plan = dispatcher.dispatch(&snap, oracle);

@@ -25,6 +25,11 @@ pub use config::{Method, Scenario, ScenarioError};
 pub use engine::{Progress, RunParams, SimResult};
 pub use metrics::Summary;
 
+use ridepool_demand::history::HistoryModel;
+use ridepool_dispatch::assign::highs_solver::HighsSolver;
+use ridepool_dispatch::config::RebalancerKind;
+use ridepool_dispatch::rebalance::one_to_one::OneToOneRebalancer;
+use ridepool_dispatch::rebalance::proactive::ProactiveRebalancer;
 use ridepool_dispatch::Dispatcher;
 use ridepool_network::Seconds;
 use std::path::PathBuf;
@@ -55,10 +60,17 @@ pub enum SimError {
     },
 }
 
-/// The dispatcher a scenario's method implies.
-pub fn dispatcher_for(s: &Scenario) -> Dispatcher {
-    match s.method {
-        Method::Original => Dispatcher::new(s.dispatch_config()),
+/// The dispatcher a scenario implies (the history model comes from [`load::Loaded`]).
+pub fn dispatcher_for(s: &Scenario, history: Option<&HistoryModel>) -> Dispatcher {
+    let cfg = s.dispatch_config();
+    match (cfg.rebalancer, history) {
+        (RebalancerKind::Proactive, Some(model)) => {
+            let inner = OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed);
+            let omega = Seconds::from_secs_f64(s.max_wait_s);
+            let reb = ProactiveRebalancer::new(model.clone(), cfg.proactive.clone(), omega, inner);
+            Dispatcher::with_parts(cfg, Box::new(HighsSolver), Box::new(reb))
+        }
+        _ => Dispatcher::new(cfg),
     }
 }
 
@@ -77,7 +89,7 @@ pub fn simulate(
         capacity: s.capacity,
         audit: s.audit,
     };
-    let d = dispatcher_for(s);
+    let d = dispatcher_for(s, inputs.history.as_ref());
     let mut r = engine::run(
         &inputs.net,
         inputs.oracle.as_ref(),

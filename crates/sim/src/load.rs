@@ -1,6 +1,11 @@
 //! Turning a [`Scenario`] into loaded inputs: network, oracle, requests and fleet positions.
 
-use crate::config::{DemandSpec, Scenario, ScenarioError};
+use crate::config::{DemandSpec, HistorySpec, Scenario, ScenarioError};
+use ridepool_demand::cluster::{k_for_walking_range, NodeClusters};
+use ridepool_demand::history::{synth_history, HistoryModel};
+use ridepool_demand::Request;
+use ridepool_dispatch::config::RebalancerKind;
+use ridepool_network::Seconds;
 use crate::SimError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -31,6 +36,8 @@ pub struct Loaded {
     pub window: TimeWindow,
     /// What network cleaning did.
     pub network_report: CleanReport,
+    /// The historical demand model (proactive rebalancing only).
+    pub history: Option<HistoryModel>,
 }
 
 /// Salt so that fleet placement and demand use different random streams from one seed.
@@ -65,15 +72,65 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
         }
     };
     let oracle = oracle::build(net.clone(), Backend::Auto);
-    Ok(Loaded {
-        net,
-        oracle,
-        demand,
-        fleet,
-        window,
-        network_report,
-    })
+    let history = match (s.techniques().0, &s.history) {
+        (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window)?),
+        _ => None,
+    };
+    Ok(Loaded { net, oracle, demand, fleet, window, network_report, history })
 }
+
+/// Builds the history model: the days, the node clusters, `P(n | cluster, interval)`.
+pub fn load_history(
+    s: &Scenario,
+    h: &HistorySpec,
+    net: &RoadNetwork,
+    window: TimeWindow,
+) -> Result<HistoryModel, SimError> {
+    let days: Vec<Vec<Request>> = match (h.synth, &s.demand) {
+        (Some(n), DemandSpec::Zones { zones, od, weekday, total, scale }) => {
+            let dow = parse_weekday(weekday)?;
+            let zones = ZoneMap::read(zones, net)?;
+            let od = OdTable::read(od, dow)?;
+            let opts = SynthOptions { window, total: *total, scale: *scale, seed: s.seed };
+            synth_history(&od, &zones, &opts, n)?
+        }
+        (Some(_), _) => {
+            return Err(ScenarioError::Value {
+                key: "history.synth".into(),
+                problem: "needs demand.kind = \"zones\"".into(),
+            }
+            .into())
+        }
+        (None, _) => {
+            let snapper = Snapper::new(net, s.max_snap_m);
+            let opts = ImportOptions { max_snap_m: s.max_snap_m, ..Default::default() };
+            let minus = match &h.minus {
+                Some(p) => Some(read_trips(p, net, &snapper, &opts)?),
+                None => None,
+            };
+            let mut days = Vec::new();
+            for f in &h.files {
+                let d = read_trips(f, net, &snapper, &opts)?;
+                let reqs = match &minus {
+                    Some(m) => d.minus(m),
+                    None => d.requests.clone(),
+                };
+                if h.split_by_date {
+                    let kept = Demand::from_unsorted(reqs, Default::default());
+                    days.extend(kept.split_by_date().into_iter().map(|(_, r)| r));
+                } else {
+                    days.push(reqs);
+                }
+            }
+            days
+        }
+    };
+    let p = &s.dispatch.proactive;
+    let k = if p.clusters > 0 { p.clusters } else { k_for_walking_range(net, p.alpha_m)? };
+    let clusters = NodeClusters::kmeans(net, k, s.seed)?;
+    Ok(HistoryModel::build(days.iter().map(Vec::as_slice), clusters, Seconds::from_secs_f64(p.interval_s))?)
+}
+
 
 /// The scenario's requests in its window.
 pub fn load_demand(

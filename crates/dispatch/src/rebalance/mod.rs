@@ -1,9 +1,16 @@
 //! Rebalancing idle vehicles toward unserved demand, behind the [`Rebalancer`] trait.
 //!
 //! * [`pnas::PnasRebalancer`]: the PNAS formulation (each idle vehicle at most one target,
-//!   `min(|V|, |R|)` moves, targets may be shared; rebalancing vehicles may be re-routed).
+//!   `min(|V|, |R|)` moves, targets may be shared; rebalancing vehicles may be re-routed);
+//! * [`one_to_one::OneToOneRebalancer`]: the paper's formulation (one vehicle per target,
+//!   vehicles already rebalancing are not re-routed, capped by sampling), an exact
+//!   rectangular assignment (`lsap`);
+//! * [`proactive::ProactiveRebalancer`]: one-to-one with virtual requests from historical
+//!   demand added to the targets.
 
+pub mod one_to_one;
 pub mod pnas;
+pub mod proactive;
 
 use crate::snapshot::{Snapshot, VehicleId};
 use ridepool_demand::RequestId;
@@ -34,10 +41,19 @@ pub struct RebalanceInput<'a> {
     pub oracle: &'a dyn TravelTimeOracle,
 }
 
+/// A rebalancer's answer.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Rebalancing {
+    /// Moves, at most one per vehicle, in vehicle order.
+    pub moves: Vec<Move>,
+    /// Virtual (predicted) targets considered.
+    pub virtual_targets: usize,
+}
+
 /// A rebalancing policy.
 pub trait Rebalancer: Send + Sync {
     /// Moves for this epoch (at most one per vehicle).
-    fn rebalance(&self, input: &RebalanceInput<'_>) -> Vec<Move>;
+    fn rebalance(&self, input: &RebalanceInput<'_>) -> Rebalancing;
     /// Short name for reports.
     fn name(&self) -> &'static str;
 }
@@ -47,8 +63,8 @@ pub trait Rebalancer: Send + Sync {
 pub struct NoRebalancing;
 
 impl Rebalancer for NoRebalancing {
-    fn rebalance(&self, _: &RebalanceInput<'_>) -> Vec<Move> {
-        Vec::new()
+    fn rebalance(&self, _: &RebalanceInput<'_>) -> Rebalancing {
+        Rebalancing::default()
     }
     fn name(&self) -> &'static str {
         "none"

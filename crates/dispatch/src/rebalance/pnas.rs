@@ -7,7 +7,7 @@
 //! unchosen one with a smaller nearest time lowers the objective), so no LP is needed; ties
 //! go to lower vehicle and request ids.
 
-use super::{Move, RebalanceInput, Rebalancer};
+use super::{Move, RebalanceInput, Rebalancer, Rebalancing};
 use ridepool_network::Seconds;
 
 /// The PNAS formulation.
@@ -19,10 +19,10 @@ impl Rebalancer for PnasRebalancer {
         "pnas"
     }
 
-    fn rebalance(&self, inp: &RebalanceInput<'_>) -> Vec<Move> {
+    fn rebalance(&self, inp: &RebalanceInput<'_>) -> Rebalancing {
         let snap = inp.snapshot;
         if inp.idle.is_empty() || inp.unassigned.is_empty() {
-            return Vec::new();
+            return Rebalancing::default();
         }
         let mut best: Vec<(Seconds, u32, u32)> = inp
             .idle
@@ -47,7 +47,8 @@ impl Rebalancer for PnasRebalancer {
         let k = inp.idle.len().min(inp.unassigned.len());
         best.truncate(k);
         best.sort_unstable_by_key(|&(_, v, _)| v);
-        best.into_iter()
+        let moves = best
+            .into_iter()
             .map(|(_, v, r)| {
                 let req = &snap.requests[r as usize];
                 Move {
@@ -56,6 +57,8 @@ impl Rebalancer for PnasRebalancer {
                     request: Some(req.id),
                 }
             })
-            .collect()
+            .filter(|m| snap.vehicles[m.vehicle.idx()].node != m.target)
+            .collect();
+        Rebalancing { moves, virtual_targets: 0 }
     }
 }

@@ -193,5 +193,6 @@ pub fn vehicle(
         onboard,
         assigned: vec![],
         rebalancing: false,
+            rebalance_target: None,
     }
 }

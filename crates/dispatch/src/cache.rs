@@ -1,0 +1,67 @@
+//! The feasibility cache (Liu & Samaranayake, Claims 1–2).
+//!
+//! For every open request, the set of vehicles that were feasible for it as a single-request
+//! trip in the last epoch. A vehicle infeasible for `{r}` stays infeasible later, provided
+//! travel times never decrease: whatever the vehicle did since (driving its route, dropping or
+//! picking up passengers), a route that now served its passengers and `r` would, prefixed by
+//! what it drove, have served them from its earlier state too, with the extra stops removed
+//! (triangle inequality). So later epochs re-check only the cached vehicles and a request whose
+//! set is empty can be left out of the trip search. Exactness also needs the exhaustive
+//! planner (a heuristic "infeasible" proves nothing) and no per-request candidate caps.
+//!
+//! **Invalidation rule**: the cache belongs to one travel-time version
+//! ([`crate::Snapshot::travel_time_version`]); any change of version clears it (travel times
+//! may have decreased). Requests that leave the pool are forgotten.
+
+use crate::snapshot::Snapshot;
+use ridepool_demand::RequestId;
+use std::collections::HashMap;
+
+/// Per-request feasible vehicle sets.
+#[derive(Clone, Debug, Default)]
+pub struct FeasibilityCache {
+    version: Option<u64>,
+    sets: HashMap<RequestId, Vec<u32>>,
+    /// Times the cache was cleared by a version change.
+    pub invalidations: u64,
+}
+
+impl FeasibilityCache {
+    /// Aligns the cache with a new snapshot: clears it on a travel-time version change and
+    /// forgets requests no longer in the pool.
+    pub fn begin_epoch(&mut self, snap: &Snapshot) {
+        if self.version != Some(snap.travel_time_version) {
+            if self.version.is_some() {
+                self.invalidations += 1;
+            }
+            self.sets.clear();
+            self.version = Some(snap.travel_time_version);
+        }
+        let open: std::collections::HashSet<RequestId> = snap.requests.iter().map(|r| r.id).collect();
+        self.sets.retain(|id, _| open.contains(id));
+    }
+
+    /// The vehicles to check for `r`: the cached set intersected with `candidates` (both
+    /// sorted), or all candidates for a request not seen before.
+    pub fn filter(&self, r: RequestId, candidates: &[u32]) -> Vec<u32> {
+        match self.sets.get(&r) {
+            None => candidates.to_vec(),
+            Some(set) => candidates.iter().copied().filter(|v| set.binary_search(v).is_ok()).collect(),
+        }
+    }
+
+    /// Records the feasible vehicles found for `r` this epoch (sorted).
+    pub fn store(&mut self, r: RequestId, feasible: Vec<u32>) {
+        self.sets.insert(r, feasible);
+    }
+
+    /// Number of requests cached.
+    pub fn len(&self) -> usize {
+        self.sets.len()
+    }
+
+    /// Whether nothing is cached.
+    pub fn is_empty(&self) -> bool {
+        self.sets.is_empty()
+    }
+}

@@ -1,0 +1,109 @@
+//! Partitioned parallel RV (Liu & Samaranayake, Section III-B).
+//!
+//! The RV edges of each request need the states of its candidate vehicles. Requests are split
+//! among `k` workers, and each worker receives a self-contained [`WorkPackage`]: its requests,
+//! the states of the union of their candidate vehicles, and their candidate lists. The data
+//! shipped is the total number of vehicle states over all packages; a k-means split on request
+//! origins (k = workers) keeps requests with similar candidate sets together and ships fewer
+//! states than dealing requests out in turn. Packages own their data (no references into the
+//! dispatcher), so a multi-process or multi-machine runner can serialise and ship them.
+
+use crate::config::Partition;
+use crate::planner::Planner;
+use crate::route::Route;
+use crate::snapshot::{PoolRequest, Snapshot, VehicleState};
+use ridepool_demand::cluster::{kmeans_points, project_m};
+use ridepool_network::TravelTimeOracle;
+use serde::{Deserialize, Serialize};
+
+/// What one worker needs for its share of the RV step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct WorkPackage {
+    /// Pool indices of its requests (to put results back).
+    pub pool_index: Vec<u32>,
+    /// Its requests.
+    pub requests: Vec<PoolRequest>,
+    /// The states of the vehicles its requests may use (sorted by id).
+    pub vehicles: Vec<VehicleState>,
+    /// Per request, indices into `vehicles` to check.
+    pub check: Vec<Vec<u32>>,
+}
+
+/// A worker's answer: per request, `(vehicle id, route)` for every feasible vehicle.
+pub type WorkResult = Vec<Vec<(u32, Route)>>;
+
+/// Splits requests `0..n` into `k` groups.
+pub fn split(kind: Partition, snap: &Snapshot, oracle: &dyn TravelTimeOracle, k: usize, seed: u64) -> Vec<Vec<u32>> {
+    let n = snap.requests.len();
+    let k = k.max(1);
+    let mut groups = vec![Vec::new(); k];
+    match kind {
+        Partition::Kmeans if n > k => {
+            let net = oracle.network();
+            let coords: Vec<_> = snap.requests.iter().map(|r| net.coord(r.origin)).collect();
+            let lat0 = coords.iter().map(|c| c.lat).sum::<f64>() / n as f64;
+            match kmeans_points(&project_m(&coords, lat0), k, seed) {
+                Ok((labels, _)) => {
+                    for (r, &l) in labels.iter().enumerate() {
+                        groups[l as usize % k].push(r as u32);
+                    }
+                }
+                Err(_) => return split(Partition::RoundRobin, snap, oracle, k, seed),
+            }
+        }
+        _ => {
+            for r in 0..n {
+                groups[r % k].push(r as u32);
+            }
+        }
+    }
+    groups
+}
+
+/// Vehicle states shipped by a split: Σ over groups of |∪ check lists|.
+pub fn shipped(groups: &[Vec<u32>], check: &[Vec<u32>], n_vehicles: usize) -> usize {
+    let mut mark = vec![usize::MAX; n_vehicles];
+    let mut total = 0;
+    for (g, reqs) in groups.iter().enumerate() {
+        for &r in reqs {
+            for &v in &check[r as usize] {
+                if mark[v as usize] != g {
+                    mark[v as usize] = g;
+                    total += 1;
+                }
+            }
+        }
+    }
+    total
+}
+
+/// Builds the package of one group.
+pub fn package(snap: &Snapshot, group: &[u32], check: &[Vec<u32>]) -> WorkPackage {
+    let mut vs: Vec<u32> = group.iter().flat_map(|&r| check[r as usize].iter().copied()).collect();
+    vs.sort_unstable();
+    vs.dedup();
+    let local = |v: u32| vs.binary_search(&v).map_or(0, |i| i as u32);
+    WorkPackage {
+        pool_index: group.to_vec(),
+        requests: group.iter().map(|&r| snap.requests[r as usize].clone()).collect(),
+        vehicles: vs.iter().map(|&v| snap.vehicles[v as usize].clone()).collect(),
+        check: group.iter().map(|&r| check[r as usize].iter().map(|&v| local(v)).collect()).collect(),
+    }
+}
+
+/// Runs one package (sequentially, as one worker would); `nodes` counts search nodes.
+pub fn run(planner: &Planner<'_>, pkg: &WorkPackage, nodes: &mut u64) -> WorkResult {
+    pkg.requests
+        .iter()
+        .zip(&pkg.check)
+        .map(|(r, check)| {
+            check
+                .iter()
+                .filter_map(|&li| {
+                    let v = &pkg.vehicles[li as usize];
+                    planner.plan(v, &[r], nodes).map(|route| (v.id.0, route))
+                })
+                .collect()
+        })
+        .collect()
+}
