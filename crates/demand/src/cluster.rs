@@ -24,9 +24,14 @@ fn project(net: &RoadNetwork) -> Vec<[f64; 2]> {
         .collect()
 }
 
-/// k-means labels (k-means++ initialisation, seeded) of 2-D points; `k` is clamped to the
-/// number of points. Deterministic for a given seed.
-pub fn kmeans_points(points: &[[f64; 2]], k: usize, seed: u64) -> Result<(Vec<u32>, Vec<[f64; 2]>)> {
+/// k-means labels and centroids (k-means++ initialisation, best of `runs` restarts, seeded) of
+/// 2-D points; `k` is clamped to the number of points. Deterministic for a given seed.
+pub fn kmeans_points(
+    points: &[[f64; 2]],
+    k: usize,
+    seed: u64,
+    runs: usize,
+) -> Result<(Vec<u32>, Vec<[f64; 2]>)> {
     let k = k.min(points.len());
     if k == 0 {
         return Ok((Vec::new(), Vec::new()));
@@ -38,6 +43,7 @@ pub fn kmeans_points(points: &[[f64; 2]], k: usize, seed: u64) -> Result<(Vec<u3
     }
     let dataset = DatasetBase::from(data);
     let model = KMeans::params_with_rng(k, Xoshiro256Plus::seed_from_u64(seed))
+        .n_runs(runs)
         .max_n_iterations(200)
         .tolerance(1e-3)
         .fit(&dataset)
@@ -51,7 +57,10 @@ pub fn kmeans_points(points: &[[f64; 2]], k: usize, seed: u64) -> Result<(Vec<u3
 /// Projects coordinates to local metres (equirectangular around latitude `lat0`).
 pub fn project_m(coords: &[LatLon], lat0: f64) -> Vec<[f64; 2]> {
     let cl = lat0.to_radians().cos();
-    coords.iter().map(|c| [c.lon * cl * M_PER_DEG, c.lat * M_PER_DEG]).collect()
+    coords
+        .iter()
+        .map(|c| [c.lon * cl * M_PER_DEG, c.lat * M_PER_DEG])
+        .collect()
 }
 
 /// Convex-hull area of the network's nodes, m².
@@ -105,7 +114,7 @@ impl NodeClusters {
             ));
         }
         let pts = project(net);
-        let (of_node, cents) = kmeans_points(&pts, k, seed)?;
+        let (of_node, cents) = kmeans_points(&pts, k, seed, 10)?;
         let lat0 = net.coords().iter().map(|c| c.lat).sum::<f64>() / net.num_nodes() as f64;
         let cl = lat0.to_radians().cos();
         let mut centroids = Vec::with_capacity(k);

@@ -144,9 +144,16 @@ impl Demand {
     pub fn minus(&self, other: &Demand) -> Vec<Request> {
         type Key = (i64, [u64; 4], Option<String>, u32, u32);
         let key = |r: &Request| -> Key {
-            let c = |p: Option<LatLon>| p.map_or([u64::MAX; 2], |p| [p.lat.to_bits(), p.lon.to_bits()]);
+            let c =
+                |p: Option<LatLon>| p.map_or([u64::MAX; 2], |p| [p.lat.to_bits(), p.lon.to_bits()]);
             let (o, d) = (c(r.origin_coord), c(r.destination_coord));
-            (r.time.millis(), [o[0], o[1], d[0], d[1]], r.date.clone(), r.origin.0, r.destination.0)
+            (
+                r.time.millis(),
+                [o[0], o[1], d[0], d[1]],
+                r.date.clone(),
+                r.origin.0,
+                r.destination.0,
+            )
         };
         let mut drop: std::collections::HashMap<Key, usize> = std::collections::HashMap::new();
         for r in &other.requests {

@@ -37,7 +37,8 @@ impl FeasibilityCache {
             self.sets.clear();
             self.version = Some(snap.travel_time_version);
         }
-        let open: std::collections::HashSet<RequestId> = snap.requests.iter().map(|r| r.id).collect();
+        let open: std::collections::HashSet<RequestId> =
+            snap.requests.iter().map(|r| r.id).collect();
         self.sets.retain(|id, _| open.contains(id));
     }
 
@@ -46,7 +47,11 @@ impl FeasibilityCache {
     pub fn filter(&self, r: RequestId, candidates: &[u32]) -> Vec<u32> {
         match self.sets.get(&r) {
             None => candidates.to_vec(),
-            Some(set) => candidates.iter().copied().filter(|v| set.binary_search(v).is_ok()).collect(),
+            Some(set) => candidates
+                .iter()
+                .copied()
+                .filter(|v| set.binary_search(v).is_ok())
+                .collect(),
         }
     }
 

@@ -98,7 +98,11 @@ pub struct OneToOneConfig {
 
 impl Default for OneToOneConfig {
     fn default() -> Self {
-        OneToOneConfig { r_max: 600, v_max: 300, gamma: 3.0 }
+        OneToOneConfig {
+            r_max: 600,
+            v_max: 300,
+            gamma: 3.0,
+        }
     }
 }
 
@@ -265,7 +269,10 @@ impl DispatchConfig {
         }
         let o = &self.one_to_one;
         if o.r_max == 0 || o.v_max == 0 || !(o.gamma.is_finite() && o.gamma > 0.0) {
-            return err("one_to_one", "r_max, v_max and gamma must be positive".into());
+            return err(
+                "one_to_one",
+                "r_max, v_max and gamma must be positive".into(),
+            );
         }
         if !(2..=32).contains(&self.planner.exhaustive_max_stops) {
             return err("planner.exhaustive_max_stops", "must be in 2..=32".into());

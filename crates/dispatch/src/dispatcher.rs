@@ -1,12 +1,13 @@
 //! One epoch of dispatch: RV graph → RTV graph → assignment ILP → rebalancing.
 
+use crate::assign::decompose::Decomposing;
 use crate::assign::greedy;
-use crate::cache::FeasibilityCache;
 use crate::assign::highs_solver::HighsSolver;
 use crate::assign::{AssignmentProblem, AssignmentSolver, Column, Selection};
+use crate::cache::FeasibilityCache;
 use crate::config::{DispatchConfig, RebalancerKind};
-use crate::rebalance::one_to_one::OneToOneRebalancer;
 use crate::planner::Planner;
+use crate::rebalance::one_to_one::OneToOneRebalancer;
 use crate::rebalance::pnas::PnasRebalancer;
 use crate::rebalance::{Move, RebalanceInput, Rebalancer};
 use crate::route::Route;
@@ -123,7 +124,7 @@ impl Dispatcher {
                 Box::new(OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed))
             }
         };
-        Self::with_parts(cfg, Box::new(HighsSolver), reb)
+        Self::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), reb)
     }
 
     /// With a chosen solver and rebalancer.
@@ -132,7 +133,12 @@ impl Dispatcher {
         solver: Box<dyn AssignmentSolver>,
         rebalancer: Box<dyn Rebalancer>,
     ) -> Self {
-        Dispatcher { cfg, solver, rebalancer, cache: Mutex::new(FeasibilityCache::default()) }
+        Dispatcher {
+            cfg,
+            solver,
+            rebalancer,
+            cache: Mutex::new(FeasibilityCache::default()),
+        }
     }
 
     /// Times the feasibility cache was cleared by a travel-time change.

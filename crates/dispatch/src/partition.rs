@@ -12,6 +12,7 @@ use crate::config::Partition;
 use crate::planner::Planner;
 use crate::route::Route;
 use crate::snapshot::{PoolRequest, Snapshot, VehicleState};
+use rayon::prelude::*;
 use ridepool_demand::cluster::{kmeans_points, project_m};
 use ridepool_network::TravelTimeOracle;
 use serde::{Deserialize, Serialize};
@@ -33,7 +34,13 @@ pub struct WorkPackage {
 pub type WorkResult = Vec<Vec<(u32, Route)>>;
 
 /// Splits requests `0..n` into `k` groups.
-pub fn split(kind: Partition, snap: &Snapshot, oracle: &dyn TravelTimeOracle, k: usize, seed: u64) -> Vec<Vec<u32>> {
+pub fn split(
+    kind: Partition,
+    snap: &Snapshot,
+    oracle: &dyn TravelTimeOracle,
+    k: usize,
+    seed: u64,
+) -> Vec<Vec<u32>> {
     let n = snap.requests.len();
     let k = k.max(1);
     let mut groups = vec![Vec::new(); k];
@@ -42,7 +49,7 @@ pub fn split(kind: Partition, snap: &Snapshot, oracle: &dyn TravelTimeOracle, k:
             let net = oracle.network();
             let coords: Vec<_> = snap.requests.iter().map(|r| net.coord(r.origin)).collect();
             let lat0 = coords.iter().map(|c| c.lat).sum::<f64>() / n as f64;
-            match kmeans_points(&project_m(&coords, lat0), k, seed) {
+            match kmeans_points(&project_m(&coords, lat0), k, seed, 1) {
                 Ok((labels, _)) => {
                     for (r, &l) in labels.iter().enumerate() {
                         groups[l as usize % k].push(r as u32);
@@ -79,31 +86,49 @@ pub fn shipped(groups: &[Vec<u32>], check: &[Vec<u32>], n_vehicles: usize) -> us
 
 /// Builds the package of one group.
 pub fn package(snap: &Snapshot, group: &[u32], check: &[Vec<u32>]) -> WorkPackage {
-    let mut vs: Vec<u32> = group.iter().flat_map(|&r| check[r as usize].iter().copied()).collect();
+    let mut vs: Vec<u32> = group
+        .iter()
+        .flat_map(|&r| check[r as usize].iter().copied())
+        .collect();
     vs.sort_unstable();
     vs.dedup();
     let local = |v: u32| vs.binary_search(&v).map_or(0, |i| i as u32);
     WorkPackage {
         pool_index: group.to_vec(),
-        requests: group.iter().map(|&r| snap.requests[r as usize].clone()).collect(),
-        vehicles: vs.iter().map(|&v| snap.vehicles[v as usize].clone()).collect(),
-        check: group.iter().map(|&r| check[r as usize].iter().map(|&v| local(v)).collect()).collect(),
+        requests: group
+            .iter()
+            .map(|&r| snap.requests[r as usize].clone())
+            .collect(),
+        vehicles: vs
+            .iter()
+            .map(|&v| snap.vehicles[v as usize].clone())
+            .collect(),
+        check: group
+            .iter()
+            .map(|&r| check[r as usize].iter().map(|&v| local(v)).collect())
+            .collect(),
     }
 }
 
-/// Runs one package (sequentially, as one worker would); `nodes` counts search nodes.
+/// Runs one package, using the worker's own cores (here: the shared rayon pool);
+/// `nodes` counts search nodes.
 pub fn run(planner: &Planner<'_>, pkg: &WorkPackage, nodes: &mut u64) -> WorkResult {
-    pkg.requests
-        .iter()
+    let per: Vec<(Vec<(u32, Route)>, u64)> = pkg
+        .requests
+        .par_iter()
         .zip(&pkg.check)
         .map(|(r, check)| {
-            check
+            let mut n = 0;
+            let edges = check
                 .iter()
                 .filter_map(|&li| {
                     let v = &pkg.vehicles[li as usize];
-                    planner.plan(v, &[r], nodes).map(|route| (v.id.0, route))
+                    planner.plan(v, &[r], &mut n).map(|route| (v.id.0, route))
                 })
-                .collect()
+                .collect();
+            (edges, n)
         })
-        .collect()
+        .collect();
+    *nodes += per.iter().map(|p| p.1).sum::<u64>();
+    per.into_iter().map(|p| p.0).collect()
 }

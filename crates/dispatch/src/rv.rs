@@ -191,8 +191,17 @@ pub fn assemble(
             ids
         })
         .collect();
-    let cap = snap.vehicles.iter().map(|v| v.capacity).max().unwrap_or(0).max(2);
-    let live: Vec<bool> = rv.iter().map(|e| !skip_unserviceable || !e.is_empty()).collect();
+    let cap = snap
+        .vehicles
+        .iter()
+        .map(|v| v.capacity)
+        .max()
+        .unwrap_or(0)
+        .max(2);
+    let live: Vec<bool> = rv
+        .iter()
+        .map(|e| !skip_unserviceable || !e.is_empty())
+        .collect();
     let half: Vec<(Vec<u32>, u64)> = (0..snap.requests.len())
         .into_par_iter()
         .map(|a| {
@@ -216,7 +225,13 @@ pub fn assemble(
     for row in &mut rr {
         row.sort_unstable();
     }
-    RvGraph { candidates, rv, by_vehicle, rr, search_nodes }
+    RvGraph {
+        candidates,
+        rv,
+        by_vehicle,
+        rr,
+        search_nodes,
+    }
 }
 
 /// The whole RV graph. With a cache, each request is checked only against its cached
@@ -234,7 +249,11 @@ pub fn build(
     let check: Vec<Vec<u32>> = match cache.as_deref_mut() {
         Some(c) => {
             c.begin_epoch(snap);
-            snap.requests.iter().zip(&cands).map(|(r, cv)| c.filter(r.id, cv)).collect()
+            snap.requests
+                .iter()
+                .zip(&cands)
+                .map(|(r, cv)| c.filter(r.id, cv))
+                .collect()
         }
         None => cands.clone(),
     };
@@ -257,15 +276,21 @@ pub fn build(
             (per.into_iter().map(|p| p.0).collect(), nodes)
         }
         kind => {
-            let k = if cfg.workers > 0 { cfg.workers } else { rayon::current_num_threads() };
+            let k = if cfg.workers > 0 {
+                cfg.workers
+            } else {
+                rayon::current_num_threads()
+            };
             let nv = snap.vehicles.len();
             let km = partition::split(Partition::Kmeans, snap, oracle, k, cfg.seed);
             let rr = partition::split(Partition::RoundRobin, snap, oracle, k, cfg.seed);
             stats.shipped_kmeans = partition::shipped(&km, &check, nv);
             stats.shipped_round_robin = partition::shipped(&rr, &check, nv);
             let groups = if kind == Partition::Kmeans { km } else { rr };
-            let packages: Vec<partition::WorkPackage> =
-                groups.iter().map(|g| partition::package(snap, g, &check)).collect();
+            let packages: Vec<partition::WorkPackage> = groups
+                .iter()
+                .map(|g| partition::package(snap, g, &check))
+                .collect();
             let results: Vec<(partition::WorkResult, u64)> = packages
                 .par_iter()
                 .map(|p| {

@@ -2,7 +2,8 @@
 //! (unknown keys rejected). Absent keys take the embedded default scenario's values.
 
 use ridepool_dispatch::config::{
-    OneToOneConfig, Partition, PlannerConfig, ProactiveConfig, Pruning, RebalancerKind, SolverConfig,
+    OneToOneConfig, Partition, PlannerConfig, ProactiveConfig, Pruning, RebalancerKind,
+    SolverConfig,
 };
 use ridepool_network::import::DayProfile;
 use serde::{Deserialize, Serialize};
@@ -29,7 +30,9 @@ impl std::str::FromStr for Method {
             "original" => Ok(Method::Original),
             "speedup" | "speed-up" => Ok(Method::Speedup),
             "proactive" | "speedup+proactive" => Ok(Method::Proactive),
-            _ => Err(format!("unknown method `{s}` (original, speedup, proactive)")),
+            _ => Err(format!(
+                "unknown method `{s}` (original, speedup, proactive)"
+            )),
         }
     }
 }
@@ -63,17 +66,29 @@ impl HistorySpec {
     /// Parses the `--history` flag: `synth:N` or comma-separated files.
     pub fn parse(s: &str) -> Result<Self, String> {
         if let Some(n) = s.strip_prefix("synth:") {
-            let n: usize = n.parse().map_err(|_| format!("--history `{s}`: N must be a whole number"))?;
+            let n: usize = n
+                .parse()
+                .map_err(|_| format!("--history `{s}`: N must be a whole number"))?;
             if n == 0 {
                 return Err("--history synth:N needs N ≥ 1".into());
             }
-            return Ok(HistorySpec { synth: Some(n), ..Default::default() });
+            return Ok(HistorySpec {
+                synth: Some(n),
+                ..Default::default()
+            });
         }
-        let files: Vec<PathBuf> = s.split(',').filter(|f| !f.is_empty()).map(PathBuf::from).collect();
+        let files: Vec<PathBuf> = s
+            .split(',')
+            .filter(|f| !f.is_empty())
+            .map(PathBuf::from)
+            .collect();
         if files.is_empty() {
             return Err("--history: give files or synth:N".into());
         }
-        Ok(HistorySpec { files, ..Default::default() })
+        Ok(HistorySpec {
+            files,
+            ..Default::default()
+        })
     }
 }
 
@@ -311,7 +326,12 @@ impl Scenario {
             Method::Proactive => (RebalancerKind::Proactive, true, true, Partition::Kmeans),
         };
         let t = &self.techniques;
-        (t.rebalancer.unwrap_or(r), t.cache.unwrap_or(c), t.early_pruning.unwrap_or(e), t.partition.unwrap_or(p))
+        (
+            t.rebalancer.unwrap_or(r),
+            t.cache.unwrap_or(c),
+            t.early_pruning.unwrap_or(e),
+            t.partition.unwrap_or(p),
+        )
     }
 
     /// The dispatcher configuration this scenario implies.
@@ -319,7 +339,11 @@ impl Scenario {
         let k = &self.dispatch;
         let (rebalancer, cache, early, partition) = self.techniques();
         let mut planner = k.planner.clone();
-        planner.pruning = if early { Pruning::Proactive } else { Pruning::AtArrival };
+        planner.pruning = if early {
+            Pruning::Proactive
+        } else {
+            Pruning::AtArrival
+        };
         ridepool_dispatch::DispatchConfig {
             planner,
             cache,
@@ -367,9 +391,19 @@ impl Scenario {
         }
         if self.techniques().0 == RebalancerKind::Proactive {
             match &self.history {
-                None => return err("history", "proactive rebalancing needs history (files or synth = N)".into()),
-                Some(h) if h.synth.is_some() && !matches!(self.demand, DemandSpec::Zones { .. }) => {
-                    return err("history.synth", "synthesized history needs `demand.kind = \"zones\"`".into())
+                None => {
+                    return err(
+                        "history",
+                        "proactive rebalancing needs history (files or synth = N)".into(),
+                    )
+                }
+                Some(h)
+                    if h.synth.is_some() && !matches!(self.demand, DemandSpec::Zones { .. }) =>
+                {
+                    return err(
+                        "history.synth",
+                        "synthesized history needs `demand.kind = \"zones\"`".into(),
+                    )
                 }
                 Some(h) if h.synth.is_none() && h.files.is_empty() => {
                     return err("history", "give files or synth = N".into())

@@ -85,7 +85,11 @@ impl Vehicle {
             onboard: self.onboard.clone(),
             assigned: self.assigned.clone(),
             rebalancing: self.rebalancing && !self.plan.is_empty(),
-            rebalance_target: self.plan.back().filter(|_| self.rebalancing).map(|w| w.node),
+            rebalance_target: self
+                .plan
+                .back()
+                .filter(|_| self.rebalancing)
+                .map(|w| w.node),
         }
     }
 

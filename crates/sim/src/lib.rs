@@ -26,6 +26,7 @@ pub use engine::{Progress, RunParams, SimResult};
 pub use metrics::Summary;
 
 use ridepool_demand::history::HistoryModel;
+use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::HighsSolver;
 use ridepool_dispatch::config::RebalancerKind;
 use ridepool_dispatch::rebalance::one_to_one::OneToOneRebalancer;
@@ -68,7 +69,7 @@ pub fn dispatcher_for(s: &Scenario, history: Option<&HistoryModel>) -> Dispatche
             let inner = OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed);
             let omega = Seconds::from_secs_f64(s.max_wait_s);
             let reb = ProactiveRebalancer::new(model.clone(), cfg.proactive.clone(), omega, inner);
-            Dispatcher::with_parts(cfg, Box::new(HighsSolver), Box::new(reb))
+            Dispatcher::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), Box::new(reb))
         }
         _ => Dispatcher::new(cfg),
     }

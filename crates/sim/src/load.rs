@@ -1,23 +1,23 @@
 //! Turning a [`Scenario`] into loaded inputs: network, oracle, requests and fleet positions.
 
 use crate::config::{DemandSpec, HistorySpec, Scenario, ScenarioError};
-use ridepool_demand::cluster::{k_for_walking_range, NodeClusters};
-use ridepool_demand::history::{synth_history, HistoryModel};
-use ridepool_demand::Request;
-use ridepool_dispatch::config::RebalancerKind;
-use ridepool_network::Seconds;
 use crate::SimError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use ridepool_demand::cluster::{k_for_walking_range, NodeClusters};
+use ridepool_demand::history::{synth_history, HistoryModel};
 use ridepool_demand::synth::{parse_weekday, synthesize, OdTable, SynthOptions};
 use ridepool_demand::trips::{read_trips, ImportOptions};
 use ridepool_demand::uniform::{self, UniformDemand};
 use ridepool_demand::zones::ZoneMap;
+use ridepool_demand::Request;
 use ridepool_demand::{Demand, TimeWindow};
+use ridepool_dispatch::config::RebalancerKind;
 use ridepool_network::import::{self, LoadOptions};
 use ridepool_network::input::{CsvFile, InputError};
 use ridepool_network::oracle::{self, Backend};
 use ridepool_network::snap::Snapper;
+use ridepool_network::Seconds;
 use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimeOracle};
 use std::path::Path;
 use std::sync::Arc;
@@ -76,7 +76,15 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
         (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window)?),
         _ => None,
     };
-    Ok(Loaded { net, oracle, demand, fleet, window, network_report, history })
+    Ok(Loaded {
+        net,
+        oracle,
+        demand,
+        fleet,
+        window,
+        network_report,
+        history,
+    })
 }
 
 /// Builds the history model: the days, the node clusters, `P(n | cluster, interval)`.
@@ -87,11 +95,25 @@ pub fn load_history(
     window: TimeWindow,
 ) -> Result<HistoryModel, SimError> {
     let days: Vec<Vec<Request>> = match (h.synth, &s.demand) {
-        (Some(n), DemandSpec::Zones { zones, od, weekday, total, scale }) => {
+        (
+            Some(n),
+            DemandSpec::Zones {
+                zones,
+                od,
+                weekday,
+                total,
+                scale,
+            },
+        ) => {
             let dow = parse_weekday(weekday)?;
             let zones = ZoneMap::read(zones, net)?;
             let od = OdTable::read(od, dow)?;
-            let opts = SynthOptions { window, total: *total, scale: *scale, seed: s.seed };
+            let opts = SynthOptions {
+                window,
+                total: *total,
+                scale: *scale,
+                seed: s.seed,
+            };
             synth_history(&od, &zones, &opts, n)?
         }
         (Some(_), _) => {
@@ -103,7 +125,10 @@ pub fn load_history(
         }
         (None, _) => {
             let snapper = Snapper::new(net, s.max_snap_m);
-            let opts = ImportOptions { max_snap_m: s.max_snap_m, ..Default::default() };
+            let opts = ImportOptions {
+                max_snap_m: s.max_snap_m,
+                ..Default::default()
+            };
             let minus = match &h.minus {
                 Some(p) => Some(read_trips(p, net, &snapper, &opts)?),
                 None => None,
@@ -126,11 +151,18 @@ pub fn load_history(
         }
     };
     let p = &s.dispatch.proactive;
-    let k = if p.clusters > 0 { p.clusters } else { k_for_walking_range(net, p.alpha_m)? };
+    let k = if p.clusters > 0 {
+        p.clusters
+    } else {
+        k_for_walking_range(net, p.alpha_m)?
+    };
     let clusters = NodeClusters::kmeans(net, k, s.seed)?;
-    Ok(HistoryModel::build(days.iter().map(Vec::as_slice), clusters, Seconds::from_secs_f64(p.interval_s))?)
+    Ok(HistoryModel::build(
+        days.iter().map(Vec::as_slice),
+        clusters,
+        Seconds::from_secs_f64(p.interval_s),
+    )?)
 }
-
 
 /// The scenario's requests in its window.
 pub fn load_demand(

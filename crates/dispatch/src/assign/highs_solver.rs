@@ -19,6 +19,25 @@ impl AssignmentSolver for HighsSolver {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
+        // The LP relaxation first: set-partitioning LPs of this kind are usually integral, and
+        // an integral LP optimum is an ILP optimum. HiGHS's MIP machinery costs milliseconds
+        // even on tiny problems, so this saves most of the ILP time.
+        if let Ok(Some(out)) = solve_once(p, warm, cfg, false) {
+            return Ok(out);
+        }
+        solve_once(p, warm, cfg, true)?
+            .ok_or_else(|| SolverError("MIP returned no solution".into()))
+    }
+}
+
+/// One HiGHS run; with `integer = false` the LP relaxation, returned only if integral.
+fn solve_once(
+    p: &AssignmentProblem,
+    warm: &Selection,
+    cfg: &SolverConfig,
+    integer: bool,
+) -> Result<Option<SolverOutput>, SolverError> {
+    {
         let mut pb = ColProblem::default();
         let mut vrow = vec![None; p.n_vehicles];
         for c in &p.columns {
@@ -34,12 +53,12 @@ impl AssignmentSolver for HighsSolver {
                 coefs.push((row, 1.0));
             }
             coefs.extend(c.requests.iter().map(|&r| (rrow[r as usize], 1.0)));
-            pb.add_integer_column(c.cost, 0.0..=1.0, &coefs);
+            pb.add_column_with_integrality(c.cost, 0.0..=1.0, &coefs, integer);
         }
         let mut slack_cols = Vec::new();
         for (r, s) in p.slack.iter().enumerate() {
             if let Some(cost) = s {
-                pb.add_integer_column(*cost, 0.0..=1.0, [(rrow[r], 1.0)]);
+                pb.add_column_with_integrality(*cost, 0.0..=1.0, [(rrow[r], 1.0)], integer);
                 slack_cols.push(r);
             }
         }
@@ -73,7 +92,7 @@ impl AssignmentSolver for HighsSolver {
                 x[p.columns.len() + k] = 1.0;
             }
         }
-        if n_cols > 0 {
+        if n_cols > 0 && integer {
             model
                 .try_set_solution(Some(&x), None, None, None)
                 .map_err(|e| SolverError(format!("warm start: {e:?}")))?;
@@ -102,12 +121,25 @@ impl AssignmentSolver for HighsSolver {
                 vals.len()
             )));
         }
+        if !integer {
+            let fractional = vals.iter().any(|&x| x > 1e-7 && x < 1.0 - 1e-7);
+            if status != HighsModelStatus::Optimal || fractional {
+                return Ok(None);
+            }
+            let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
+            let status = "Optimal (integral LP)".to_string();
+            return Ok(Some(SolverOutput {
+                columns,
+                status,
+                gap: 0.0,
+            }));
+        }
         let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
         let gap = solved.mip_gap();
-        Ok(SolverOutput {
+        Ok(Some(SolverOutput {
             columns,
             status: format!("{status:?}"),
             gap,
-        })
+        }))
     }
 }

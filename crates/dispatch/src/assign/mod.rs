@@ -9,6 +9,7 @@
 //! [`highs_solver`]) improves it. Whatever the solver returns is validated; if it fails or
 //! returns something unusable the greedy solution is used and the reason recorded.
 
+pub mod decompose;
 pub mod greedy;
 pub mod highs_solver;
 

@@ -29,16 +29,27 @@ impl OneToOneRebalancer {
 
     /// Vehicles eligible to be sent: idle and not already rebalancing.
     pub fn eligible(inp: &RebalanceInput<'_>) -> Vec<u32> {
-        inp.idle.iter().copied().filter(|&v| !inp.snapshot.vehicles[v as usize].rebalancing).collect()
+        inp.idle
+            .iter()
+            .copied()
+            .filter(|&v| !inp.snapshot.vehicles[v as usize].rebalancing)
+            .collect()
     }
 
     /// Solves the capped one-to-one problem for `vehicles` (indices) and `targets`.
-    pub fn solve(&self, inp: &RebalanceInput<'_>, vehicles: &[u32], targets: &[(NodeId, Option<RequestId>)]) -> Vec<Move> {
+    pub fn solve(
+        &self,
+        inp: &RebalanceInput<'_>,
+        vehicles: &[u32],
+        targets: &[(NodeId, Option<RequestId>)],
+    ) -> Vec<Move> {
         if vehicles.is_empty() || targets.is_empty() {
             return Vec::new();
         }
         let snap = inp.snapshot;
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ (snap.now.millis() as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let mut rng = ChaCha8Rng::seed_from_u64(
+            self.seed ^ (snap.now.millis() as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        );
         let pick = |rng: &mut ChaCha8Rng, n: usize, k: usize| -> Vec<usize> {
             if n <= k {
                 (0..n).collect()
@@ -57,7 +68,8 @@ impl OneToOneRebalancer {
         for (a, &v) in vi.iter().enumerate() {
             let veh = &snap.vehicles[vehicles[v] as usize];
             for (b, &t) in ti.iter().enumerate() {
-                cost[a * nc + b] = (veh.time - snap.now + inp.oracle.tt(veh.node, targets[t].0)).as_secs_f64();
+                cost[a * nc + b] =
+                    (veh.time - snap.now + inp.oracle.tt(veh.node, targets[t].0)).as_secs_f64();
             }
         }
         let Ok((rows, cols)) = lsap::solve(nr, nc, &cost, false) else {
@@ -68,7 +80,11 @@ impl OneToOneRebalancer {
             .zip(&cols)
             .map(|(&a, &b)| {
                 let (node, request) = targets[ti[b]];
-                Move { vehicle: snap.vehicles[vehicles[vi[a]] as usize].id, target: node, request }
+                Move {
+                    vehicle: snap.vehicles[vehicles[vi[a]] as usize].id,
+                    target: node,
+                    request,
+                }
             })
             .filter(|m| snap.vehicles[m.vehicle.idx()].node != m.target)
             .collect();
@@ -92,6 +108,9 @@ impl Rebalancer for OneToOneRebalancer {
                 (q.origin, Some(q.id))
             })
             .collect();
-        Rebalancing { moves: self.solve(inp, &vehicles, &targets), virtual_targets: 0 }
+        Rebalancing {
+            moves: self.solve(inp, &vehicles, &targets),
+            virtual_targets: 0,
+        }
     }
 }

@@ -59,6 +59,9 @@ impl Rebalancer for PnasRebalancer {
             })
             .filter(|m| snap.vehicles[m.vehicle.idx()].node != m.target)
             .collect();
-        Rebalancing { moves, virtual_targets: 0 }
+        Rebalancing {
+            moves,
+            virtual_targets: 0,
+        }
     }
 }

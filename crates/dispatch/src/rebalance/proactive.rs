@@ -24,21 +24,35 @@ pub struct ProactiveRebalancer {
 
 impl ProactiveRebalancer {
     /// With a history model; `omega` is Ω (the idle range is a fraction of it).
-    pub fn new(model: HistoryModel, cfg: ProactiveConfig, omega: Seconds, inner: OneToOneRebalancer) -> Self {
+    pub fn new(
+        model: HistoryModel,
+        cfg: ProactiveConfig,
+        omega: Seconds,
+        inner: OneToOneRebalancer,
+    ) -> Self {
         let range = Seconds::from_secs_f64(omega.as_secs_f64() * cfg.idle_range_factor);
-        ProactiveRebalancer { model, cfg, range, inner }
+        ProactiveRebalancer {
+            model,
+            cfg,
+            range,
+            inner,
+        }
     }
 
     /// The virtual targets at this epoch.
     pub fn virtual_targets(&self, inp: &RebalanceInput<'_>) -> Vec<(NodeId, Option<RequestId>)> {
         let snap = inp.snapshot;
-        let xi = self.model.interval_of(snap.now + Seconds::from_secs_f64(self.cfg.lookahead_s));
+        let xi = self
+            .model
+            .interval_of(snap.now + Seconds::from_secs_f64(self.cfg.lookahead_s));
         let idle_at: Vec<NodeId> = inp
             .idle
             .iter()
             .map(|&v| {
                 let veh = &snap.vehicles[v as usize];
-                veh.rebalance_target.filter(|_| veh.rebalancing).unwrap_or(veh.node)
+                veh.rebalance_target
+                    .filter(|_| veh.rebalancing)
+                    .unwrap_or(veh.node)
             })
             .collect();
         let mut out = Vec::new();
@@ -76,6 +90,9 @@ impl Rebalancer for ProactiveRebalancer {
         let virt = self.virtual_targets(inp);
         let virtual_targets = virt.len();
         targets.extend(virt);
-        Rebalancing { moves: self.inner.solve(inp, &vehicles, &targets), virtual_targets }
+        Rebalancing {
+            moves: self.inner.solve(inp, &vehicles, &targets),
+            virtual_targets,
+        }
     }
 }

@@ -193,6 +193,6 @@ pub fn vehicle(
         onboard,
         assigned: vec![],
         rebalancing: false,
-            rebalance_target: None,
+        rebalance_target: None,
     }
 }

@@ -1,0 +1,108 @@
+//! The decomposed assignment solver against HiGHS on the whole problem, and against brute
+//! force on small random problems: same optimal objective.
+
+mod common;
+use common::Lcg;
+use ridepool_dispatch::assign::decompose::Decomposing;
+use ridepool_dispatch::assign::highs_solver::HighsSolver;
+use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column, Selection};
+use ridepool_dispatch::config::SolverConfig;
+
+fn random_problem(rng: &mut Lcg, nv: usize, nr: usize, cols_per_v: usize) -> AssignmentProblem {
+    let mut columns = Vec::new();
+    for v in 0..nv {
+        // Requests near this vehicle: a window of ids, so components stay local.
+        let base = (v * nr / nv.max(1)) as u64;
+        for t in 0..cols_per_v {
+            let k = 1 + rng.below(3) as usize;
+            let mut reqs: Vec<u32> = (0..k)
+                .map(|_| ((base + rng.below(6)) % nr as u64) as u32)
+                .collect();
+            reqs.sort_unstable();
+            reqs.dedup();
+            columns.push(Column {
+                vehicle: v as u32,
+                trip: t as u32,
+                requests: reqs,
+                cost: rng.below(2000) as f64 / 7.0,
+            });
+        }
+    }
+    let slack = (0..nr).map(|_| Some(10_000.0)).collect();
+    AssignmentProblem {
+        n_vehicles: nv,
+        n_requests: nr,
+        columns,
+        slack,
+    }
+}
+
+fn brute(p: &AssignmentProblem) -> f64 {
+    // Each vehicle: one of its columns or none.
+    let mut by_v: Vec<Vec<usize>> = vec![Vec::new(); p.n_vehicles];
+    for (i, c) in p.columns.iter().enumerate() {
+        by_v[c.vehicle as usize].push(i);
+    }
+    let mut best = f64::INFINITY;
+    let mut sel = Vec::new();
+    fn go(
+        v: usize,
+        by_v: &[Vec<usize>],
+        p: &AssignmentProblem,
+        sel: &mut Vec<usize>,
+        best: &mut f64,
+    ) {
+        if v == by_v.len() {
+            let mut s = sel.clone();
+            s.sort_unstable();
+            if let Some(o) = p.evaluate(&Selection { columns: s }) {
+                *best = best.min(o);
+            }
+            return;
+        }
+        go(v + 1, by_v, p, sel, best);
+        for &c in &by_v[v] {
+            sel.push(c);
+            go(v + 1, by_v, p, sel, best);
+            sel.pop();
+        }
+    }
+    go(0, &by_v, p, &mut sel, &mut best);
+    best
+}
+
+#[test]
+fn decomposed_equals_whole_and_brute_force() {
+    let cfg = SolverConfig::default();
+    let mut rng = Lcg(99);
+    for case in 0..200 {
+        let (nv, nr) = if case < 100 { (4, 6) } else { (40, 60) };
+        let p = random_problem(&mut rng, nv, nr, 3);
+        let warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        let whole = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+        let dec = Decomposing::new(HighsSolver)
+            .solve(&p, &warm, &cfg)
+            .expect("decomposed");
+        let ow = p
+            .evaluate(&Selection {
+                columns: whole.columns,
+            })
+            .expect("valid");
+        let od = p
+            .evaluate(&Selection {
+                columns: dec.columns,
+            })
+            .expect("valid");
+        assert!(
+            (ow - od).abs() < 1e-6,
+            "case {case}: whole {ow} vs decomposed {od}"
+        );
+        if case < 100 {
+            let b = brute(&p);
+            assert!(
+                (ow - b).abs() < 1e-6,
+                "case {case}: highs {ow} vs brute force {b}"
+            );
+        }
+    }
+}
