@@ -119,8 +119,7 @@ impl NodeClusters {
         let cl = lat0.to_radians().cos();
         let mut centroids = Vec::with_capacity(k);
         let mut representative = Vec::with_capacity(k);
-        for c in 0..k {
-            let [x, y] = cents[c];
+        for &[x, y] in &cents {
             centroids.push(LatLon {
                 lat: y / M_PER_DEG,
                 lon: x / (cl * M_PER_DEG),

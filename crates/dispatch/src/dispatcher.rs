@@ -90,6 +90,22 @@ pub struct EpochStats {
     pub unserviceable: usize,
     /// Virtual (predicted) rebalancing targets.
     pub virtual_targets: usize,
+    /// FNV-1a digest of every vehicle's trip sets (request ids), for exactness checks.
+    pub trips_digest: u64,
+    /// FNV-1a digest of the applied assignment (vehicle → request ids).
+    pub assignment_digest: u64,
+}
+
+/// FNV-1a over a stream of `u32`s.
+fn fnv(words: impl Iterator<Item = u32>) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for w in words {
+        for b in w.to_le_bytes() {
+            h ^= b as u64;
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    h
 }
 
 /// The dispatcher's answer for one epoch.
@@ -209,6 +225,12 @@ impl Dispatcher {
         st.rtv_truncated = rtvg.vehicles.iter().filter(|v| v.truncated).count();
         st.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
         st.search_nodes = rvg.search_nodes + rtvg.search_nodes();
+        st.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
+            std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
+                std::iter::once(u32::MAX)
+                    .chain(t.requests.iter().map(|&r| snap.requests[r as usize].id.0))
+            }))
+        }));
 
         let t = Instant::now();
         let (problem, keep) = self.problem(snap, rtvg, &mut st);
@@ -302,6 +324,9 @@ impl Dispatcher {
                 None => idle.push(vi as u32),
             }
         }
+        st.assignment_digest = fnv(plans.iter().flat_map(|p| {
+            std::iter::once(u32::MAX - p.vehicle.0).chain(p.requests.iter().map(|r| r.0))
+        }));
         let unassigned_idx: Vec<u32> = (0..snap.requests.len() as u32)
             .filter(|&r| !covered[r as usize])
             .collect();

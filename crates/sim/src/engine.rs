@@ -335,6 +335,13 @@ pub fn run(
             ilp_s: st.ilp_s,
             rebalance_s: st.rebalance_s,
             epoch_s,
+            rv_checks: st.rv_checks,
+            rv_candidates: st.rv_candidates,
+            shipped_kmeans: st.shipped_kmeans,
+            shipped_round_robin: st.shipped_round_robin,
+            virtual_targets: st.virtual_targets,
+            trips_digest: format!("{:016x}", st.trips_digest),
+            assignment_digest: format!("{:016x}", st.assignment_digest),
         });
         progress(&Progress {
             time: t_next,

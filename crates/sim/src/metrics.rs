@@ -98,6 +98,20 @@ pub struct EpochRecord {
     pub rebalance_s: f64,
     /// Whole dispatch wall time, s (the paper's computation time per epoch).
     pub epoch_s: f64,
+    /// Single-request checks made (after the feasibility cache).
+    pub rv_checks: usize,
+    /// Candidate vehicles (checks without the cache).
+    pub rv_candidates: usize,
+    /// Vehicle states a k-means split ships (partitioned mode).
+    pub shipped_kmeans: usize,
+    /// Vehicle states a round-robin split ships (partitioned mode).
+    pub shipped_round_robin: usize,
+    /// Virtual rebalancing targets.
+    pub virtual_targets: usize,
+    /// Digest of the trip sets (hex).
+    pub trips_digest: String,
+    /// Digest of the assignment (hex).
+    pub assignment_digest: String,
 }
 
 /// `summary.json`.
