@@ -2,6 +2,7 @@
 //! no algorithm lives here.
 
 mod demand_cmd;
+mod experiment_cmd;
 mod network_cmd;
 mod simulate_cmd;
 
@@ -30,6 +31,10 @@ enum Command {
     Demand(demand_cmd::DemandCmd),
     /// Simulate a fleet over a window (no arguments: the embedded default scenario).
     Simulate(Box<simulate_cmd::SimulateArgs>),
+    /// Run a grid of scenarios and write combined results, tables and figures.
+    Experiment(experiment_cmd::ExperimentArgs),
+    /// Rebuild the tables and figures of a finished experiment.
+    Report(experiment_cmd::ReportArgs),
 }
 
 fn main() -> ExitCode {
@@ -65,6 +70,8 @@ fn main() -> ExitCode {
         Command::Network(cmd) => network_cmd::run(cmd),
         Command::Demand(cmd) => demand_cmd::run(cmd),
         Command::Simulate(args) => simulate_cmd::run(*args, cli.threads),
+        Command::Experiment(args) => experiment_cmd::run(args, cli.threads),
+        Command::Report(args) => experiment_cmd::report(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

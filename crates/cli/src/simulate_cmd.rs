@@ -217,6 +217,9 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
     let res = ridepool_sim::simulate(&s, &inputs, &stop, &mut progress);
     bar.finish_and_clear();
     output::write(&args.out, &res).with_context(|| format!("writing {}", args.out.display()))?;
+    if let Err(e) = ridepool_experiment::report::simulation_report(&args.out, &res) {
+        eprintln!("report: {e}");
+    }
     print_summary(&res.summary);
     for m in &res.audit_messages {
         eprintln!("audit: {m}");

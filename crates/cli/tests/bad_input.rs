@@ -111,6 +111,11 @@ fn trips_corpus() {
 }
 
 #[test]
+fn grid_corpus() {
+    check_corpus("grid");
+}
+
+#[test]
 fn scenario_corpus() {
     check_corpus("scenario");
 }

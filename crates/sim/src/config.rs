@@ -133,6 +133,11 @@ pub enum DemandSpec {
         /// Scale on the counts (default 1/50).
         #[serde(default)]
         scale: Option<f64>,
+        /// The window `total` refers to, `HH:MM-HH:MM` (default: the simulated window). The
+        /// day is drawn over this window and the simulated window cut from it, so a shorter
+        /// simulated window sees the same requests as the full day in that time.
+        #[serde(default)]
+        day_window: Option<String>,
     },
 }
 
@@ -419,6 +424,16 @@ impl Scenario {
             if !(per_hour.is_finite() && per_hour > 0.0) {
                 return err("demand.per_hour", format!("{per_hour} must be positive"));
             }
+        }
+        if let DemandSpec::Zones {
+            day_window: Some(w),
+            ..
+        } = &self.demand
+        {
+            ridepool_demand::TimeWindow::parse(w).map_err(|e| ScenarioError::Value {
+                key: "demand.day_window".into(),
+                problem: e.to_string(),
+            })?;
         }
         self.dispatch_config().validate().map_err(|e| {
             let key = match e.key.as_str() {

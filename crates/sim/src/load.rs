@@ -103,13 +103,15 @@ pub fn load_history(
                 weekday,
                 total,
                 scale,
+                day_window,
             },
         ) => {
             let dow = parse_weekday(weekday)?;
             let zones = ZoneMap::read(zones, net)?;
             let od = OdTable::read(od, dow)?;
+            let day = day_window_of(day_window.as_deref(), window)?;
             let opts = SynthOptions {
-                window,
+                window: day,
                 total: *total,
                 scale: *scale,
                 seed: s.seed,
@@ -205,24 +207,50 @@ pub fn load_demand(
                 weekday,
                 total,
                 scale,
+                day_window,
             },
         ) => {
             let dow = parse_weekday(weekday)?;
             let zones = ZoneMap::read(zones, net)?;
             let od = OdTable::read(od, dow)?;
-            synthesize(
-                &od,
-                &zones,
-                &SynthOptions {
-                    window,
-                    total: *total,
-                    scale: *scale,
-                    seed: s.seed,
-                },
-            )?
-            .0
+            let day = day_window_of(day_window.as_deref(), window)?;
+            let opts = SynthOptions {
+                window: day,
+                total: *total,
+                scale: *scale,
+                seed: s.seed,
+            };
+            let full = synthesize(&od, &zones, &opts)?.0;
+            cut(full, window)
         }
     })
+}
+
+fn day_window_of(w: Option<&str>, window: TimeWindow) -> Result<TimeWindow, SimError> {
+    match w {
+        None => Ok(window),
+        Some(w) => TimeWindow::parse(w).map_err(|e| {
+            ScenarioError::Value {
+                key: "demand.day_window".into(),
+                problem: e.to_string(),
+            }
+            .into()
+        }),
+    }
+}
+
+/// The requests of `d` inside `window`, renumbered; rows outside are counted as dropped.
+fn cut(d: Demand, window: TimeWindow) -> Demand {
+    let mut report = d.report;
+    let (inside, outside): (Vec<Request>, Vec<Request>) = d
+        .requests
+        .into_iter()
+        .partition(|r| window.contains(r.time));
+    for _ in &outside {
+        report.drop_row(ridepool_demand::DropReason::OutsideWindow);
+    }
+    report.kept = inside.len() as u64;
+    Demand::from_unsorted(inside, report)
 }
 
 /// Reads `n` initial positions from a CSV with a `node` column (cycled if shorter).

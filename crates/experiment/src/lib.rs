@@ -1,0 +1,18 @@
+//! # ridepool-experiment
+//!
+//! The fifth stage of the pipeline: grids of scenarios and what a researcher writes up.
+//!
+//! * [`grid`]: grid files (`[base]` + `[grid]`) expanded to cells;
+//! * [`runner`]: running cells (in parallel with `jobs`, resumable), one folder each;
+//! * [`report`]: `results.csv`, `results.md`, per-simulation reports, the comparison with a
+//!   reference table, and the figures drawn by [`plot`];
+//! * [`reference`]: published tables such as the paper's Table 1.
+
+pub mod grid;
+pub mod plot;
+pub mod reference;
+pub mod report;
+pub mod runner;
+
+pub use grid::Cell;
+pub use runner::{run, CellOutcome, ExperimentError, Note, RunOptions};

@@ -1,0 +1,402 @@
+//! Reports: Markdown with tables and figures, for one simulation and for a grid, and the
+//! comparison against a reference table.
+
+use crate::plot::{figure, Panel, Series};
+use crate::reference::{method_key, RefRow};
+use crate::runner::CellOutcome;
+use ridepool_sim::{SimResult, Summary};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn write(path: &Path, text: &str) -> Result<(), String> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Summary as Markdown table rows.
+pub fn summary_table(s: &Summary) -> String {
+    let rows = [
+        ("method", s.method.clone()),
+        (
+            "vehicles × capacity",
+            format!("{} × {}", s.vehicles, s.capacity),
+        ),
+        ("Ω / Δ (s)", format!("{} / {}", s.max_wait_s, s.max_delay_s)),
+        ("requests", s.n_requests.to_string()),
+        (
+            "served / rejected",
+            format!("{} / {}", s.n_served, s.n_rejected),
+        ),
+        ("service rate", format!("{:.4}", s.service_rate)),
+        ("mean wait (s)", format!("{:.2}", s.mean_wait_s)),
+        (
+            "mean in-vehicle delay (s)",
+            format!("{:.2}", s.mean_in_vehicle_delay_s),
+        ),
+        (
+            "mean total delay (s)",
+            format!("{:.2}", s.mean_total_delay_s),
+        ),
+        ("epochs", s.n_epochs.to_string()),
+        (
+            "epoch time mean / p95 / max (s)",
+            format!(
+                "{:.4} / {:.4} / {:.4}",
+                s.mean_epoch_s, s.p95_epoch_s, s.max_epoch_s
+            ),
+        ),
+        (
+            "vehicle km / empty / rebalancing",
+            format!(
+                "{:.1} / {:.1} / {:.1}",
+                s.vehicle_km, s.empty_km, s.rebalancing_km
+            ),
+        ),
+        ("mean occupancy", format!("{:.3}", s.mean_occupancy)),
+        ("ILP fallbacks", s.ilp_fallbacks.to_string()),
+        (
+            "audit violations",
+            if s.audited {
+                s.audit_violations.to_string()
+            } else {
+                "not audited".into()
+            },
+        ),
+    ];
+    let mut t = String::from("| metric | value |\n|---|---|\n");
+    for (k, v) in rows {
+        let _ = writeln!(t, "| {k} | {v} |");
+    }
+    t
+}
+
+/// `report.md` and `timeseries.{svg,png}` for one simulation's folder.
+pub fn simulation_report(dir: &Path, res: &SimResult) -> Result<(), String> {
+    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    let hours = |e: &ridepool_sim::metrics::EpochRecord| e.time_s / 3600.0;
+    let series = |label: &str, f: &dyn Fn(&ridepool_sim::metrics::EpochRecord) -> f64| Series {
+        label: label.into(),
+        points: res.epochs.iter().map(|e| (hours(e), f(e))).collect(),
+    };
+    let panels = vec![
+        Panel {
+            title: "Requests in the pool".into(),
+            x_label: "hour of day".into(),
+            y_label: "requests".into(),
+            series: vec![series("pool", &|e| e.pool as f64)],
+        },
+        Panel {
+            title: "Idle and rebalancing vehicles".into(),
+            x_label: "hour of day".into(),
+            y_label: "vehicles".into(),
+            series: vec![
+                series("idle", &|e| e.idle_vehicles as f64),
+                series("rebalancing", &|e| e.rebalancing_vehicles as f64),
+            ],
+        },
+        Panel {
+            title: "Computation time per epoch".into(),
+            x_label: "hour of day".into(),
+            y_label: "seconds".into(),
+            series: vec![series("epoch", &|e| e.epoch_s)],
+        },
+    ];
+    let mut md = format!("# Simulation report\n\n{}\n", summary_table(&res.summary));
+    match figure(&dir.join("timeseries"), "Per-epoch time series", &panels, 3) {
+        Ok(_) => md.push_str("\n![per-epoch time series](timeseries.svg)\n"),
+        Err(e) => {
+            let _ = writeln!(md, "\n(figures not drawn: {e})");
+        }
+    }
+    write(&dir.join("report.md"), &md)
+}
+
+/// One results row.
+#[derive(serde::Serialize)]
+struct Row<'a> {
+    cell: &'a str,
+    method: &'a str,
+    vehicles: usize,
+    capacity: u8,
+    max_wait_s: f64,
+    max_delay_s: f64,
+    seed: u64,
+    window: &'a str,
+    n_requests: usize,
+    n_served: usize,
+    service_rate: f64,
+    mean_wait_s: f64,
+    mean_in_vehicle_delay_s: f64,
+    mean_total_delay_s: f64,
+    n_epochs: usize,
+    mean_epoch_s: f64,
+    p95_epoch_s: f64,
+    max_epoch_s: f64,
+    vehicle_km: f64,
+    empty_km: f64,
+    rebalancing_km: f64,
+    mean_occupancy: f64,
+    ilp_fallbacks: usize,
+    audit_violations: u64,
+    wall_s: f64,
+}
+
+type Group = (u8, u64, u64);
+
+fn group_key(s: &Summary) -> Group {
+    (s.capacity, s.max_wait_s.to_bits(), s.max_delay_s.to_bits())
+}
+
+/// `results.csv`, `results.md` (with the reference comparison when given) and the figures.
+pub fn grid_report(
+    out: &Path,
+    outcomes: &[CellOutcome],
+    reference: Option<&[RefRow]>,
+) -> Result<(), String> {
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for o in outcomes {
+        let s = &o.summary;
+        w.serialize(Row {
+            cell: &o.cell.name,
+            method: &s.method,
+            vehicles: s.vehicles,
+            capacity: s.capacity,
+            max_wait_s: s.max_wait_s,
+            max_delay_s: s.max_delay_s,
+            seed: s.seed,
+            window: &o.cell.scenario.window,
+            n_requests: s.n_requests,
+            n_served: s.n_served,
+            service_rate: s.service_rate,
+            mean_wait_s: s.mean_wait_s,
+            mean_in_vehicle_delay_s: s.mean_in_vehicle_delay_s,
+            mean_total_delay_s: s.mean_total_delay_s,
+            n_epochs: s.n_epochs,
+            mean_epoch_s: s.mean_epoch_s,
+            p95_epoch_s: s.p95_epoch_s,
+            max_epoch_s: s.max_epoch_s,
+            vehicle_km: s.vehicle_km,
+            empty_km: s.empty_km,
+            rebalancing_km: s.rebalancing_km,
+            mean_occupancy: s.mean_occupancy,
+            ilp_fallbacks: s.ilp_fallbacks,
+            audit_violations: s.audit_violations,
+            wall_s: s.wall_s,
+        })
+        .map_err(|e| e.to_string())?;
+    }
+    let bytes = w.into_inner().map_err(|e| e.to_string())?;
+    let csv_path = out.join("results.csv");
+    std::fs::write(csv_path.with_extension("tmp"), bytes).map_err(|e| e.to_string())?;
+    std::fs::rename(csv_path.with_extension("tmp"), &csv_path).map_err(|e| e.to_string())?;
+
+    let mut md = String::from("# Experiment results\n\n");
+    md.push_str("| cell | method | vehicles | cap | Ω/Δ (s) | requests | service rate | mean wait (s) | mean total delay (s) | epoch mean / p95 (s) | audit |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for o in outcomes {
+        let s = &o.summary;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {}/{} | {} | {:.4} | {:.2} | {:.2} | {:.4} / {:.4} | {} |",
+            o.cell.name,
+            s.method,
+            s.vehicles,
+            s.capacity,
+            s.max_wait_s,
+            s.max_delay_s,
+            s.n_requests,
+            s.service_rate,
+            s.mean_wait_s,
+            s.mean_total_delay_s,
+            s.mean_epoch_s,
+            s.p95_epoch_s,
+            s.audit_violations
+        );
+    }
+    if let Some(rows) = reference {
+        md.push_str(&comparison_table(outcomes, rows));
+    }
+    md.push_str(&speedup_table(outcomes));
+    // Figures: per (capacity, Ω/Δ) panel, x = fleet size, one series per method.
+    let mut groups: BTreeMap<Group, BTreeMap<String, Vec<&Summary>>> = BTreeMap::new();
+    for o in outcomes {
+        groups
+            .entry(group_key(&o.summary))
+            .or_default()
+            .entry(o.summary.method.clone())
+            .or_default()
+            .push(&o.summary);
+    }
+    let metric_panels = |f: &dyn Fn(&Summary) -> f64, y: &str| -> Vec<Panel> {
+        groups
+            .iter()
+            .map(|(&(cap, w, d), by_method)| Panel {
+                title: format!(
+                    "capacity {cap}, Ω/Δ {}/{} s",
+                    f64::from_bits(w),
+                    f64::from_bits(d)
+                ),
+                x_label: "vehicles".into(),
+                y_label: y.into(),
+                series: by_method
+                    .iter()
+                    .map(|(m, v)| {
+                        let mut pts: Vec<(f64, f64)> =
+                            v.iter().map(|s| (s.vehicles as f64, f(s))).collect();
+                        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                        Series {
+                            label: m.clone(),
+                            points: pts,
+                        }
+                    })
+                    .collect(),
+            })
+            .collect()
+    };
+    let cols = groups.len().clamp(1, 2);
+    type Metric = fn(&Summary) -> f64;
+    let figs: [(&str, &str, Metric, &str); 5] = [
+        (
+            "service_rate",
+            "Service rate",
+            |s| s.service_rate,
+            "service rate",
+        ),
+        (
+            "mean_wait",
+            "Mean waiting time",
+            |s| s.mean_wait_s,
+            "seconds",
+        ),
+        (
+            "mean_total_delay",
+            "Mean total delay",
+            |s| s.mean_total_delay_s,
+            "seconds",
+        ),
+        (
+            "epoch_time_mean",
+            "Computation time per epoch (mean)",
+            |s| s.mean_epoch_s,
+            "seconds",
+        ),
+        (
+            "epoch_time_p95",
+            "Computation time per epoch (p95)",
+            |s| s.p95_epoch_s,
+            "seconds",
+        ),
+    ];
+    md.push_str("\n## Figures\n\n");
+    for (stem, title, f, y) in figs.iter() {
+        match figure(&out.join(stem), title, &metric_panels(f, y), cols) {
+            Ok(_) => {
+                let _ = writeln!(md, "![{title}]({stem}.svg)\n");
+            }
+            Err(e) => {
+                let _ = writeln!(md, "({title}: {e})\n");
+                break;
+            }
+        }
+    }
+    write(&out.join("results.md"), &md)
+}
+
+/// Ours against theirs, cell by cell: value, reference, ratio.
+pub fn comparison_table(outcomes: &[CellOutcome], rows: &[RefRow]) -> String {
+    let mut md = String::from("\n## Against the reference\n\nEach cell: ours / theirs (ratio ours ÷ theirs).\n\n| vehicles | cap | Ω/Δ | method | epoch time (s) | service rate | mean wait (s) | mean total delay (s) |\n|---|---|---|---|---|---|---|---|\n");
+    let mut unmatched = 0;
+    for r in rows {
+        let Some(m) = method_key(&r.method) else {
+            continue;
+        };
+        let ours = outcomes.iter().find(|o| {
+            let s = &o.summary;
+            s.method == m
+                && s.vehicles == r.vehicles
+                && s.capacity == r.capacity
+                && s.max_wait_s == r.max_wait_s
+                && s.max_delay_s == r.max_delay_s
+        });
+        let cell = |a: f64, b: f64, p: usize| format!("{a:.p$} / {b:.p$} ({:.3})", a / b);
+        match ours {
+            Some(o) => {
+                let s = &o.summary;
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {}/{} | {} | {} | {} | {} | {} |",
+                    r.vehicles,
+                    r.capacity,
+                    r.max_wait_s,
+                    r.max_delay_s,
+                    r.method,
+                    cell(s.mean_epoch_s, r.mean_comp_time_s, 3),
+                    cell(s.service_rate, r.service_rate, 3),
+                    cell(s.mean_wait_s, r.mean_wait_s, 1),
+                    cell(s.mean_total_delay_s, r.mean_total_delay_s, 1)
+                );
+            }
+            None => unmatched += 1,
+        }
+    }
+    if unmatched > 0 {
+        let _ = writeln!(
+            md,
+            "\n{unmatched} reference rows have no matching cell in this experiment."
+        );
+    }
+    md
+}
+
+/// Mean epoch time of `speedup` (and `proactive`) relative to `original` on the same cell
+/// parameters, when both ran.
+pub fn speedup_table(outcomes: &[CellOutcome]) -> String {
+    let key = |s: &Summary| {
+        (
+            s.vehicles,
+            s.capacity,
+            s.max_wait_s.to_bits(),
+            s.max_delay_s.to_bits(),
+            s.seed,
+        )
+    };
+    let mut md = String::new();
+    let mut reductions = Vec::new();
+    for o in outcomes.iter().filter(|o| o.summary.method == "original") {
+        for m in ["speedup", "proactive"] {
+            if let Some(f) = outcomes
+                .iter()
+                .find(|x| x.summary.method == m && key(&x.summary) == key(&o.summary))
+            {
+                let (a, b) = (o.summary.mean_epoch_s, f.summary.mean_epoch_s);
+                reductions.push((o.summary.clone(), m, a, b));
+            }
+        }
+    }
+    if reductions.is_empty() {
+        return md;
+    }
+    md.push_str("\n## Computation time against `original` (same machine, same run)\n\n| vehicles | cap | Ω/Δ | method | original (s) | method (s) | reduction |\n|---|---|---|---|---|---|---|\n");
+    let mut sum = BTreeMap::<&str, (f64, usize)>::new();
+    for (s, m, a, b) in &reductions {
+        let red = 1.0 - b / a;
+        let e = sum.entry(m).or_default();
+        e.0 += red;
+        e.1 += 1;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {}/{} | {m} | {a:.4} | {b:.4} | {:.1} % |",
+            s.vehicles,
+            s.capacity,
+            s.max_wait_s,
+            s.max_delay_s,
+            100.0 * red
+        );
+    }
+    for (m, (t, n)) in sum {
+        let _ = writeln!(md, "\nMean reduction, {m}: {:.1} % over {n} cells (the paper reports 87 % for Speed-up, 81 % for Speed-up+Proactive).", 100.0 * t / n as f64);
+    }
+    md
+}
