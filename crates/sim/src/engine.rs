@@ -100,6 +100,12 @@ impl PassengerInfo for Table<'_> {
     }
 }
 
+fn dump_path(t: Seconds) -> Option<std::path::PathBuf> {
+    let v = std::env::var("RIDEPOOL_DUMP_SNAPSHOT").ok()?;
+    let (at, file) = v.split_once(':')?;
+    (at.parse::<f64>().ok()? == t.as_secs_f64()).then(|| file.into())
+}
+
 /// Runs a simulation. `requests` must be sorted by time with `requests[i].id == RequestId(i)`.
 /// `stop` interrupts the run between epochs (the result is then marked incomplete).
 #[allow(clippy::too_many_arguments)]
@@ -213,6 +219,12 @@ pub fn run(
             requests: pool,
             travel_time_version: 0,
         };
+        if let Some(path) = dump_path(t) {
+            // Debugging aid: `RIDEPOOL_DUMP_SNAPSHOT=<seconds of day>:<file.json>`.
+            if let Ok(json) = serde_json::to_vec(&snap) {
+                let _ = std::fs::write(path, json);
+            }
+        }
         let t_dispatch = Instant::now();
         let plan = dispatcher.dispatch(&snap, oracle);
         let epoch_s = t_dispatch.elapsed().as_secs_f64();

@@ -1,0 +1,35 @@
+//! Dispatches a dumped snapshot (see `RIDEPOOL_DUMP_SNAPSHOT` in ridepool-sim) with the given
+//! network and prints each phase's time: a tool for studying one hard epoch.
+//! `cargo run --release -p ridepool-dispatch --example solve_snapshot -- NETWORK SNAPSHOT.json`
+#![allow(missing_docs)]
+
+use ridepool_dispatch::{DispatchConfig, Dispatcher, Snapshot};
+use ridepool_network::{import, oracle};
+use std::sync::Arc;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let (net, _) = import::load(&args[1], &Default::default()).expect("network");
+    let o = oracle::build(Arc::new(net), oracle::Backend::Matrix);
+    let snap: Snapshot = serde_json::from_slice(&std::fs::read(&args[2]).expect("read")).expect("json");
+    let mut cfg = DispatchConfig { max_wait_s: 300.0, max_delay_s: 600.0, ..Default::default() };
+    if let Some(g) = args.get(3) {
+        cfg.solver.mip_gap = g.parse().expect("gap");
+    }
+    if let Ok(v) = std::env::var("VCAP") {
+        cfg.max_vehicles_per_request = v.parse().expect("VCAP");
+    }
+    if let Ok(v) = std::env::var("RCAP") {
+        cfg.max_requests_per_vehicle = v.parse().expect("RCAP");
+    }
+    if let Some(t) = args.get(4) {
+        cfg.solver.time_limit_s = t.parse().expect("time");
+    }
+    let d = Dispatcher::new(cfg);
+    let p = d.dispatch(&snap, o.as_ref());
+    let s = &p.stats;
+    println!(
+        "pool {} cols {} rows {} status {} | rv {:.3} rtv {:.3} ilp {:.3} | greedy {:.1} objective {:.1} gap {:.2e}",
+        s.pool, s.ilp_columns, s.ilp_rows, s.ilp_status, s.rv_s, s.rtv_s, s.ilp_s, s.greedy_objective, s.objective, s.ilp_gap
+    );
+}
