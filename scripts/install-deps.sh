@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# Installs the system packages ridepool needs to build on a fresh Debian machine:
-# cmake and libclang-dev for the HiGHS solver (built from source by the `highs` crate).
+# Installs the system packages ridepool needs on a fresh Debian machine:
+# cmake and libclang-dev for the HiGHS solver (built from source by the `highs` crate), and
+# fonts-dejavu-core for the text of the figures.
 set -euo pipefail
 need=()
-for p in cmake libclang-dev; do
+for p in cmake libclang-dev fonts-dejavu-core; do
   dpkg -s "$p" >/dev/null 2>&1 || need+=("$p")
 done
 if ((${#need[@]})); then

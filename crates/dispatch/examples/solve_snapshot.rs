@@ -11,8 +11,13 @@ fn main() {
     let args: Vec<String> = std::env::args().collect();
     let (net, _) = import::load(&args[1], &Default::default()).expect("network");
     let o = oracle::build(Arc::new(net), oracle::Backend::Matrix);
-    let snap: Snapshot = serde_json::from_slice(&std::fs::read(&args[2]).expect("read")).expect("json");
-    let mut cfg = DispatchConfig { max_wait_s: 300.0, max_delay_s: 600.0, ..Default::default() };
+    let snap: Snapshot =
+        serde_json::from_slice(&std::fs::read(&args[2]).expect("read")).expect("json");
+    let mut cfg = DispatchConfig {
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        ..Default::default()
+    };
     if let Some(g) = args.get(3) {
         cfg.solver.mip_gap = g.parse().expect("gap");
     }

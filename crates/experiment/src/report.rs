@@ -140,6 +140,14 @@ struct Row<'a> {
     mean_occupancy: f64,
     ilp_fallbacks: usize,
     audit_violations: u64,
+    search_nodes: u64,
+    rv_checks: u64,
+    shipped_kmeans: u64,
+    shipped_round_robin: u64,
+    rv_s: f64,
+    rtv_s: f64,
+    ilp_s: f64,
+    rebalance_s: f64,
     wall_s: f64,
 }
 
@@ -184,6 +192,14 @@ pub fn grid_report(
             mean_occupancy: s.mean_occupancy,
             ilp_fallbacks: s.ilp_fallbacks,
             audit_violations: s.audit_violations,
+            search_nodes: s.search_nodes,
+            rv_checks: s.rv_checks,
+            shipped_kmeans: s.shipped_kmeans,
+            shipped_round_robin: s.shipped_round_robin,
+            rv_s: s.phase_s[0],
+            rtv_s: s.phase_s[1],
+            ilp_s: s.phase_s[2],
+            rebalance_s: s.phase_s[3],
             wall_s: s.wall_s,
         })
         .map_err(|e| e.to_string())?;

@@ -443,6 +443,16 @@ pub fn run(
             .unwrap_or_default(),
         audited: auditor.is_some(),
         ilp_fallbacks: epochs.iter().filter(|e| e.ilp_fallback).count(),
+        search_nodes: epochs.iter().map(|e| e.search_nodes).sum(),
+        rv_checks: epochs.iter().map(|e| e.rv_checks as u64).sum(),
+        shipped_kmeans: epochs.iter().map(|e| e.shipped_kmeans as u64).sum(),
+        shipped_round_robin: epochs.iter().map(|e| e.shipped_round_robin as u64).sum(),
+        phase_s: [
+            epochs.iter().map(|e| e.rv_s).sum(),
+            epochs.iter().map(|e| e.rtv_s).sum(),
+            epochs.iter().map(|e| e.ilp_s).sum(),
+            epochs.iter().map(|e| e.rebalance_s).sum(),
+        ],
         wall_s: wall.elapsed().as_secs_f64(),
         complete,
         ..Default::default()

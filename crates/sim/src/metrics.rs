@@ -167,6 +167,21 @@ pub struct Summary {
     pub audited: bool,
     /// Epochs that fell back to the greedy assignment.
     pub ilp_fallbacks: usize,
+    /// Planner search nodes over the run.
+    #[serde(default)]
+    pub search_nodes: u64,
+    /// Single-request feasibility checks over the run (after the cache).
+    #[serde(default)]
+    pub rv_checks: u64,
+    /// Vehicle states shipped to RV workers by the k-means split, over the run.
+    #[serde(default)]
+    pub shipped_kmeans: u64,
+    /// The same for the round-robin split.
+    #[serde(default)]
+    pub shipped_round_robin: u64,
+    /// Total dispatch wall time of RV, RTV, ILP, rebalancing phases, s.
+    #[serde(default)]
+    pub phase_s: [f64; 4],
     /// Wall time of the whole run, s.
     pub wall_s: f64,
     /// Whether the run finished (false if interrupted).
