@@ -51,6 +51,8 @@ pub struct RunParams {
     pub capacity: u8,
     /// Run the auditor.
     pub audit: bool,
+    /// Keep a copy of the dispatcher's input at this epoch time (for benchmarks and studies).
+    pub capture_at: Option<Seconds>,
 }
 
 /// Progress after each epoch.
@@ -79,6 +81,8 @@ pub struct SimResult {
     pub summary: Summary,
     /// First auditor messages, if any.
     pub audit_messages: Vec<String>,
+    /// The snapshot captured at `RunParams::capture_at`.
+    pub captured: Option<Snapshot>,
 }
 
 struct Table<'a> {
@@ -157,6 +161,7 @@ pub fn run(
     let mut t = p.window.start;
     let mut events: Vec<Event> = Vec::new();
     let mut complete = true;
+    let mut captured = None;
     loop {
         if stop.load(Ordering::Relaxed) {
             complete = false;
@@ -224,6 +229,9 @@ pub fn run(
             if let Ok(json) = serde_json::to_vec(&snap) {
                 let _ = std::fs::write(path, json);
             }
+        }
+        if p.capture_at == Some(t) {
+            captured = Some(snap.clone());
         }
         let t_dispatch = Instant::now();
         let plan = dispatcher.dispatch(&snap, oracle);
@@ -462,5 +470,6 @@ pub fn run(
         epochs,
         summary,
         audit_messages: auditor.map(|a| a.messages().to_vec()).unwrap_or_default(),
+        captured,
     }
 }

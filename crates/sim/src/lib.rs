@@ -89,6 +89,7 @@ pub fn simulate(
         delta: Seconds::from_secs_f64(s.max_delay_s),
         capacity: s.capacity,
         audit: s.audit,
+        capture_at: None,
     };
     let d = dispatcher_for(s, inputs.history.as_ref());
     let mut r = engine::run(

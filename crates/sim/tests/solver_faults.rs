@@ -66,6 +66,7 @@ fn faults_fall_back_and_the_run_stays_clean() {
         delta: Seconds::new(600),
         capacity: s.capacity,
         audit: true,
+        capture_at: None,
     };
     let res = engine::run(
         &inputs.net,

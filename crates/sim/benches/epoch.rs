@@ -1,0 +1,112 @@
+//! One dispatch epoch at paper scale, phase by phase, Original against Speed-up on the same
+//! snapshot in the same process. The snapshot is a real mid-run state: Manhattan, a
+//! synthesized Monday (116,000 requests over 06:00–12:00), 2,000 vehicles of 4 seats,
+//! Ω/Δ = 300/600 s, simulated with `original` from 08:00 and captured at 08:06 (passengers on
+//! board, requests assigned earlier in the pool). Skips itself when `../shared/data` is absent.
+//! Run: `cargo bench -p ridepool-sim --bench epoch`.
+#![allow(missing_docs)]
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use ridepool_dispatch::planner::Planner;
+use ridepool_dispatch::{rtv, rv, Dispatcher};
+use ridepool_network::Seconds;
+use ridepool_sim::config::DemandSpec;
+use ridepool_sim::{engine, load, Method, RunParams, Scenario};
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+fn bench(c: &mut Criterion) {
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if !data.join("manhattan").is_dir() {
+        eprintln!("skipped: {} not present", data.display());
+        return;
+    }
+    let d = |p: &str| data.join(p);
+    let base = Scenario {
+        network: d("manhattan").to_string_lossy().into_owned(),
+        demand: DemandSpec::Zones {
+            zones: d("nyc-2018-zones/taxi_zones.geojson"),
+            od: d("nyc-2018-zones/od_counts_15min.csv"),
+            weekday: "mon".into(),
+            total: Some(116_000.0),
+            scale: None,
+            day_window: Some("06:00-12:00".into()),
+        },
+        window: "08:00-08:07".into(),
+        vehicles: 2000,
+        capacity: 4,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        audit: false,
+        ..Default::default()
+    };
+    let inputs = load::load(&base).expect("inputs");
+    let at = Seconds::new(8 * 3600 + 360);
+    let params = RunParams {
+        window: inputs.window,
+        epoch: Seconds::new(30),
+        omega: Seconds::new(300),
+        delta: Seconds::new(600),
+        capacity: 4,
+        audit: false,
+        capture_at: Some(at),
+    };
+    let t = Instant::now();
+    let warm = engine::run(
+        &inputs.net,
+        inputs.oracle.as_ref(),
+        &ridepool_sim::dispatcher_for(&base, None),
+        &inputs.demand.requests,
+        &inputs.fleet,
+        &params,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    );
+    let snap = warm.captured.expect("captured snapshot");
+    eprintln!(
+        "warm-up {:.1} s; snapshot at 08:06: {} requests in the pool, {} vehicles with passengers",
+        t.elapsed().as_secs_f64(),
+        snap.requests.len(),
+        snap.vehicles
+            .iter()
+            .filter(|v| !v.onboard.is_empty())
+            .count()
+    );
+    let o = inputs.oracle.as_ref();
+    let mut g = c.benchmark_group("epoch_manhattan_2000v_c4_omega300");
+    g.sample_size(10);
+    for method in [Method::Original, Method::Speedup] {
+        let s = Scenario {
+            method,
+            ..base.clone()
+        };
+        let cfg = s.dispatch_config();
+        let name = method.to_string();
+        let plan = Dispatcher::new(cfg.clone()).dispatch(&snap, o);
+        let st = &plan.stats;
+        eprintln!(
+            "{name}: pool {} | candidates {} | rv edges {} rr edges {} | trips by size {:?} | ILP {} cols x {} rows, {} | assigned {} | moves {} | search nodes {} | rv {:.3} s rtv {:.3} s ilp {:.3} s rebalance {:.4} s | {:.0} planner checks/s in RV",
+            st.pool, st.rv_candidates, st.rv_edges, st.rr_edges, st.trips_by_size, st.ilp_columns, st.ilp_rows,
+            st.ilp_status, st.assigned, st.rebalancing_moves, st.search_nodes, st.rv_s, st.rtv_s, st.ilp_s,
+            st.rebalance_s, st.rv_checks as f64 / st.rv_s.max(1e-9)
+        );
+        let planner = Planner::new(o, cfg.planner.clone());
+        let (rvg, _) = rv::build(&planner, &snap, &cfg, o, None);
+        let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
+        let disp = Dispatcher::new(cfg.clone());
+        g.bench_function(format!("{name}/rv"), |b| {
+            b.iter(|| rv::build(&planner, &snap, &cfg, o, None))
+        });
+        g.bench_function(format!("{name}/rtv"), |b| {
+            b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
+        });
+        g.bench_function(format!("{name}/ilp_and_rebalancing"), |b| {
+            b.iter(|| disp.finish(&snap, o, &rvg, &rtvg, Default::default()))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
