@@ -38,7 +38,10 @@ impl Default for PlannerConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverConfig {
-    /// Wall-clock limit per epoch in seconds (0 = none).
+    /// Time limit of the MIP in seconds (0 = none). The LP relaxation before it is not limited;
+    /// when the limit stops the MIP, the best of the greedy and the LP-guided greedy solution
+    /// (or HiGHS's better incumbent) is used and the gap to the LP bound reported. With a limit
+    /// results depend on machine speed.
     pub time_limit_s: f64,
     /// Relative MIP gap at which HiGHS may stop.
     pub mip_gap: f64,

@@ -10,7 +10,8 @@
 //! "max_wait_s,max_delay_s" = [[120, 240], [300, 600]]   # paired values
 //! "dispatch.rtv_budget_ms" = [0, 50]                   # dotted keys reach sub-tables
 //! ```
-//! Keys are scenario keys; each cell is checked as a whole [`Scenario`] (unknown keys and bad
+//! Keys are taken in alphabetical order (the last varies fastest). Keys are scenario keys; each
+//! cell is checked as a whole [`Scenario`] (unknown keys and bad
 //! values are errors that name the key).
 
 use ridepool_sim::config::toml_error;
@@ -41,7 +42,8 @@ pub enum GridError {
     },
 }
 
-/// One cell: its varying values and the full scenario.
+/// One cell: its varying values and the full scenario. Grid keys are taken in alphabetical
+/// order, the last varying fastest; the cell's folder name lists them in that order.
 #[derive(Clone, Debug)]
 pub struct Cell {
     /// `(key, value)` pairs that define the cell, in grid order.
@@ -217,10 +219,20 @@ mod tests {
         );
         let cells = read(&p).expect("cells");
         assert_eq!(cells.len(), 8);
+        // Keys in alphabetical order, the last (vehicles) varying fastest.
         assert_eq!(cells[0].scenario.vehicles, 20);
-        assert_eq!(cells[7].scenario.vehicles, 40);
+        assert_eq!(cells[1].scenario.vehicles, 40);
+        assert_eq!(cells[1].scenario.dispatch.rtv_budget_ms, 0);
+        assert_eq!(cells[2].scenario.max_delay_s, 600.0);
+        assert_eq!(cells[4].scenario.dispatch.rtv_budget_ms, 5);
         assert_eq!(cells[7].scenario.max_delay_s, 600.0);
-        assert_eq!(cells[1].scenario.dispatch.rtv_budget_ms, 5);
+        assert!(
+            cells[0]
+                .name
+                .starts_with("dispatch.rtv_budget_ms=0_max_wait_s=120"),
+            "{}",
+            cells[0].name
+        );
         assert_eq!(cells[0].scenario.window, "08:00-08:05");
         assert!(cells.iter().all(|c| c.name.contains("vehicles=")));
         let names: std::collections::HashSet<_> = cells.iter().map(|c| &c.name).collect();

@@ -126,7 +126,13 @@ where
             .x_desc(panel.x_label.as_str())
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 12))
-            .x_label_formatter(&|x| if x.abs() >= 100.0 { format!("{x:.0}") } else { format!("{x:.2}") })
+            .x_label_formatter(&|x| {
+                if x.abs() >= 100.0 {
+                    format!("{x:.0}")
+                } else {
+                    format!("{x:.2}")
+                }
+            })
             .draw()
             .map_err(|x| e(&x))?;
         for (i, s) in panel.series.iter().enumerate() {

@@ -55,3 +55,54 @@ pub fn solve(p: &AssignmentProblem, keep: &[bool]) -> Selection {
         (None, _) => sq,
     }
 }
+
+/// Greedy guided by LP values: columns by LP value (highest first), then larger trips, then
+/// cheaper. A good incumbent when the LP relaxation is fractional.
+pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
+    let mut order: Vec<usize> = (0..p.columns.len())
+        .filter(|&c| values.get(c).is_some_and(|&x| x > 1e-9))
+        .collect();
+    order.sort_by(|&a, &b| {
+        let (x, y) = (&p.columns[a], &p.columns[b]);
+        values[b]
+            .total_cmp(&values[a])
+            .then(y.requests.len().cmp(&x.requests.len()))
+            .then(x.cost.total_cmp(&y.cost))
+            .then(a.cmp(&b))
+    });
+    // Then every other column, as the plain greedy orders them, to fill what is left.
+    let mut rest: Vec<usize> = (0..p.columns.len())
+        .filter(|&c| values.get(c).is_none_or(|&x| x <= 1e-9))
+        .collect();
+    rest.sort_by(|&a, &b| {
+        let (x, y) = (&p.columns[a], &p.columns[b]);
+        y.requests
+            .len()
+            .cmp(&x.requests.len())
+            .then(x.cost.total_cmp(&y.cost))
+            .then(a.cmp(&b))
+    });
+    order.extend(rest);
+    // Requests that must stay covered go first: each gets its best compatible column in that
+    // order, then everything else is filled in.
+    let mut vused = vec![false; p.n_vehicles];
+    let mut rused = vec![false; p.n_requests];
+    let mut first = Vec::new();
+    for &c in &order {
+        let col = &p.columns[c];
+        let needed = col
+            .requests
+            .iter()
+            .any(|&r| p.slack[r as usize].is_none() && !rused[r as usize]);
+        if !needed || vused[col.vehicle as usize] || col.requests.iter().any(|&r| rused[r as usize])
+        {
+            continue;
+        }
+        vused[col.vehicle as usize] = true;
+        for &r in &col.requests {
+            rused[r as usize] = true;
+        }
+        first.push(c);
+    }
+    fill(p, &order, first)
+}

@@ -22,21 +22,79 @@ impl AssignmentSolver for HighsSolver {
         // The LP relaxation first: set-partitioning LPs of this kind are usually integral, and
         // an integral LP optimum is an ILP optimum. HiGHS's MIP machinery costs milliseconds
         // even on tiny problems, so this saves most of the ILP time.
-        if let Ok(Some(out)) = solve_once(p, warm, cfg, false) {
-            return Ok(out);
+        let mut lp_bound = None;
+        let warm = match solve_once(p, warm, cfg, false) {
+            Ok(Ok(out)) => return Ok(out),
+            // Fractional LP: a greedy guided by the LP values may beat the plain greedy as the
+            // MIP's incumbent (what a time limit returns if HiGHS finds nothing better).
+            Ok(Err((values, bound))) => {
+                lp_bound = Some(bound);
+                let guided = super::greedy::lp_guided(p, &values);
+                match (p.evaluate(&guided), p.evaluate(warm)) {
+                    (Some(g), Some(w)) if g < w => guided,
+                    (Some(_), None) => guided,
+                    _ => warm.clone(),
+                }
+            }
+            Err(_) => warm.clone(),
+        };
+        let warm_obj = p.evaluate(&warm);
+        let mip = solve_once(p, &warm, cfg, true);
+        let mut out = match mip {
+            Ok(Ok(out)) => {
+                let obj = p.evaluate(&Selection {
+                    columns: out.columns.clone(),
+                });
+                match (obj, warm_obj) {
+                    (None, Some(_)) => SolverOutput {
+                        columns: warm.columns.clone(),
+                        status: format!("{} (no valid incumbent; warm start kept)", out.status),
+                        gap: f64::INFINITY,
+                    },
+                    (Some(o), Some(w)) if o > w => SolverOutput {
+                        columns: warm.columns.clone(),
+                        status: format!("{} (warm start kept)", out.status),
+                        gap: f64::INFINITY,
+                    },
+                    _ => out,
+                }
+            }
+            // No incumbent from HiGHS (e.g. a time limit hit first): keep the warm start.
+            Ok(Err(_)) | Err(_) if warm_obj.is_some() && lp_bound.is_some() => SolverOutput {
+                columns: warm.columns.clone(),
+                status: "MIP stopped without incumbent (LP-guided warm start kept)".into(),
+                gap: f64::INFINITY,
+            },
+            Ok(Err(_)) => return Err(SolverError("MIP returned no solution".into())),
+            Err(e) => return Err(e),
+        };
+        // A time limit may stop HiGHS before it has a bound: report the gap to the LP bound.
+        if !out.gap.is_finite() {
+            if let (Some(lb), Some(obj)) = (
+                lp_bound,
+                p.evaluate(&Selection {
+                    columns: out.columns.clone(),
+                }),
+            ) {
+                out.gap = if obj.abs() > 1e-9 {
+                    ((obj - lb) / obj.abs()).max(0.0)
+                } else {
+                    0.0
+                };
+            }
         }
-        solve_once(p, warm, cfg, true)?
-            .ok_or_else(|| SolverError("MIP returned no solution".into()))
+        Ok(out)
     }
 }
 
-/// One HiGHS run; with `integer = false` the LP relaxation, returned only if integral.
+/// One HiGHS run; with `integer = false` the LP relaxation (no time limit), returned only if
+/// integral (otherwise `Err((values, objective))` with the fractional column values).
 fn solve_once(
     p: &AssignmentProblem,
     warm: &Selection,
     cfg: &SolverConfig,
     integer: bool,
-) -> Result<Option<SolverOutput>, SolverError> {
+) -> Result<Result<SolverOutput, (Vec<f64>, f64)>, SolverError> {
     {
         let mut pb = ColProblem::default();
         let mut vrow = vec![None; p.n_vehicles];
@@ -71,7 +129,7 @@ fn solve_once(
             m.try_set_option(k, v)
                 .map_err(|e| SolverError(format!("option {k}: {e:?}")))
         };
-        if cfg.time_limit_s > 0.0 {
+        if cfg.time_limit_s > 0.0 && integer {
             set(&mut model, "time_limit", cfg.time_limit_s)?;
         }
         set(&mut model, "mip_rel_gap", cfg.mip_gap)?;
@@ -124,11 +182,14 @@ fn solve_once(
         if !integer {
             let fractional = vals.iter().any(|&x| x > 1e-7 && x < 1.0 - 1e-7);
             if status != HighsModelStatus::Optimal || fractional {
-                return Ok(None);
+                return Ok(Err((
+                    vals[..p.columns.len()].to_vec(),
+                    solved.objective_value(),
+                )));
             }
             let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
             let status = "Optimal (integral LP)".to_string();
-            return Ok(Some(SolverOutput {
+            return Ok(Ok(SolverOutput {
                 columns,
                 status,
                 gap: 0.0,
@@ -136,7 +197,7 @@ fn solve_once(
         }
         let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
         let gap = solved.mip_gap();
-        Ok(Some(SolverOutput {
+        Ok(Ok(SolverOutput {
             columns,
             status: format!("{status:?}"),
             gap,
