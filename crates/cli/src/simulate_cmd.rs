@@ -235,58 +235,7 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
 
 /// Prints the summary as a two-column table.
 pub fn print_summary(s: &Summary) {
-    let rows = [
-        ("method", s.method.clone()),
-        (
-            "vehicles x capacity",
-            format!("{} x {}", s.vehicles, s.capacity),
-        ),
-        (
-            "max wait / max delay (s)",
-            format!("{} / {}", s.max_wait_s, s.max_delay_s),
-        ),
-        ("requests", s.n_requests.to_string()),
-        (
-            "served / rejected",
-            format!("{} / {}", s.n_served, s.n_rejected),
-        ),
-        ("service rate", format!("{:.4}", s.service_rate)),
-        ("mean wait (s)", format!("{:.2}", s.mean_wait_s)),
-        (
-            "mean in-vehicle delay (s)",
-            format!("{:.2}", s.mean_in_vehicle_delay_s),
-        ),
-        (
-            "mean total delay (s)",
-            format!("{:.2}", s.mean_total_delay_s),
-        ),
-        ("epochs", s.n_epochs.to_string()),
-        (
-            "epoch time mean / p95 / max (s)",
-            format!(
-                "{:.4} / {:.4} / {:.4}",
-                s.mean_epoch_s, s.p95_epoch_s, s.max_epoch_s
-            ),
-        ),
-        (
-            "vehicle km (empty, rebalancing)",
-            format!(
-                "{:.1} ({:.1}, {:.1})",
-                s.vehicle_km, s.empty_km, s.rebalancing_km
-            ),
-        ),
-        ("mean occupancy", format!("{:.3}", s.mean_occupancy)),
-        ("ILP fallbacks", s.ilp_fallbacks.to_string()),
-        (
-            "audit violations",
-            if s.audited {
-                s.audit_violations.to_string()
-            } else {
-                "not audited".into()
-            },
-        ),
-        ("wall time (s)", format!("{:.2}", s.wall_s)),
-    ];
+    let rows = ridepool_experiment::report::summary_rows(s);
     let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
     for (k, v) in rows {
         println!("{k:<w$}  {v}");

@@ -15,15 +15,18 @@ fn write(path: &Path, text: &str) -> Result<(), String> {
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Summary as Markdown table rows.
-pub fn summary_table(s: &Summary) -> String {
-    let rows = [
+/// The summary as (metric, value) rows, shared by the Markdown report and the CLI table.
+pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
+    vec![
         ("method", s.method.clone()),
         (
-            "vehicles × capacity",
-            format!("{} × {}", s.vehicles, s.capacity),
+            "vehicles x capacity",
+            format!("{} x {}", s.vehicles, s.capacity),
         ),
-        ("Ω / Δ (s)", format!("{} / {}", s.max_wait_s, s.max_delay_s)),
+        (
+            "max wait / max delay (s)",
+            format!("{} / {}", s.max_wait_s, s.max_delay_s),
+        ),
         ("requests", s.n_requests.to_string()),
         (
             "served / rejected",
@@ -48,9 +51,9 @@ pub fn summary_table(s: &Summary) -> String {
             ),
         ),
         (
-            "vehicle km / empty / rebalancing",
+            "vehicle km (empty, rebalancing)",
             format!(
-                "{:.1} / {:.1} / {:.1}",
+                "{:.1} ({:.1}, {:.1})",
                 s.vehicle_km, s.empty_km, s.rebalancing_km
             ),
         ),
@@ -64,9 +67,14 @@ pub fn summary_table(s: &Summary) -> String {
                 "not audited".into()
             },
         ),
-    ];
+        ("wall time (s)", format!("{:.2}", s.wall_s)),
+    ]
+}
+
+/// Summary as a Markdown table.
+pub fn summary_table(s: &Summary) -> String {
     let mut t = String::from("| metric | value |\n|---|---|\n");
-    for (k, v) in rows {
+    for (k, v) in summary_rows(s) {
         let _ = writeln!(t, "| {k} | {v} |");
     }
     t

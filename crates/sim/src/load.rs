@@ -95,27 +95,8 @@ pub fn load_history(
     window: TimeWindow,
 ) -> Result<HistoryModel, SimError> {
     let days: Vec<Vec<Request>> = match (h.synth, &s.demand) {
-        (
-            Some(n),
-            DemandSpec::Zones {
-                zones,
-                od,
-                weekday,
-                total,
-                scale,
-                day_window,
-            },
-        ) => {
-            let dow = parse_weekday(weekday)?;
-            let zones = ZoneMap::read(zones, net)?;
-            let od = OdTable::read(od, dow)?;
-            let day = day_window_of(day_window.as_deref(), window)?;
-            let opts = SynthOptions {
-                window: day,
-                total: *total,
-                scale: *scale,
-                seed: s.seed,
-            };
+        (Some(n), DemandSpec::Zones { .. }) => {
+            let (od, zones, opts) = zone_model(s, net, window)?;
             synth_history(&od, &zones, &opts, n)?
         }
         (Some(_), _) => {
@@ -199,31 +180,49 @@ pub fn load_demand(
             window,
             s.seed,
         ),
-        (
-            None,
-            DemandSpec::Zones {
-                zones,
-                od,
-                weekday,
-                total,
-                scale,
-                day_window,
-            },
-        ) => {
-            let dow = parse_weekday(weekday)?;
-            let zones = ZoneMap::read(zones, net)?;
-            let od = OdTable::read(od, dow)?;
-            let day = day_window_of(day_window.as_deref(), window)?;
-            let opts = SynthOptions {
-                window: day,
-                total: *total,
-                scale: *scale,
-                seed: s.seed,
-            };
-            let full = synthesize(&od, &zones, &opts)?.0;
-            cut(full, window)
+        (None, DemandSpec::Zones { .. }) => {
+            let (od, zones, opts) = zone_model(s, net, window)?;
+            cut(synthesize(&od, &zones, &opts)?.0, window)
         }
     })
+}
+
+/// The zone model of a `demand.kind = "zones"` scenario: OD counts of its weekday, zones on
+/// the network, and synthesis options over its day window.
+fn zone_model(
+    s: &Scenario,
+    net: &RoadNetwork,
+    window: TimeWindow,
+) -> Result<(OdTable, ZoneMap, SynthOptions), SimError> {
+    let DemandSpec::Zones {
+        zones,
+        od,
+        weekday,
+        total,
+        scale,
+        day_window,
+    } = &s.demand
+    else {
+        return Err(ScenarioError::Value {
+            key: "demand.kind".into(),
+            problem: "zone synthesis needs demand.kind = \"zones\"".into(),
+        }
+        .into());
+    };
+    let dow = parse_weekday(weekday)?;
+    let zones = ZoneMap::read(zones, net)?;
+    let od = OdTable::read(od, dow)?;
+    let day = day_window_of(day_window.as_deref(), window)?;
+    Ok((
+        od,
+        zones,
+        SynthOptions {
+            window: day,
+            total: *total,
+            scale: *scale,
+            seed: s.seed,
+        },
+    ))
 }
 
 fn day_window_of(w: Option<&str>, window: TimeWindow) -> Result<TimeWindow, SimError> {

@@ -27,6 +27,17 @@ impl OneToOneRebalancer {
         OneToOneRebalancer { cfg, seed }
     }
 
+    /// The unserved requests' origins as targets.
+    pub fn unserved_targets(inp: &RebalanceInput<'_>) -> Vec<(NodeId, Option<RequestId>)> {
+        inp.unassigned
+            .iter()
+            .map(|&r| {
+                let q = &inp.snapshot.requests[r as usize];
+                (q.origin, Some(q.id))
+            })
+            .collect()
+    }
+
     /// Vehicles eligible to be sent: idle and not already rebalancing.
     pub fn eligible(inp: &RebalanceInput<'_>) -> Vec<u32> {
         inp.idle
@@ -100,14 +111,7 @@ impl Rebalancer for OneToOneRebalancer {
 
     fn rebalance(&self, inp: &RebalanceInput<'_>) -> Rebalancing {
         let vehicles = Self::eligible(inp);
-        let targets: Vec<(NodeId, Option<RequestId>)> = inp
-            .unassigned
-            .iter()
-            .map(|&r| {
-                let q = &inp.snapshot.requests[r as usize];
-                (q.origin, Some(q.id))
-            })
-            .collect();
+        let targets = Self::unserved_targets(inp);
         Rebalancing {
             moves: self.solve(inp, &vehicles, &targets),
             virtual_targets: 0,

@@ -79,14 +79,7 @@ impl Rebalancer for ProactiveRebalancer {
 
     fn rebalance(&self, inp: &RebalanceInput<'_>) -> Rebalancing {
         let vehicles = OneToOneRebalancer::eligible(inp);
-        let mut targets: Vec<(NodeId, Option<RequestId>)> = inp
-            .unassigned
-            .iter()
-            .map(|&r| {
-                let q = &inp.snapshot.requests[r as usize];
-                (q.origin, Some(q.id))
-            })
-            .collect();
+        let mut targets = OneToOneRebalancer::unserved_targets(inp);
         let virt = self.virtual_targets(inp);
         let virtual_targets = virt.len();
         targets.extend(virt);
