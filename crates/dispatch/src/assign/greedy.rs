@@ -29,17 +29,20 @@ fn fill(p: &AssignmentProblem, order: &[usize], mut sel: Vec<usize>) -> Selectio
     Selection { columns: sel }
 }
 
+/// Greedy preference: larger trips first, then cheaper, then column order.
+fn by_size_then_cost(p: &AssignmentProblem, a: usize, b: usize) -> std::cmp::Ordering {
+    let (x, y) = (&p.columns[a], &p.columns[b]);
+    y.requests
+        .len()
+        .cmp(&x.requests.len())
+        .then(x.cost.total_cmp(&y.cost))
+        .then(a.cmp(&b))
+}
+
 /// The greedy selection; `keep[c]` marks columns that repeat a vehicle's earlier assignment.
 pub fn solve(p: &AssignmentProblem, keep: &[bool]) -> Selection {
     let mut order: Vec<usize> = (0..p.columns.len()).collect();
-    order.sort_by(|&a, &b| {
-        let (x, y) = (&p.columns[a], &p.columns[b]);
-        y.requests
-            .len()
-            .cmp(&x.requests.len())
-            .then(x.cost.total_cmp(&y.cost))
-            .then(a.cmp(&b))
-    });
+    order.sort_by(|&a, &b| by_size_then_cost(p, a, b));
     let plain = fill(p, &order, Vec::new());
     let plain_obj = p.evaluate(&plain);
     let kept: Vec<usize> = (0..p.columns.len())
@@ -63,25 +66,15 @@ pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
         .filter(|&c| values.get(c).is_some_and(|&x| x > 1e-9))
         .collect();
     order.sort_by(|&a, &b| {
-        let (x, y) = (&p.columns[a], &p.columns[b]);
         values[b]
             .total_cmp(&values[a])
-            .then(y.requests.len().cmp(&x.requests.len()))
-            .then(x.cost.total_cmp(&y.cost))
-            .then(a.cmp(&b))
+            .then(by_size_then_cost(p, a, b))
     });
     // Then every other column, as the plain greedy orders them, to fill what is left.
     let mut rest: Vec<usize> = (0..p.columns.len())
         .filter(|&c| values.get(c).is_none_or(|&x| x <= 1e-9))
         .collect();
-    rest.sort_by(|&a, &b| {
-        let (x, y) = (&p.columns[a], &p.columns[b]);
-        y.requests
-            .len()
-            .cmp(&x.requests.len())
-            .then(x.cost.total_cmp(&y.cost))
-            .then(a.cmp(&b))
-    });
+    rest.sort_by(|&a, &b| by_size_then_cost(p, a, b));
     order.extend(rest);
     // Requests that must stay covered go first: each gets its best compatible column in that
     // order, then everything else is filled in.
