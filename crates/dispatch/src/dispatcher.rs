@@ -140,7 +140,12 @@ impl Dispatcher {
                 Box::new(OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed))
             }
         };
-        Self::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), reb)
+        Self::with_rebalancer(cfg, reb)
+    }
+
+    /// The default solver (HiGHS behind the exact decomposition) with a given rebalancer.
+    pub fn with_rebalancer(cfg: DispatchConfig, rebalancer: Box<dyn Rebalancer>) -> Self {
+        Self::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), rebalancer)
     }
 
     /// With a chosen solver and rebalancer.
@@ -372,12 +377,14 @@ impl Dispatcher {
                 for &r in &trip.requests {
                     coverable[r as usize] = true;
                 }
-                let ids: Vec<RequestId> = trip
-                    .requests
-                    .iter()
-                    .map(|&r| snap.requests[r as usize].id)
-                    .collect();
-                keep.push(!prev.is_empty() && ids == prev);
+                let repeats = !prev.is_empty()
+                    && trip.requests.len() == prev.len()
+                    && trip
+                        .requests
+                        .iter()
+                        .zip(&prev)
+                        .all(|(&r, id)| snap.requests[r as usize].id == *id);
+                keep.push(repeats);
                 columns.push(Column {
                     vehicle: vi as u32,
                     trip: ti as u32,

@@ -104,12 +104,6 @@ impl PassengerInfo for Table<'_> {
     }
 }
 
-fn dump_path(t: Seconds) -> Option<std::path::PathBuf> {
-    let v = std::env::var("RIDEPOOL_DUMP_SNAPSHOT").ok()?;
-    let (at, file) = v.split_once(':')?;
-    (at.parse::<f64>().ok()? == t.as_secs_f64()).then(|| file.into())
-}
-
 /// Runs a simulation. `requests` must be sorted by time with `requests[i].id == RequestId(i)`.
 /// `stop` interrupts the run between epochs (the result is then marked incomplete).
 #[allow(clippy::too_many_arguments)]
@@ -156,6 +150,7 @@ pub fn run(
     let mut epochs = Vec::new();
     let (mut km, mut empty_km, mut rebal_km, mut pass_km) = (0.0, 0.0, 0.0, 0.0);
     let mut next = 0usize;
+    let mut lo = 0usize;
     let mut ended = 0usize;
     let mut served = 0usize;
     let mut t = p.window.start;
@@ -174,8 +169,17 @@ pub fn run(
             state[next].phase = Phase::Waiting;
             next += 1;
         }
+        // Requests before `lo` are on board or ended: the scans below start there.
+        while lo < next
+            && matches!(
+                state[lo].phase,
+                Phase::Onboard(_) | Phase::Served | Phase::Rejected
+            )
+        {
+            lo += 1;
+        }
         // Rejections: unassigned requests whose pickup deadline has passed.
-        for (i, s) in state.iter_mut().enumerate() {
+        for (i, s) in state.iter_mut().enumerate().take(next).skip(lo) {
             if s.phase == Phase::Waiting && requests[i].time + p.omega < t {
                 s.phase = Phase::Rejected;
                 ended += 1;
@@ -189,6 +193,8 @@ pub fn run(
         let pool: Vec<PoolRequest> = state
             .iter()
             .enumerate()
+            .take(next)
+            .skip(lo)
             .filter_map(|(i, s)| {
                 let assigned_to = match s.phase {
                     Phase::Waiting => None,
@@ -224,12 +230,6 @@ pub fn run(
             requests: pool,
             travel_time_version: 0,
         };
-        if let Some(path) = dump_path(t) {
-            // Debugging aid: `RIDEPOOL_DUMP_SNAPSHOT=<seconds of day>:<file.json>`.
-            if let Ok(json) = serde_json::to_vec(&snap) {
-                let _ = std::fs::write(path, json);
-            }
-        }
         if p.capture_at == Some(t) {
             captured = Some(snap.clone());
         }
@@ -371,10 +371,7 @@ pub fn run(
             epoch_s,
         });
         t = t_next;
-        let open = state
-            .iter()
-            .any(|s| !matches!(s.phase, Phase::Served | Phase::Rejected));
-        if t >= p.window.end && next == requests.len() && !open {
+        if t >= p.window.end && next == requests.len() && ended == requests.len() {
             break;
         }
         if t > p.window.end + Seconds::new(2 * 86_400) {

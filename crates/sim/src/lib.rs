@@ -26,8 +26,6 @@ pub use engine::{Progress, RunParams, SimResult};
 pub use metrics::Summary;
 
 use ridepool_demand::history::HistoryModel;
-use ridepool_dispatch::assign::decompose::Decomposing;
-use ridepool_dispatch::assign::highs_solver::HighsSolver;
 use ridepool_dispatch::config::RebalancerKind;
 use ridepool_dispatch::rebalance::one_to_one::OneToOneRebalancer;
 use ridepool_dispatch::rebalance::proactive::ProactiveRebalancer;
@@ -69,7 +67,7 @@ pub fn dispatcher_for(s: &Scenario, history: Option<&HistoryModel>) -> Dispatche
             let inner = OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed);
             let omega = Seconds::from_secs_f64(s.max_wait_s);
             let reb = ProactiveRebalancer::new(model.clone(), cfg.proactive.clone(), omega, inner);
-            Dispatcher::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), Box::new(reb))
+            Dispatcher::with_rebalancer(cfg, Box::new(reb))
         }
         _ => Dispatcher::new(cfg),
     }
@@ -82,6 +80,16 @@ pub fn simulate(
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> SimResult {
+    // Debugging aid: `RIDEPOOL_DUMP_SNAPSHOT=<seconds of day>:<file.json>` writes the
+    // dispatcher's input of that epoch.
+    let dump: Option<(Seconds, PathBuf)> =
+        std::env::var("RIDEPOOL_DUMP_SNAPSHOT").ok().and_then(|v| {
+            let (at, file) = v.split_once(':')?;
+            Some((
+                Seconds::from_secs_f64(at.parse().ok()?),
+                PathBuf::from(file),
+            ))
+        });
     let params = RunParams {
         window: inputs.window,
         epoch: Seconds::from_secs_f64(s.epoch_s),
@@ -89,7 +97,7 @@ pub fn simulate(
         delta: Seconds::from_secs_f64(s.max_delay_s),
         capacity: s.capacity,
         audit: s.audit,
-        capture_at: None,
+        capture_at: dump.as_ref().map(|d| d.0),
     };
     let d = dispatcher_for(s, inputs.history.as_ref());
     let mut r = engine::run(
@@ -102,6 +110,11 @@ pub fn simulate(
         stop,
         progress,
     );
+    if let (Some((_, file)), Some(snap)) = (&dump, &r.captured) {
+        if let Ok(json) = serde_json::to_vec(snap) {
+            let _ = std::fs::write(file, json);
+        }
+    }
     r.summary.method = s.method.to_string();
     r.summary.vehicles = s.vehicles;
     r.summary.capacity = s.capacity;
