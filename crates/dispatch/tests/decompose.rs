@@ -38,37 +38,10 @@ fn random_problem(rng: &mut Lcg, nv: usize, nr: usize, cols_per_v: usize) -> Ass
 }
 
 fn brute(p: &AssignmentProblem) -> f64 {
-    // Each vehicle: one of its columns or none.
-    let mut by_v: Vec<Vec<usize>> = vec![Vec::new(); p.n_vehicles];
-    for (i, c) in p.columns.iter().enumerate() {
-        by_v[c.vehicle as usize].push(i);
-    }
-    let mut best = f64::INFINITY;
-    let mut sel = Vec::new();
-    fn go(
-        v: usize,
-        by_v: &[Vec<usize>],
-        p: &AssignmentProblem,
-        sel: &mut Vec<usize>,
-        best: &mut f64,
-    ) {
-        if v == by_v.len() {
-            let mut s = sel.clone();
-            s.sort_unstable();
-            if let Some(o) = p.evaluate(&Selection { columns: s }) {
-                *best = best.min(o);
-            }
-            return;
-        }
-        go(v + 1, by_v, p, sel, best);
-        for &c in &by_v[v] {
-            sel.push(c);
-            go(v + 1, by_v, p, sel, best);
-            sel.pop();
-        }
-    }
-    go(0, &by_v, p, &mut sel, &mut best);
-    best
+    common::valid_selections(p)
+        .into_iter()
+        .map(|(_, o)| o)
+        .fold(f64::INFINITY, f64::min)
 }
 
 #[test]

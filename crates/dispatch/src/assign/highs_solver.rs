@@ -1,5 +1,23 @@
 //! The assignment ILP in HiGHS (the only module that links the solver).
+//!
+//! Four steps:
+//! 1. The LP relaxation over every column (dual simplex, no presolve). Set-partitioning LPs of
+//!    this kind are often integral, and an integral LP optimum is an ILP optimum.
+//! 2. If it is fractional, an incumbent: the best of the caller's warm start, a greedy guided
+//!    by the LP values, and a small MIP over the LP's support plus the columns of least
+//!    reduced cost (as many as there are rows). The LP is nearly integral, so this MIP is
+//!    quick and usually finds the optimum.
+//! 3. Reduced-cost fixing against that incumbent with the LP's duals ([`super::fixing`]):
+//!    exact, every optimal selection survives. If all survivors were in the small MIP and it
+//!    was solved to optimality, its answer is optimal and we stop.
+//! 4. Otherwise the MIP over the survivors; HiGHS's answer is used only if it is valid and no
+//!    worse than the incumbent.
+//!
+//! Each MIP runs under `solver.time_limit_s` if set (the LP never does); on a time-out the
+//! incumbent is kept if HiGHS has nothing better. On a paper-scale epoch (64k columns) the
+//! full-model MIP took 4.8 s and this path 0.25 s, with the same optimum.
 
+use super::fixing::{self, Prices};
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
@@ -7,6 +25,24 @@ use highs::{ColProblem, HighsModelStatus, Sense};
 /// HiGHS MIP solver.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HighsSolver;
+
+/// The columns one HiGHS model holds: indices into `p.columns`, and the requests whose slack
+/// column is present.
+struct Subset {
+    columns: Vec<usize>,
+    slacks: Vec<usize>,
+}
+
+/// The LP relaxation's answer.
+struct Lp {
+    /// Per column of the problem.
+    values: Vec<f64>,
+    prices: Prices,
+    objective: f64,
+    integral: bool,
+    /// Number of vehicle rows.
+    vehicle_rows: usize,
+}
 
 impl AssignmentSolver for HighsSolver {
     fn name(&self) -> &'static str {
@@ -19,63 +55,131 @@ impl AssignmentSolver for HighsSolver {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
-        // The LP relaxation first: set-partitioning LPs of this kind are usually integral, and
-        // an integral LP optimum is an ILP optimum. HiGHS's MIP machinery costs milliseconds
-        // even on tiny problems, so this saves most of the ILP time.
-        let mut lp_bound = None;
-        let warm = match solve_once(p, warm, cfg, false) {
-            Ok(Ok(out)) => return Ok(out),
-            // Fractional LP: a greedy guided by the LP values may beat the plain greedy as the
-            // MIP's incumbent (what a time limit returns if HiGHS finds nothing better).
-            Ok(Err((values, bound))) => {
-                lp_bound = Some(bound);
-                let guided = super::greedy::lp_guided(p, &values);
-                match (p.evaluate(&guided), p.evaluate(warm)) {
-                    (Some(g), Some(w)) if g < w => guided,
-                    (Some(_), None) => guided,
-                    _ => warm.clone(),
-                }
-            }
-            Err(_) => warm.clone(),
+        let all = Subset {
+            columns: (0..p.columns.len()).collect(),
+            slacks: (0..p.n_requests)
+                .filter(|&r| p.slack[r].is_some())
+                .collect(),
         };
-        let warm_obj = p.evaluate(&warm);
-        let mip = solve_once(p, &warm, cfg, true);
-        let mut out = match mip {
-            Ok(Ok(out)) => {
-                let obj = p.evaluate(&Selection {
-                    columns: out.columns.clone(),
-                });
-                match (obj, warm_obj) {
-                    (None, Some(_)) => SolverOutput {
-                        columns: warm.columns.clone(),
-                        status: format!("{} (no valid incumbent; warm start kept)", out.status),
-                        gap: f64::INFINITY,
-                    },
-                    (Some(o), Some(w)) if o > w => SolverOutput {
-                        columns: warm.columns.clone(),
-                        status: format!("{} (warm start kept)", out.status),
-                        gap: f64::INFINITY,
-                    },
-                    _ => out,
+        let lp = solve_lp(p, &all, cfg)?;
+        if lp.integral {
+            return Ok(SolverOutput {
+                columns: (0..p.columns.len())
+                    .filter(|&c| lp.values[c] > 0.5)
+                    .collect(),
+                status: "Optimal (integral LP)".into(),
+                gap: 0.0,
+            });
+        }
+        // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
+        // to the LP's support (plus both greedy selections, so it is feasible). The LP is
+        // usually nearly integral, so that small MIP is quick and close to the optimum, which
+        // makes the reduced-cost fixing below strong.
+        let guided = super::greedy::lp_guided(p, &lp.values);
+        let mut best: Option<(Selection, f64)> = None;
+        for sel in [guided, warm.clone()] {
+            if let Some(o) = p.evaluate(&sel) {
+                if best.as_ref().is_none_or(|(_, b)| o < *b) {
+                    best = Some((sel, o));
                 }
             }
-            // No incumbent from HiGHS (e.g. a time limit hit first): keep the warm start.
-            Ok(Err(_)) | Err(_) if warm_obj.is_some() && lp_bound.is_some() => SolverOutput {
-                columns: warm.columns.clone(),
-                status: "MIP stopped without incumbent (LP-guided warm start kept)".into(),
+        }
+        let Some((mut incumbent, mut upper)) = best else {
+            return Err(SolverError("no valid incumbent".into()));
+        };
+        let mut in_support: Vec<bool> = lp.values.iter().map(|&x| x > 1e-9).collect();
+        // Measured on a paper-scale epoch: the LP support alone (838 columns) gave an
+        // incumbent 0.3 % above the optimum and left 28k columns after fixing (MIP 0.6 s);
+        // adding as many cheapest-reduced-cost columns as there are rows found the optimum
+        // and left 2.8k (whole ILP 0.25 s, against 4.8 s for HiGHS on the full model).
+        let d = fixing::reduced_costs(p, &lp.prices);
+        let mut order: Vec<usize> = (0..p.columns.len()).collect();
+        let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
+        if extra > 0 && extra < order.len() {
+            order.select_nth_unstable_by(extra, |&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
+        }
+        for &c in &order[..extra] {
+            in_support[c] = true;
+        }
+        for &c in incumbent.columns.iter().chain(&warm.columns) {
+            in_support[c] = true;
+        }
+        let support = Subset {
+            columns: (0..p.columns.len()).filter(|&c| in_support[c]).collect(),
+            slacks: all.slacks.clone(),
+        };
+        // A heuristic step: a failure here only means a weaker incumbent.
+        let mut support_optimal = false;
+        if let Ok(Some(out)) = solve_mip(p, &support, cfg) {
+            let sel = Selection {
+                columns: out.columns,
+            };
+            if let Some(o) = p.evaluate(&sel) {
+                if o <= upper {
+                    support_optimal = out.status == "Optimal";
+                    (incumbent, upper) = (sel, o);
+                }
+            }
+        }
+        let kept = fixing::fix(p, &lp.prices, upper);
+        // Every selection at least as good as the incumbent uses kept columns only; if those
+        // all were in the support MIP, its optimum is the optimum.
+        if support_optimal && (0..p.columns.len()).all(|c| !kept.columns[c] || in_support[c]) {
+            return Ok(SolverOutput {
+                columns: incumbent.columns,
+                status: format!(
+                    "Optimal (MIP on the LP support, {} of {} columns, proven by fixing)",
+                    support.columns.len() + support.slacks.len(),
+                    all.columns.len() + all.slacks.len()
+                ),
+                gap: 0.0,
+            });
+        }
+        let sub = Subset {
+            columns: (0..p.columns.len()).filter(|&c| kept.columns[c]).collect(),
+            slacks: (0..p.n_requests).filter(|&r| kept.slacks[r]).collect(),
+        };
+        let note = format!(
+            "MIP on {} of {} columns",
+            sub.columns.len() + sub.slacks.len(),
+            all.columns.len() + all.slacks.len()
+        );
+        let mut out = match solve_mip(p, &sub, cfg) {
+            Ok(Some(out)) => match p.evaluate(&Selection {
+                columns: out.columns.clone(),
+            }) {
+                Some(o) if o <= upper => SolverOutput {
+                    status: format!("{} ({note})", out.status),
+                    ..out
+                },
+                Some(_) => SolverOutput {
+                    columns: incumbent.columns.clone(),
+                    status: format!("{} ({note}; incumbent kept)", out.status),
+                    gap: f64::INFINITY,
+                },
+                None => SolverOutput {
+                    columns: incumbent.columns.clone(),
+                    status: format!(
+                        "{} ({note}; no valid solution from HiGHS; incumbent kept)",
+                        out.status
+                    ),
+                    gap: f64::INFINITY,
+                },
+            },
+            // No incumbent from HiGHS (e.g. a time limit hit first): keep ours.
+            Ok(None) => SolverOutput {
+                columns: incumbent.columns.clone(),
+                status: format!("MIP stopped without a solution ({note}; incumbent kept)"),
                 gap: f64::INFINITY,
             },
-            Ok(Err(_)) => return Err(SolverError("MIP returned no solution".into())),
             Err(e) => return Err(e),
         };
         // A time limit may stop HiGHS before it has a bound: report the gap to the LP bound.
         if !out.gap.is_finite() {
-            if let (Some(lb), Some(obj)) = (
-                lp_bound,
-                p.evaluate(&Selection {
-                    columns: out.columns.clone(),
-                }),
-            ) {
+            if let Some(obj) = p.evaluate(&Selection {
+                columns: out.columns.clone(),
+            }) {
+                let lb = lp.objective.max(kept.bound);
                 out.gap = if obj.abs() > 1e-9 {
                     ((obj - lb) / obj.abs()).max(0.0)
                 } else {
@@ -87,120 +191,148 @@ impl AssignmentSolver for HighsSolver {
     }
 }
 
-/// One HiGHS run; with `integer = false` the LP relaxation (no time limit), returned only if
-/// integral (otherwise `Err((values, objective))` with the fractional column values).
-fn solve_once(
-    p: &AssignmentProblem,
-    warm: &Selection,
-    cfg: &SolverConfig,
-    integer: bool,
-) -> Result<Result<SolverOutput, (Vec<f64>, f64)>, SolverError> {
-    {
-        let mut pb = ColProblem::default();
-        let mut vrow = vec![None; p.n_vehicles];
-        for c in &p.columns {
-            let v = c.vehicle as usize;
-            if vrow[v].is_none() {
-                vrow[v] = Some(pb.add_row(..=1.0));
-            }
+/// A HiGHS model of `sub`; returns it with the number of vehicle rows, the row of each
+/// vehicle (if any) and the number of model columns.
+fn build(p: &AssignmentProblem, sub: &Subset, integer: bool) -> (ColProblem, Vec<Option<usize>>) {
+    let mut pb = ColProblem::default();
+    let mut vrow = vec![None; p.n_vehicles];
+    let mut rows = Vec::new();
+    let mut n_rows = 0usize;
+    for &c in &sub.columns {
+        let v = p.columns[c].vehicle as usize;
+        if vrow[v].is_none() {
+            rows.push(pb.add_row(..=1.0));
+            vrow[v] = Some(n_rows);
+            n_rows += 1;
         }
-        let rrow: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
-        for c in &p.columns {
-            let mut coefs = Vec::with_capacity(c.requests.len() + 1);
-            if let Some(row) = vrow[c.vehicle as usize] {
-                coefs.push((row, 1.0));
-            }
-            coefs.extend(c.requests.iter().map(|&r| (rrow[r as usize], 1.0)));
-            pb.add_column_with_integrality(c.cost, 0.0..=1.0, &coefs, integer);
-        }
-        let mut slack_cols = Vec::new();
-        for (r, s) in p.slack.iter().enumerate() {
-            if let Some(cost) = s {
-                pb.add_column_with_integrality(*cost, 0.0..=1.0, [(rrow[r], 1.0)], integer);
-                slack_cols.push(r);
-            }
-        }
-        let n_cols = p.columns.len() + slack_cols.len();
-        let mut model = pb
-            .try_optimise(Sense::Minimise)
-            .map_err(|e| SolverError(format!("{e:?}")))?;
-        model.make_quiet();
-        let set = |m: &mut highs::Model, k: &str, v: f64| {
-            m.try_set_option(k, v)
-                .map_err(|e| SolverError(format!("option {k}: {e:?}")))
-        };
-        if cfg.time_limit_s > 0.0 && integer {
-            set(&mut model, "time_limit", cfg.time_limit_s)?;
-        }
-        set(&mut model, "mip_rel_gap", cfg.mip_gap)?;
-        model
-            .try_set_option("threads", cfg.threads as i32)
-            .map_err(|e| SolverError(format!("option threads: {e:?}")))?;
-        // Warm start: chosen columns and the slacks of what they leave uncovered.
-        let mut x = vec![0.0; n_cols];
-        let mut covered = vec![false; p.n_requests];
-        for &c in &warm.columns {
-            x[c] = 1.0;
-            for &r in &p.columns[c].requests {
-                covered[r as usize] = true;
-            }
-        }
-        for (k, &r) in slack_cols.iter().enumerate() {
-            if !covered[r] {
-                x[p.columns.len() + k] = 1.0;
-            }
-        }
-        if n_cols > 0 && integer {
-            model
-                .try_set_solution(Some(&x), None, None, None)
-                .map_err(|e| SolverError(format!("warm start: {e:?}")))?;
-        }
-        let solved = model
-            .try_solve()
-            .map_err(|e| SolverError(format!("run: {e:?}")))?;
-        let status = solved.status();
-        let usable = matches!(
-            status,
-            HighsModelStatus::Optimal
-                | HighsModelStatus::ReachedTimeLimit
-                | HighsModelStatus::ReachedIterationLimit
-                | HighsModelStatus::ObjectiveBound
-                | HighsModelStatus::ObjectiveTarget
-                | HighsModelStatus::ReachedSolutionLimit
-        );
-        if !usable {
-            return Err(SolverError(format!("status {status:?}")));
-        }
-        let sol = solved.get_solution();
-        let vals = sol.columns();
-        if vals.len() != n_cols {
-            return Err(SolverError(format!(
-                "{} values for {n_cols} columns (no incumbent)",
-                vals.len()
-            )));
-        }
-        if !integer {
-            let fractional = vals.iter().any(|&x| x > 1e-7 && x < 1.0 - 1e-7);
-            if status != HighsModelStatus::Optimal || fractional {
-                return Ok(Err((
-                    vals[..p.columns.len()].to_vec(),
-                    solved.objective_value(),
-                )));
-            }
-            let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
-            let status = "Optimal (integral LP)".to_string();
-            return Ok(Ok(SolverOutput {
-                columns,
-                status,
-                gap: 0.0,
-            }));
-        }
-        let columns = (0..p.columns.len()).filter(|&c| vals[c] > 0.5).collect();
-        let gap = solved.mip_gap();
-        Ok(Ok(SolverOutput {
-            columns,
-            status: format!("{status:?}"),
-            gap,
-        }))
     }
+    let rrow: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
+    // Upper bounds x ≤ 1 are implied by the rows (every column has a row with right-hand side
+    // 1), so the LP leaves them out: then every reduced cost is ≥ 0 at its optimum.
+    let upper = if integer { 1.0 } else { f64::INFINITY };
+    let mut coefs = Vec::new();
+    for &c in &sub.columns {
+        let col = &p.columns[c];
+        coefs.clear();
+        if let Some(row) = vrow[col.vehicle as usize] {
+            coefs.push((rows[row], 1.0));
+        }
+        coefs.extend(col.requests.iter().map(|&r| (rrow[r as usize], 1.0)));
+        pb.add_column_with_integrality(col.cost, 0.0..=upper, coefs.iter().copied(), integer);
+    }
+    for &r in &sub.slacks {
+        let cost = p.slack[r].unwrap_or(0.0);
+        pb.add_column_with_integrality(cost, 0.0..=upper, [(rrow[r], 1.0)], integer);
+    }
+    (pb, vrow)
+}
+
+fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Result<(), SolverError> {
+    model.make_quiet();
+    let set = |m: &mut highs::Model, k: &str, v: f64| {
+        m.try_set_option(k, v)
+            .map_err(|e| SolverError(format!("option {k}: {e:?}")))
+    };
+    if cfg.time_limit_s > 0.0 && integer {
+        set(model, "time_limit", cfg.time_limit_s)?;
+    }
+    set(model, "mip_rel_gap", cfg.mip_gap)?;
+    if !integer {
+        // Measured on a paper-scale epoch (64k columns): the dual simplex without presolve
+        // solves this LP 3× faster than with it (0.10 s vs 0.29 s).
+        model
+            .try_set_option("presolve", "off")
+            .map_err(|e| SolverError(format!("option presolve: {e:?}")))?;
+    }
+    model
+        .try_set_option("threads", cfg.threads as i32)
+        .map_err(|e| SolverError(format!("option threads: {e:?}")))
+}
+
+/// The LP relaxation of `sub` (no time limit), with its duals as row prices.
+fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<Lp, SolverError> {
+    let (pb, vrow) = build(p, sub, false);
+    let mut model = pb
+        .try_optimise(Sense::Minimise)
+        .map_err(|e| SolverError(format!("{e:?}")))?;
+    options(&mut model, cfg, false)?;
+    let solved = model
+        .try_solve()
+        .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
+    if solved.status() != HighsModelStatus::Optimal {
+        return Err(SolverError(format!("LP status {:?}", solved.status())));
+    }
+    let sol = solved.get_solution();
+    let (vals, duals) = (sol.columns(), sol.dual_rows());
+    let n_vrows = vrow.iter().flatten().count();
+    if vals.len() != sub.columns.len() + sub.slacks.len() || duals.len() != n_vrows + p.n_requests {
+        return Err(SolverError(
+            "LP returned a solution of the wrong size".into(),
+        ));
+    }
+    let mut values = vec![0.0; p.columns.len()];
+    for (k, &c) in sub.columns.iter().enumerate() {
+        values[c] = vals[k];
+    }
+    let integral = vals.iter().all(|&x| x <= 1e-7 || (x - 1.0).abs() <= 1e-7);
+    Ok(Lp {
+        values,
+        prices: Prices {
+            request: duals[n_vrows..].to_vec(),
+            vehicle: vrow.iter().map(|r| r.map_or(0.0, |i| duals[i])).collect(),
+        },
+        objective: solved.objective_value(),
+        integral,
+        vehicle_rows: n_vrows,
+    })
+}
+
+/// The MIP over `sub`; `Ok(None)` if HiGHS stopped without an incumbent.
+fn solve_mip(
+    p: &AssignmentProblem,
+    sub: &Subset,
+    cfg: &SolverConfig,
+) -> Result<Option<SolverOutput>, SolverError> {
+    let (pb, _) = build(p, sub, true);
+    let mut model = pb
+        .try_optimise(Sense::Minimise)
+        .map_err(|e| SolverError(format!("{e:?}")))?;
+    options(&mut model, cfg, true)?;
+    let n_cols = sub.columns.len() + sub.slacks.len();
+    // No MIP start is passed: with one, HiGHS 1.16 returned a worse solution as "Optimal" on
+    // a 30-column instance (its presolve mapped the start wrongly; see tests/fixing.rs, which
+    // caught it). The caller keeps its incumbent whenever HiGHS has nothing better.
+    let solved = model
+        .try_solve()
+        .map_err(|e| SolverError(format!("MIP run: {e:?}")))?;
+    let status = solved.status();
+    let usable = matches!(
+        status,
+        HighsModelStatus::Optimal
+            | HighsModelStatus::ReachedTimeLimit
+            | HighsModelStatus::ReachedIterationLimit
+            | HighsModelStatus::ObjectiveBound
+            | HighsModelStatus::ObjectiveTarget
+            | HighsModelStatus::ReachedSolutionLimit
+    );
+    if !usable {
+        return Err(SolverError(format!("MIP status {status:?}")));
+    }
+    let sol = solved.get_solution();
+    let vals = sol.columns();
+    if vals.len() != n_cols {
+        return Ok(None);
+    }
+    let columns = sub
+        .columns
+        .iter()
+        .enumerate()
+        .filter(|&(k, _)| vals[k] > 0.5)
+        .map(|(_, &c)| c)
+        .collect();
+    Ok(Some(SolverOutput {
+        columns,
+        status: format!("{status:?}"),
+        gap: solved.mip_gap(),
+    }))
 }

@@ -10,6 +10,7 @@
 //! returns something unusable the greedy solution is used and the reason recorded.
 
 pub mod decompose;
+pub mod fixing;
 pub mod greedy;
 pub mod highs_solver;
 

@@ -196,3 +196,41 @@ pub fn vehicle(
         rebalance_target: None,
     }
 }
+
+/// Every valid selection of an assignment problem with its objective (each vehicle takes one
+/// of its columns or none), by plain enumeration.
+pub fn valid_selections(
+    p: &ridepool_dispatch::assign::AssignmentProblem,
+) -> Vec<(ridepool_dispatch::assign::Selection, f64)> {
+    use ridepool_dispatch::assign::{AssignmentProblem, Selection};
+    let mut by_v: Vec<Vec<usize>> = vec![Vec::new(); p.n_vehicles];
+    for (i, c) in p.columns.iter().enumerate() {
+        by_v[c.vehicle as usize].push(i);
+    }
+    fn go(
+        v: usize,
+        by_v: &[Vec<usize>],
+        p: &AssignmentProblem,
+        sel: &mut Vec<usize>,
+        out: &mut Vec<(Selection, f64)>,
+    ) {
+        if v == by_v.len() {
+            let mut s = sel.clone();
+            s.sort_unstable();
+            let s = Selection { columns: s };
+            if let Some(o) = p.evaluate(&s) {
+                out.push((s, o));
+            }
+            return;
+        }
+        go(v + 1, by_v, p, sel, out);
+        for &c in &by_v[v] {
+            sel.push(c);
+            go(v + 1, by_v, p, sel, out);
+            sel.pop();
+        }
+    }
+    let mut out = Vec::new();
+    go(0, &by_v, p, &mut Vec::new(), &mut out);
+    out
+}

@@ -1,0 +1,194 @@
+//! Reduced-cost fixing and the fixing-based HiGHS path against brute force.
+//!
+//! * For random problems, random row prices and a random valid "known" selection, every
+//!   optimal selection (found by enumeration) uses only columns that fixing keeps, and the
+//!   bound is at most the optimum: the theorem in `assign::fixing`, for any prices.
+//! * On problems built to have fractional LP relaxations (odd cycles of pair trips), the
+//!   HiGHS solver (LP, support MIP, fixing, reduced MIP) returns the brute-force optimum,
+//!   with and without a time limit, and the fractional path is exercised.
+
+mod common;
+use common::{valid_selections, Lcg};
+use ridepool_dispatch::assign::fixing::{fix, Prices};
+use ridepool_dispatch::assign::highs_solver::HighsSolver;
+use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
+use ridepool_dispatch::config::SolverConfig;
+
+fn col(vehicle: usize, requests: &[u32], cost: f64) -> Column {
+    Column {
+        vehicle: vehicle as u32,
+        trip: 0,
+        requests: requests.to_vec(),
+        cost,
+    }
+}
+
+/// Random small problem; some requests must be covered (no slack) where a column covers them.
+fn random_problem(rng: &mut Lcg) -> AssignmentProblem {
+    let (nv, nr) = (2 + rng.below(4) as usize, 2 + rng.below(5) as usize);
+    let mut columns = Vec::new();
+    for v in 0..nv {
+        for _ in 0..1 + rng.below(3) {
+            let mut reqs: Vec<u32> = (0..1 + rng.below(3))
+                .map(|_| rng.below(nr as u64) as u32)
+                .collect();
+            reqs.sort_unstable();
+            reqs.dedup();
+            columns.push(col(v, &reqs, rng.below(400) as f64 / 3.0));
+        }
+    }
+    let slack = (0..nr)
+        .map(|_| Some(20.0 + rng.below(300) as f64))
+        .collect();
+    AssignmentProblem {
+        n_vehicles: nv,
+        n_requests: nr,
+        columns,
+        slack,
+    }
+}
+
+#[test]
+fn fixing_keeps_every_optimum_for_any_prices() {
+    let mut rng = Lcg(2024);
+    let mut dropped = 0usize;
+    for case in 0..3000 {
+        let p = random_problem(&mut rng);
+        let all = valid_selections(&p);
+        let opt = all.iter().map(|(_, o)| *o).fold(f64::INFINITY, f64::min);
+        // The known selection: the optimum itself (strongest fixing) or a random valid one.
+        let known = if case % 2 == 0 {
+            opt
+        } else {
+            all[rng.below(all.len() as u64) as usize].1
+        };
+        // Prices: arbitrary in a third of the cases, otherwise near-dual ones (a random share
+        // of each request's cheapest per-request cost, at most its slack), which make the
+        // bound tight enough to fix columns.
+        let y = if case % 3 == 0 {
+            Prices {
+                request: (0..p.n_requests)
+                    .map(|_| rng.below(300) as f64 - 50.0)
+                    .collect(),
+                vehicle: (0..p.n_vehicles)
+                    .map(|_| -(rng.below(100) as f64))
+                    .collect(),
+            }
+        } else {
+            let mut cheapest: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(f64::MAX)).collect();
+            for c in &p.columns {
+                for &r in &c.requests {
+                    let share = c.cost / c.requests.len() as f64;
+                    cheapest[r as usize] = cheapest[r as usize].min(share);
+                }
+            }
+            Prices {
+                request: cheapest
+                    .iter()
+                    .map(|&m| m * (50 + rng.below(51)) as f64 / 100.0)
+                    .collect(),
+                vehicle: vec![0.0; p.n_vehicles],
+            }
+        };
+        let kept = fix(&p, &y, known);
+        assert!(kept.bound <= opt + 1e-9, "case {case}: bound above optimum");
+        dropped += kept.columns.iter().filter(|k| !**k).count();
+        for (sel, o) in &all {
+            if *o > opt + 1e-9 {
+                continue;
+            }
+            let mut covered = vec![false; p.n_requests];
+            for &c in &sel.columns {
+                assert!(
+                    kept.columns[c],
+                    "case {case}: optimal column {c} fixed to 0"
+                );
+                for &r in &p.columns[c].requests {
+                    covered[r as usize] = true;
+                }
+            }
+            for r in 0..p.n_requests {
+                assert!(
+                    covered[r] || kept.slacks[r],
+                    "case {case}: needed slack {r} dropped"
+                );
+            }
+        }
+    }
+    // The check is not vacuous: fixing did remove columns.
+    assert!(dropped > 1000, "only {dropped} columns fixed");
+}
+
+/// Triangles of requests, each pair served cheaply by its own vehicle: the LP takes every pair
+/// trip at 1/2. Plus random singles and noise.
+fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
+    let tri = 1 + rng.below(3) as usize;
+    let nr = 3 * tri + rng.below(3) as usize;
+    let mut columns = Vec::new();
+    let mut v = 0;
+    for t in 0..tri {
+        let (a, b, c) = (3 * t as u32, 3 * t as u32 + 1, 3 * t as u32 + 2);
+        for pair in [[a, b], [b, c], [a, c]] {
+            columns.push(col(v, &pair, 10.0 + rng.below(20) as f64));
+            columns.push(col(v, &[pair[0]], 60.0 + rng.below(60) as f64));
+            v += 1;
+        }
+    }
+    let nv = v + 1 + rng.below(2) as usize;
+    for _ in 0..rng.below(4) {
+        let r = rng.below(nr as u64) as u32;
+        columns.push(col(
+            rng.below(nv as u64) as usize,
+            &[r],
+            30.0 + rng.below(90) as f64,
+        ));
+    }
+    let slack = (0..nr)
+        .map(|_| Some(100.0 + rng.below(100) as f64))
+        .collect();
+    AssignmentProblem {
+        n_vehicles: nv,
+        n_requests: nr,
+        columns,
+        slack,
+    }
+}
+
+#[test]
+fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
+    let mut rng = Lcg(77);
+    let mut fractional = 0;
+    for case in 0..150 {
+        let p = odd_cycle_problem(&mut rng);
+        let opt = valid_selections(&p)
+            .into_iter()
+            .map(|(_, o)| o)
+            .fold(f64::INFINITY, f64::min);
+        let warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        for time_limit_s in [0.0, 5.0] {
+            let cfg = SolverConfig {
+                time_limit_s,
+                ..SolverConfig::default()
+            };
+            let out = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+            if !out.status.contains("integral LP") {
+                fractional += 1;
+            }
+            let got = p
+                .evaluate(&ridepool_dispatch::assign::Selection {
+                    columns: out.columns.clone(),
+                })
+                .expect("valid selection");
+            assert!(
+                (got - opt).abs() < 1e-6,
+                "case {case} ({}): highs {got} vs brute force {opt}",
+                out.status
+            );
+            assert!(out.gap.abs() < 1e-6, "case {case}: gap {}", out.gap);
+        }
+    }
+    assert!(
+        fractional >= 100,
+        "only {fractional} of 300 solves had a fractional LP"
+    );
+}
