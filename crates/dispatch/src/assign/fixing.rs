@@ -126,7 +126,7 @@ mod tests {
             vehicle: vec![0.0, 0.0],
         };
         // Known selection: column 0, objective 5. Bound L = 0, so anything costing > 5 goes.
-        let upper = p.evaluate(&Selection { columns: vec![0] }).unwrap();
+        let upper = p.evaluate(&Selection { columns: vec![0] }).expect("valid");
         let k = fix(&p, &y, upper);
         assert_eq!(k.columns, vec![true, false]);
         assert_eq!(k.slacks, vec![false]);
