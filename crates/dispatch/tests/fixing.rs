@@ -107,9 +107,9 @@ fn fixing_keeps_every_optimum_for_any_prices() {
                     covered[r as usize] = true;
                 }
             }
-            for r in 0..p.n_requests {
+            for (r, &cov) in covered.iter().enumerate() {
                 assert!(
-                    covered[r] || kept.slacks[r],
+                    cov || kept.slacks[r],
                     "case {case}: needed slack {r} dropped"
                 );
             }
