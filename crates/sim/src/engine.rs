@@ -420,7 +420,14 @@ pub fn run(
     let col = |f: fn(&RequestRecord) -> Option<f64>| {
         served_recs.iter().filter_map(|r| f(r)).collect::<Vec<_>>()
     };
-    let times: Vec<f64> = epochs.iter().map(|e| e.epoch_s).collect();
+    // Epoch times over the request window only (as a run that stops at the window's end would
+    // see them); the drain after it, with an emptying pool, is left out.
+    let window_end = p.window.end.as_secs_f64();
+    let times: Vec<f64> = epochs
+        .iter()
+        .filter(|e| e.time_s < window_end)
+        .map(|e| e.epoch_s)
+        .collect();
     let summary = Summary {
         n_requests: records.len(),
         n_served: served_recs.len(),

@@ -145,11 +145,12 @@ pub struct Summary {
     pub mean_total_delay_s: f64,
     /// Epochs run.
     pub n_epochs: usize,
-    /// Mean dispatch wall time per epoch.
+    /// Mean dispatch wall time per epoch, over the epochs of the request window (the drain
+    /// epochs after it are in `epochs.csv` but not in these three figures).
     pub mean_epoch_s: f64,
-    /// 95th percentile.
+    /// 95th percentile (request window).
     pub p95_epoch_s: f64,
-    /// Maximum.
+    /// Maximum (request window).
     pub max_epoch_s: f64,
     /// Distance driven.
     pub vehicle_km: f64,
