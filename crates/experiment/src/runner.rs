@@ -20,6 +20,17 @@ pub enum ExperimentError {
         /// Cause.
         source: ridepool_sim::SimError,
     },
+    /// `resume` found a finished cell that was run with another scenario.
+    #[error(
+        "cell {cell}: {dir} holds a finished run of a different scenario (its scenario.toml \
+         differs from the grid's); delete that folder or choose another --out"
+    )]
+    Stale {
+        /// Cell name.
+        cell: String,
+        /// Its folder.
+        dir: PathBuf,
+    },
     /// Writing combined results failed.
     #[error("{path}: {problem}")]
     Write {
@@ -77,6 +88,24 @@ fn finished_summary(dir: &Path) -> Option<Summary> {
     s.complete.then_some(s)
 }
 
+fn scenario_text(cell: &Cell) -> String {
+    toml::to_string(&cell.scenario).unwrap_or_default()
+}
+
+/// A finished cell `resume` may reuse: its summary, if its stored scenario is this cell's.
+fn reusable(cell: &Cell, dir: &Path) -> Result<Option<Summary>, ExperimentError> {
+    let Some(s) = finished_summary(dir) else {
+        return Ok(None);
+    };
+    match std::fs::read_to_string(dir.join("scenario.toml")) {
+        Ok(text) if text == scenario_text(cell) => Ok(Some(s)),
+        _ => Err(ExperimentError::Stale {
+            cell: cell.name.clone(),
+            dir: dir.into(),
+        }),
+    }
+}
+
 fn run_cell(
     cell: &Cell,
     dir: &Path,
@@ -93,7 +122,7 @@ fn run_cell(
         path: dir.into(),
         problem: e.to_string(),
     })?;
-    let scen = toml::to_string(&cell.scenario).unwrap_or_default();
+    let scen = scenario_text(cell);
     std::fs::write(dir.join("scenario.toml"), scen).map_err(|e| {
         ridepool_sim::SimError::Output {
             path: dir.join("scenario.toml"),
@@ -141,15 +170,22 @@ pub fn run(
                     }
                     let cell = &cells[i];
                     let dir = cell_dir(&opts.out, cell);
-                    let outcome =
-                        if let Some(s) = opts.resume.then(|| finished_summary(&dir)).flatten() {
+                    let previous = if opts.resume {
+                        reusable(cell, &dir)
+                    } else {
+                        Ok(None)
+                    };
+                    let outcome = match previous {
+                        Err(e) => Err(e),
+                        Ok(Some(s)) => {
                             note(Note::Skipped(i, cell.name.clone()));
                             Ok(CellOutcome {
                                 cell: cell.clone(),
                                 summary: s,
                                 resumed: true,
                             })
-                        } else {
+                        }
+                        Ok(None) => {
                             note(Note::Started(i, cell.name.clone()));
                             let mut on_epoch = |f: f64| note(Note::Epoch(i, f));
                             let r = match &pool {
@@ -170,7 +206,8 @@ pub fn run(
                                     source: e,
                                 }),
                             }
-                        };
+                        }
+                    };
                     let failed = outcome.is_err();
                     if let Ok(mut r) = results.lock() {
                         r[i] = Some(outcome);

@@ -1,5 +1,6 @@
 //! A small grid end to end: cells run in parallel, outputs per cell, combined results and
-//! figures, and `resume` skips finished cells.
+//! figures, `resume` skips finished cells
+//! and refuses cells that were run with another scenario.
 
 use ridepool_experiment::{grid, report, runner, RunOptions};
 use std::sync::atomic::AtomicBool;
@@ -44,19 +45,23 @@ fn grid_runs_resumes_and_reports() {
         .expect("md")
         .contains("| original |"));
     // Resume: nothing is re-run, summaries are read back.
-    let again = runner::run(
-        &cells,
-        &RunOptions {
-            resume: true,
-            ..opts
-        },
-        &stop,
-        &|_| {},
-    )
-    .expect("resume");
+    let resume = RunOptions {
+        resume: true,
+        ..opts
+    };
+    let again = runner::run(&cells, &resume, &stop, &|_| {}).expect("resume");
     assert!(again.iter().all(|o| o.resumed));
     assert_eq!(
         again.iter().map(|o| o.summary.n_served).collect::<Vec<_>>(),
         first.iter().map(|o| o.summary.n_served).collect::<Vec<_>>()
+    );
+    // A changed grid (another seed) must not silently reuse the old cells.
+    std::fs::write(&g, "[base]\nwindow = \"08:00-08:05\"\nseed = 7\n[grid]\nmethod = [\"original\", \"speedup\"]\nvehicles = [15, 30]\n")
+        .expect("write");
+    let changed = grid::read(&g).expect("cells");
+    let err = runner::run(&changed, &resume, &stop, &|_| {}).expect_err("stale cells");
+    assert!(
+        matches!(err, runner::ExperimentError::Stale { .. }),
+        "{err}"
     );
 }
