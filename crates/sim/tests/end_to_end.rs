@@ -34,6 +34,26 @@ fn default_scenario_is_clean() {
         "pooling happens: {}",
         res.summary.mean_occupancy
     );
+    // Epoch-time figures cover the request window; the drain epochs after it are excluded.
+    let end = load::load(&Scenario::default())
+        .expect("inputs")
+        .window
+        .end
+        .as_secs_f64();
+    let in_window: Vec<f64> = res
+        .epochs
+        .iter()
+        .filter(|e| e.time_s < end)
+        .map(|e| e.epoch_s)
+        .collect();
+    assert!(
+        in_window.len() < res.epochs.len(),
+        "the run drains after the window"
+    );
+    let mean = in_window.iter().sum::<f64>() / in_window.len() as f64;
+    assert!((res.summary.mean_epoch_s - mean).abs() < 1e-12);
+    let max = in_window.iter().copied().fold(f64::NAN, f64::max);
+    assert_eq!(res.summary.max_epoch_s, max);
 }
 
 #[test]

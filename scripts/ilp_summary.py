@@ -1,0 +1,29 @@
+#!/usr/bin/env python3
+"""Per-cell summary of the assignment ILP over a grid's epochs.csv files (Markdown table).
+
+    python3 scripts/ilp_summary.py out/paper-table1-final [filter]
+
+For each cell: epochs that had an ILP, how many were integral at the LP, solved to proven
+optimality, or stopped by the MIP time limit (the incumbent then kept), and the gap to the LP
+bound in the time-limited epochs (median / max).
+"""
+import csv
+import pathlib
+import statistics
+import sys
+
+root = pathlib.Path(sys.argv[1])
+flt = sys.argv[2] if len(sys.argv) > 2 else ""
+print("| cell | ILP epochs | integral LP | proven optimal (MIP) | time limit | gap median / max |")
+print("|---|---|---|---|---|---|")
+for d in sorted((root / "cells").iterdir()):
+    if flt not in d.name or not (d / "epochs.csv").exists():
+        continue
+    rows = [r for r in csv.DictReader(open(d / "epochs.csv")) if r["ilp_status"] != "Empty"]
+    integral = sum("integral LP" in r["ilp_status"] for r in rows)
+    limited = [r for r in rows if "TimeLimit" in r["ilp_status"] or "stopped" in r["ilp_status"]]
+    optimal = len(rows) - integral - len(limited)
+    gaps = sorted(float(r["ilp_gap"]) for r in limited)
+    g = f"{statistics.median(gaps):.2%} / {gaps[-1]:.2%}" if gaps else "–"
+    name = d.name.replace("max_wait_s=", "Ω=").replace("_max_delay_s=", "/")
+    print(f"| {name} | {len(rows)} | {integral} | {optimal} | {len(limited)} | {g} |")
