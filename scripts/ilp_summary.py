@@ -4,7 +4,7 @@
     python3 scripts/ilp_summary.py out/paper-table1-final [filter]
 
 For each cell: epochs that had an ILP, how many were integral at the LP, solved to proven
-optimality, or stopped by the MIP time limit (the incumbent then kept), and the gap to the LP
+optimality, or stopped by a MIP time or node limit (the incumbent then kept), and the gap to the LP
 bound in the time-limited epochs (median / max).
 """
 import csv
@@ -21,7 +21,11 @@ for d in sorted((root / "cells").iterdir()):
         continue
     rows = [r for r in csv.DictReader(open(d / "epochs.csv")) if r["ilp_status"] != "Empty"]
     integral = sum("integral LP" in r["ilp_status"] for r in rows)
-    limited = [r for r in rows if "TimeLimit" in r["ilp_status"] or "stopped" in r["ilp_status"]]
+    limited = [
+        r
+        for r in rows
+        if any(k in r["ilp_status"] for k in ("TimeLimit", "SolutionLimit", "stopped"))
+    ]
     optimal = len(rows) - integral - len(limited)
     gaps = sorted(float(r["ilp_gap"]) for r in limited)
     g = f"{statistics.median(gaps):.2%} / {gaps[-1]:.2%}" if gaps else "–"

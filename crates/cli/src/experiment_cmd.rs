@@ -22,7 +22,7 @@ pub struct ExperimentArgs {
     /// Cells run at the same time (threads are shared among them).
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
-    /// Skip cells whose complete summary.json exists.
+    /// Skip cells whose complete summary.json exists (refused if the cell ran another scenario).
     #[arg(long)]
     pub resume: bool,
     /// Reference table to compare against (e.g. ../shared/data/reference/liu_samaranayake_table1.csv).
@@ -163,9 +163,12 @@ pub fn report(args: ReportArgs) -> Result<()> {
             outcomes.len(),
             args.dir.join("results.md").display()
         );
+    } else if args.dir.join("summary.json").is_file() {
+        report::rebuild_simulation_report(&args.dir).map_err(anyhow::Error::msg)?;
+        println!("wrote {}", args.dir.join("report.md").display());
     } else {
         anyhow::bail!(
-            "{}: not an experiment directory (no cells/)",
+            "{}: neither an experiment directory (cells/) nor a simulation output (summary.json)",
             args.dir.display()
         );
     }

@@ -38,11 +38,15 @@ impl Default for PlannerConfig {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverConfig {
-    /// Time limit of the MIP in seconds (0 = none). The LP relaxation before it is not limited;
-    /// when the limit stops the MIP, the best of the greedy and the LP-guided greedy solution
-    /// (or HiGHS's better incumbent) is used and the gap to the LP bound reported. With a limit
-    /// results depend on machine speed.
+    /// Wall-clock limit of each MIP stage in seconds (0 = none). The LP relaxation is not
+    /// limited; when the limit stops a MIP, the best of the greedy, the LP-guided greedy and
+    /// HiGHS's incumbent is used and the gap to the LP bound reported. When it binds, results
+    /// depend on machine speed and load, so runs are no longer byte-reproducible; use
+    /// `node_limit` for a budget that is.
     pub time_limit_s: f64,
+    /// Branch-and-bound node limit of each MIP stage (0 = none): a deterministic budget, the
+    /// same answer on every machine.
+    pub node_limit: u32,
     /// Relative MIP gap at which HiGHS may stop.
     pub mip_gap: f64,
     /// HiGHS threads (1 keeps results deterministic).
@@ -53,6 +57,7 @@ impl Default for SolverConfig {
     fn default() -> Self {
         SolverConfig {
             time_limit_s: 0.0,
+            node_limit: 0,
             mip_gap: 1e-9,
             threads: 1,
         }

@@ -192,3 +192,42 @@ fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
         "only {fractional} of 300 solves had a fractional LP"
     );
 }
+
+#[test]
+fn node_limit_is_a_deterministic_valid_budget() {
+    let mut rng = Lcg(5);
+    for _ in 0..30 {
+        // Several odd-cycle blocks in one problem.
+        let mut p = odd_cycle_problem(&mut rng);
+        for _ in 0..4 {
+            let q = odd_cycle_problem(&mut rng);
+            let (nv, nr) = (p.n_vehicles as u32, p.n_requests as u32);
+            p.columns.extend(q.columns.into_iter().map(|mut c| {
+                c.vehicle += nv;
+                c.requests.iter_mut().for_each(|r| *r += nr);
+                c
+            }));
+            p.n_vehicles += q.n_vehicles;
+            p.n_requests += q.n_requests;
+            p.slack.extend(q.slack);
+        }
+        let warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        let greedy_obj = p.evaluate(&warm).expect("greedy valid");
+        let cfg = SolverConfig {
+            node_limit: 1,
+            ..SolverConfig::default()
+        };
+        let a = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+        let b = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+        assert_eq!(a, b, "same input, same node budget, same answer");
+        let obj = p
+            .evaluate(&ridepool_dispatch::assign::Selection {
+                columns: a.columns.clone(),
+            })
+            .expect("valid selection");
+        assert!(
+            obj <= greedy_obj + 1e-9,
+            "{obj} worse than greedy {greedy_obj}"
+        );
+    }
+}

@@ -51,6 +51,8 @@ pub struct Panel {
     pub x_label: String,
     /// Y axis label.
     pub y_label: String,
+    /// X values are hours of the day, labelled as clock times (`07:30`).
+    pub clock: bool,
     /// Series.
     pub series: Vec<Series>,
 }
@@ -127,7 +129,10 @@ where
             .y_desc(panel.y_label.as_str())
             .label_style(("sans-serif", 12))
             .x_label_formatter(&|x| {
-                if x.abs() >= 100.0 {
+                if panel.clock {
+                    let m = (x * 60.0).round() as i64;
+                    format!("{:02}:{:02}", m.div_euclid(60), m.rem_euclid(60))
+                } else if x.abs() >= 100.0 {
                     format!("{x:.0}")
                 } else {
                     format!("{x:.2}")
@@ -143,8 +148,11 @@ where
                 .copied()
                 .filter(|p| p.0.is_finite() && p.1.is_finite())
                 .collect();
+            // Dense series (per-epoch) in thin lines: thick joins of near-vertical segments
+            // overshoot the plot area.
+            let width = if pts.len() > 200 { 1 } else { 2 };
             chart
-                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))
+                .draw_series(LineSeries::new(pts.clone(), c.stroke_width(width)))
                 .map_err(|x| e(&x))?
                 .label(s.label.as_str())
                 .legend(move |(x, y)| {

@@ -82,22 +82,48 @@ pub fn summary_table(s: &Summary) -> String {
 
 /// `report.md` and `timeseries.{svg,png}` for one simulation's folder.
 pub fn simulation_report(dir: &Path, res: &SimResult) -> Result<(), String> {
+    report_from_parts(dir, &res.summary, &res.epochs)
+}
+
+/// Rebuilds `report.md` and the time series of a finished simulation from its
+/// `summary.json` and `epochs.csv`.
+pub fn rebuild_simulation_report(dir: &Path) -> Result<(), String> {
+    let sp = dir.join("summary.json");
+    let bytes = std::fs::read(&sp).map_err(|e| format!("{}: {e}", sp.display()))?;
+    let summary: Summary =
+        serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", sp.display()))?;
+    let ep = dir.join("epochs.csv");
+    let mut rd = csv::Reader::from_path(&ep).map_err(|e| format!("{}: {e}", ep.display()))?;
+    let mut epochs = Vec::new();
+    for (i, row) in rd.deserialize().enumerate() {
+        epochs.push(row.map_err(|e| format!("{}:{}: {e}", ep.display(), i + 2))?);
+    }
+    report_from_parts(dir, &summary, &epochs)
+}
+
+fn report_from_parts(
+    dir: &Path,
+    summary: &Summary,
+    epochs: &[ridepool_sim::metrics::EpochRecord],
+) -> Result<(), String> {
     std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let hours = |e: &ridepool_sim::metrics::EpochRecord| e.time_s / 3600.0;
     let series = |label: &str, f: &dyn Fn(&ridepool_sim::metrics::EpochRecord) -> f64| Series {
         label: label.into(),
-        points: res.epochs.iter().map(|e| (hours(e), f(e))).collect(),
+        points: epochs.iter().map(|e| (hours(e), f(e))).collect(),
     };
     let panels = vec![
         Panel {
             title: "Requests in the pool".into(),
-            x_label: "hour of day".into(),
+            x_label: "time of day".into(),
+            clock: true,
             y_label: "requests".into(),
             series: vec![series("pool", &|e| e.pool as f64)],
         },
         Panel {
             title: "Idle and rebalancing vehicles".into(),
-            x_label: "hour of day".into(),
+            x_label: "time of day".into(),
+            clock: true,
             y_label: "vehicles".into(),
             series: vec![
                 series("idle", &|e| e.idle_vehicles as f64),
@@ -106,12 +132,13 @@ pub fn simulation_report(dir: &Path, res: &SimResult) -> Result<(), String> {
         },
         Panel {
             title: "Computation time per epoch".into(),
-            x_label: "hour of day".into(),
+            x_label: "time of day".into(),
+            clock: true,
             y_label: "seconds".into(),
             series: vec![series("epoch", &|e| e.epoch_s)],
         },
     ];
-    let mut md = format!("# Simulation report\n\n{}\n", summary_table(&res.summary));
+    let mut md = format!("# Simulation report\n\n{}\n", summary_table(summary));
     match figure(&dir.join("timeseries"), "Per-epoch time series", &panels, 3) {
         Ok(_) => md.push_str("\n![per-epoch time series](timeseries.svg)\n"),
         Err(e) => {
@@ -263,6 +290,7 @@ pub fn grid_report(
                     f64::from_bits(d)
                 ),
                 x_label: "vehicles".into(),
+                clock: false,
                 y_label: y.into(),
                 series: by_method
                     .iter()

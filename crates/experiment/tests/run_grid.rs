@@ -44,6 +44,13 @@ fn grid_runs_resumes_and_reports() {
     assert!(std::fs::read_to_string(out.join("results.md"))
         .expect("md")
         .contains("| original |"));
+    // A cell's report can be rebuilt from its summary.json and epochs.csv alone.
+    let d = runner::cell_dir(&out, &cells[0]);
+    std::fs::remove_file(d.join("report.md")).expect("rm");
+    report::rebuild_simulation_report(&d).expect("rebuild");
+    assert!(std::fs::read_to_string(d.join("report.md"))
+        .expect("report")
+        .contains("service rate"));
     // Resume: nothing is re-run, summaries are read back.
     let resume = RunOptions {
         resume: true,

@@ -13,9 +13,9 @@
 //! 4. Otherwise the MIP over the survivors; HiGHS's answer is used only if it is valid and no
 //!    worse than the incumbent.
 //!
-//! Each MIP runs under `solver.time_limit_s` if set (the LP never does); on a time-out the
-//! incumbent is kept if HiGHS has nothing better. On a paper-scale epoch (64k columns) the
-//! full-model MIP took 4.8 s and this path 0.25 s, with the same optimum.
+//! Each MIP runs under `solver.time_limit_s` and `solver.node_limit` if set (the LP never
+//! does); when one stops it, the incumbent is kept if HiGHS has nothing better. On a paper-scale epoch (64k columns) the
+//! full-model MIP took 4.8 s and this path 0.3 s, with the same optimum.
 
 use super::fixing::{self, Prices};
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
@@ -91,7 +91,7 @@ impl AssignmentSolver for HighsSolver {
         // Measured on a paper-scale epoch: the LP support alone (838 columns) gave an
         // incumbent 0.3 % above the optimum and left 28k columns after fixing (MIP 0.6 s);
         // adding as many cheapest-reduced-cost columns as there are rows found the optimum
-        // and left 2.8k (whole ILP 0.25 s, against 4.8 s for HiGHS on the full model).
+        // and left 2.8k (whole ILP 0.3 s, against 4.8 s for HiGHS on the full model).
         let d = fixing::reduced_costs(p, &lp.prices);
         let mut order: Vec<usize> = (0..p.columns.len()).collect();
         let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
@@ -235,6 +235,12 @@ fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Resul
     };
     if cfg.time_limit_s > 0.0 && integer {
         set(model, "time_limit", cfg.time_limit_s)?;
+    }
+    if cfg.node_limit > 0 && integer {
+        let nodes = i32::try_from(cfg.node_limit).unwrap_or(i32::MAX);
+        model
+            .try_set_option("mip_max_nodes", nodes)
+            .map_err(|e| SolverError(format!("option mip_max_nodes: {e:?}")))?;
     }
     set(model, "mip_rel_gap", cfg.mip_gap)?;
     if !integer {
