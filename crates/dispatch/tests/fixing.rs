@@ -40,6 +40,15 @@ fn random_problem(rng: &mut Lcg) -> AssignmentProblem {
     let slack = (0..nr)
         .map(|_| Some(20.0 + rng.below(300) as f64))
         .collect();
+    problem(nv, nr, columns, slack)
+}
+
+fn problem(
+    nv: usize,
+    nr: usize,
+    columns: Vec<Column>,
+    slack: Vec<Option<f64>>,
+) -> AssignmentProblem {
     AssignmentProblem {
         n_vehicles: nv,
         n_requests: nr,
@@ -146,12 +155,7 @@ fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
     let slack = (0..nr)
         .map(|_| Some(100.0 + rng.below(100) as f64))
         .collect();
-    AssignmentProblem {
-        n_vehicles: nv,
-        n_requests: nr,
-        columns,
-        slack,
-    }
+    problem(nv, nr, columns, slack)
 }
 
 #[test]

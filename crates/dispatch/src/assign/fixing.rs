@@ -113,14 +113,19 @@ mod tests {
         }
     }
 
-    #[test]
-    fn zero_prices_keep_what_is_cheap_enough() {
-        let p = AssignmentProblem {
+    /// Request 0 is served at 5 by vehicle 0 or at 50 by vehicle 1, or pays 100.
+    fn one_request() -> AssignmentProblem {
+        AssignmentProblem {
             n_vehicles: 2,
             n_requests: 1,
             columns: vec![col(0, &[0], 5.0), col(1, &[0], 50.0)],
             slack: vec![Some(100.0)],
-        };
+        }
+    }
+
+    #[test]
+    fn zero_prices_keep_what_is_cheap_enough() {
+        let p = one_request();
         let y = Prices {
             request: vec![0.0],
             vehicle: vec![0.0, 0.0],
@@ -134,13 +139,8 @@ mod tests {
 
     #[test]
     fn optimal_duals_fix_dominated_columns() {
-        // Request 0 is served at 5 by vehicle 0 or at 50 by vehicle 1; y_r = 5 is dual optimal.
-        let p = AssignmentProblem {
-            n_vehicles: 2,
-            n_requests: 1,
-            columns: vec![col(0, &[0], 5.0), col(1, &[0], 50.0)],
-            slack: vec![Some(100.0)],
-        };
+        // y_r = 5 is dual optimal.
+        let p = one_request();
         let y = Prices {
             request: vec![5.0],
             vehicle: vec![0.0, 0.0],
