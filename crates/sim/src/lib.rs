@@ -73,10 +73,22 @@ pub fn dispatcher_for(s: &Scenario, history: Option<&HistoryModel>) -> Dispatche
     }
 }
 
-/// Runs a loaded scenario.
+/// Runs a loaded scenario with the dispatcher its method and techniques select.
 pub fn simulate(
     s: &Scenario,
     inputs: &load::Loaded,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(&Progress),
+) -> SimResult {
+    let d = dispatcher_for(s, inputs.history.as_ref());
+    simulate_with(s, inputs, &d, stop, progress)
+}
+
+/// Runs a loaded scenario with a given dispatcher (e.g. one with an injected solver).
+pub fn simulate_with(
+    s: &Scenario,
+    inputs: &load::Loaded,
+    d: &Dispatcher,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> SimResult {
@@ -99,11 +111,10 @@ pub fn simulate(
         audit: s.audit,
         capture_at: dump.as_ref().map(|d| d.0),
     };
-    let d = dispatcher_for(s, inputs.history.as_ref());
     let mut r = engine::run(
         &inputs.net,
         inputs.oracle.as_ref(),
-        &d,
+        d,
         &inputs.demand.requests,
         &inputs.fleet,
         &params,

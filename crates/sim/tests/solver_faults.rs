@@ -9,8 +9,7 @@ use ridepool_dispatch::assign::{
 use ridepool_dispatch::config::SolverConfig;
 use ridepool_dispatch::rebalance::pnas::PnasRebalancer;
 use ridepool_dispatch::Dispatcher;
-use ridepool_network::Seconds;
-use ridepool_sim::{engine, load, RunParams, Scenario};
+use ridepool_sim::{load, Scenario};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// Fails in turn: error, no incumbent, infeasible status, invalid answer, then works once.
@@ -59,25 +58,7 @@ fn faults_fall_back_and_the_run_stays_clean() {
         }),
         Box::new(PnasRebalancer),
     );
-    let params = RunParams {
-        window: inputs.window,
-        epoch: Seconds::new(30),
-        omega: Seconds::new(300),
-        delta: Seconds::new(600),
-        capacity: s.capacity,
-        audit: true,
-        capture_at: None,
-    };
-    let res = engine::run(
-        &inputs.net,
-        inputs.oracle.as_ref(),
-        &d,
-        &inputs.demand.requests,
-        &inputs.fleet,
-        &params,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    );
+    let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {});
     let sm = &res.summary;
     assert!(sm.complete);
     assert_eq!(sm.audit_violations, 0, "{:?}", res.audit_messages);

@@ -64,7 +64,11 @@ pub fn reduced_costs(p: &AssignmentProblem, y: &Prices) -> Vec<f64> {
 
 /// Applies reduced-cost fixing with prices `y` against a valid selection of objective `upper`.
 pub fn fix(p: &AssignmentProblem, y: &Prices, upper: f64) -> Kept {
-    let col_d = reduced_costs(p, y);
+    fix_with(p, y, &reduced_costs(p, y), upper)
+}
+
+/// [`fix`] with the columns' reduced costs under `y` already computed ([`reduced_costs`]).
+pub fn fix_with(p: &AssignmentProblem, y: &Prices, col_d: &[f64], upper: f64) -> Kept {
     let slack_d: Vec<Option<f64>> = p
         .slack
         .iter()

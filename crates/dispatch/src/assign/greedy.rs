@@ -5,7 +5,18 @@
 
 use super::{AssignmentProblem, Selection};
 
-fn fill(p: &AssignmentProblem, order: &[usize], mut sel: Vec<usize>) -> Selection {
+fn fill(p: &AssignmentProblem, order: &[usize], sel: Vec<usize>) -> Selection {
+    fill_where(p, order, sel, |_, _| true)
+}
+
+/// Adds to `sel`, in `order`, every column whose vehicle and requests are still free and that
+/// `wanted` accepts (given the requests covered so far).
+fn fill_where(
+    p: &AssignmentProblem,
+    order: &[usize],
+    mut sel: Vec<usize>,
+    wanted: impl Fn(&super::Column, &[bool]) -> bool,
+) -> Selection {
     let mut vused = vec![false; p.n_vehicles];
     let mut rused = vec![false; p.n_requests];
     for &c in &sel {
@@ -16,7 +27,10 @@ fn fill(p: &AssignmentProblem, order: &[usize], mut sel: Vec<usize>) -> Selectio
     }
     for &c in order {
         let col = &p.columns[c];
-        if vused[col.vehicle as usize] || col.requests.iter().any(|&r| rused[r as usize]) {
+        if vused[col.vehicle as usize]
+            || col.requests.iter().any(|&r| rused[r as usize])
+            || !wanted(col, &rused)
+        {
             continue;
         }
         vused[col.vehicle as usize] = true;
@@ -78,24 +92,10 @@ pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
     order.extend(rest);
     // Requests that must stay covered go first: each gets its best compatible column in that
     // order, then everything else is filled in.
-    let mut vused = vec![false; p.n_vehicles];
-    let mut rused = vec![false; p.n_requests];
-    let mut first = Vec::new();
-    for &c in &order {
-        let col = &p.columns[c];
-        let needed = col
-            .requests
+    let first = fill_where(p, &order, Vec::new(), |col, rused| {
+        col.requests
             .iter()
-            .any(|&r| p.slack[r as usize].is_none() && !rused[r as usize]);
-        if !needed || vused[col.vehicle as usize] || col.requests.iter().any(|&r| rused[r as usize])
-        {
-            continue;
-        }
-        vused[col.vehicle as usize] = true;
-        for &r in &col.requests {
-            rused[r as usize] = true;
-        }
-        first.push(c);
-    }
-    fill(p, &order, first)
+            .any(|&r| p.slack[r as usize].is_none() && !rused[r as usize])
+    });
+    fill(p, &order, first.columns)
 }

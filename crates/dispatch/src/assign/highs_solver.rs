@@ -121,7 +121,7 @@ impl AssignmentSolver for HighsSolver {
                 }
             }
         }
-        let kept = fixing::fix(p, &lp.prices, upper);
+        let kept = fixing::fix_with(p, &lp.prices, &d, upper);
         // Every selection at least as good as the incumbent uses kept columns only; if those
         // all were in the support MIP, its optimum is the optimum.
         if support_optimal && (0..p.columns.len()).all(|c| !kept.columns[c] || in_support[c]) {
@@ -144,66 +144,71 @@ impl AssignmentSolver for HighsSolver {
             sub.columns.len() + sub.slacks.len(),
             all.columns.len() + all.slacks.len()
         );
-        let mut out = match solve_mip(p, &sub, cfg) {
-            Ok(Some(out)) => match p.evaluate(&Selection {
+        // HiGHS's answer if it is valid and no worse than the incumbent, else the incumbent.
+        let (columns, status, obj, gap) = match solve_mip(p, &sub, cfg)? {
+            Some(out) => match p.evaluate(&Selection {
                 columns: out.columns.clone(),
             }) {
-                Some(o) if o <= upper => SolverOutput {
-                    status: format!("{} ({note})", out.status),
-                    ..out
-                },
-                Some(_) => SolverOutput {
-                    columns: incumbent.columns.clone(),
-                    status: format!("{} ({note}; incumbent kept)", out.status),
-                    gap: f64::INFINITY,
-                },
-                None => SolverOutput {
-                    columns: incumbent.columns.clone(),
-                    status: format!(
+                Some(o) if o <= upper => {
+                    (out.columns, format!("{} ({note})", out.status), o, out.gap)
+                }
+                Some(_) => (
+                    incumbent.columns,
+                    format!("{} ({note}; incumbent kept)", out.status),
+                    upper,
+                    f64::INFINITY,
+                ),
+                None => (
+                    incumbent.columns,
+                    format!(
                         "{} ({note}; no valid solution from HiGHS; incumbent kept)",
                         out.status
                     ),
-                    gap: f64::INFINITY,
-                },
+                    upper,
+                    f64::INFINITY,
+                ),
             },
-            // No incumbent from HiGHS (e.g. a time limit hit first): keep ours.
-            Ok(None) => SolverOutput {
-                columns: incumbent.columns.clone(),
-                status: format!("MIP stopped without a solution ({note}; incumbent kept)"),
-                gap: f64::INFINITY,
-            },
-            Err(e) => return Err(e),
+            // No solution from HiGHS (e.g. a time limit hit first): keep ours.
+            None => (
+                incumbent.columns,
+                format!("MIP stopped without a solution ({note}; incumbent kept)"),
+                upper,
+                f64::INFINITY,
+            ),
         };
-        // A time limit may stop HiGHS before it has a bound: report the gap to the LP bound.
-        if !out.gap.is_finite() {
-            if let Some(obj) = p.evaluate(&Selection {
-                columns: out.columns.clone(),
-            }) {
-                let lb = lp.objective.max(kept.bound);
-                out.gap = if obj.abs() > 1e-9 {
-                    ((obj - lb) / obj.abs()).max(0.0)
-                } else {
-                    0.0
-                };
-            }
-        }
-        Ok(out)
+        // A limit may stop HiGHS before it has a bound: report the gap to the LP bound.
+        let gap = if gap.is_finite() {
+            gap
+        } else if obj.abs() > 1e-9 {
+            ((obj - lp.objective.max(kept.bound)) / obj.abs()).max(0.0)
+        } else {
+            0.0
+        };
+        Ok(SolverOutput {
+            columns,
+            status,
+            gap,
+        })
     }
 }
 
-/// A HiGHS model of `sub`; returns it with the number of vehicle rows, the row of each
-/// vehicle (if any) and the number of model columns.
-fn build(p: &AssignmentProblem, sub: &Subset, integer: bool) -> (ColProblem, Vec<Option<usize>>) {
+/// The HiGHS model of `sub` with its options set, the model row of each vehicle (if it has
+/// columns in `sub`) and the number of vehicle rows (they come first, then one row per
+/// request).
+fn highs_model(
+    p: &AssignmentProblem,
+    sub: &Subset,
+    cfg: &SolverConfig,
+    integer: bool,
+) -> Result<(highs::Model, Vec<Option<usize>>, usize), SolverError> {
     let mut pb = ColProblem::default();
     let mut vrow = vec![None; p.n_vehicles];
     let mut rows = Vec::new();
-    let mut n_rows = 0usize;
     for &c in &sub.columns {
         let v = p.columns[c].vehicle as usize;
         if vrow[v].is_none() {
+            vrow[v] = Some(rows.len());
             rows.push(pb.add_row(..=1.0));
-            vrow[v] = Some(n_rows);
-            n_rows += 1;
         }
     }
     let rrow: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
@@ -224,7 +229,11 @@ fn build(p: &AssignmentProblem, sub: &Subset, integer: bool) -> (ColProblem, Vec
         let cost = p.slack[r].unwrap_or(0.0);
         pb.add_column_with_integrality(cost, 0.0..=upper, [(rrow[r], 1.0)], integer);
     }
-    (pb, vrow)
+    let mut m = pb
+        .try_optimise(Sense::Minimise)
+        .map_err(|e| SolverError(format!("{e:?}")))?;
+    options(&mut m, cfg, integer)?;
+    Ok((m, vrow, rows.len()))
 }
 
 fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Result<(), SolverError> {
@@ -257,11 +266,7 @@ fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Resul
 
 /// The LP relaxation of `sub` (no time limit), with its duals as row prices.
 fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<Lp, SolverError> {
-    let (pb, vrow) = build(p, sub, false);
-    let mut model = pb
-        .try_optimise(Sense::Minimise)
-        .map_err(|e| SolverError(format!("{e:?}")))?;
-    options(&mut model, cfg, false)?;
+    let (model, vrow, n_vrows) = highs_model(p, sub, cfg, false)?;
     let solved = model
         .try_solve()
         .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
@@ -270,7 +275,6 @@ fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<L
     }
     let sol = solved.get_solution();
     let (vals, duals) = (sol.columns(), sol.dual_rows());
-    let n_vrows = vrow.iter().flatten().count();
     if vals.len() != sub.columns.len() + sub.slacks.len() || duals.len() != n_vrows + p.n_requests {
         return Err(SolverError(
             "LP returned a solution of the wrong size".into(),
@@ -299,11 +303,7 @@ fn solve_mip(
     sub: &Subset,
     cfg: &SolverConfig,
 ) -> Result<Option<SolverOutput>, SolverError> {
-    let (pb, _) = build(p, sub, true);
-    let mut model = pb
-        .try_optimise(Sense::Minimise)
-        .map_err(|e| SolverError(format!("{e:?}")))?;
-    options(&mut model, cfg, true)?;
+    let (model, _, _) = highs_model(p, sub, cfg, true)?;
     let n_cols = sub.columns.len() + sub.slacks.len();
     // No MIP start is passed: with one, HiGHS 1.16 returned a worse solution as "Optimal" on
     // a 30-column instance (its presolve mapped the start wrongly; see tests/fixing.rs, which
