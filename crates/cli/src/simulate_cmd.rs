@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};
 use ridepool_demand::TimeWindow;
-use ridepool_dispatch::config::{Partition, RebalancerKind};
+use ridepool_dispatch::config::{Partition, Pruning, RebalancerKind};
 use ridepool_sim::config::HistorySpec;
 use ridepool_sim::{load, output, Method, Scenario, Summary};
 use std::path::PathBuf;
@@ -46,16 +46,17 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub method: Option<Method>,
     /// Override the method's rebalancer: none, pnas, one-to-one, proactive.
-    #[arg(long, value_parser = parse_rebalancer)]
+    #[arg(long)]
     pub rebalancer: Option<RebalancerKind>,
     /// Override the feasibility cache: on or off.
     #[arg(long, value_parser = parse_on_off)]
     pub cache: Option<bool>,
-    /// Override the planner's proactive constraint checks: on or off.
-    #[arg(long, value_parser = parse_on_off)]
-    pub early_pruning: Option<bool>,
+    /// Override the route search's deadline checks: at-arrival (PNAS) or look-ahead (the
+    /// paper's proactive constraint checks).
+    #[arg(long)]
+    pub pruning: Option<Pruning>,
     /// Override the RV partition: none, kmeans, round-robin.
-    #[arg(long, value_parser = parse_partition)]
+    #[arg(long)]
     pub partition: Option<Partition>,
     /// History for proactive rebalancing: comma-separated trip files (one day each) or synth:N.
     #[arg(long)]
@@ -108,8 +109,8 @@ impl SimulateArgs {
         if self.cache.is_some() {
             t.cache = self.cache;
         }
-        if self.early_pruning.is_some() {
-            t.early_pruning = self.early_pruning;
+        if self.pruning.is_some() {
+            t.pruning = self.pruning;
         }
         if self.partition.is_some() {
             t.partition = self.partition;
@@ -141,25 +142,6 @@ fn parse_on_off(s: &str) -> Result<bool, String> {
         "on" | "true" | "yes" => Ok(true),
         "off" | "false" | "no" => Ok(false),
         _ => Err(format!("`{s}`: use on or off")),
-    }
-}
-
-fn parse_rebalancer(s: &str) -> Result<RebalancerKind, String> {
-    match s {
-        "none" => Ok(RebalancerKind::None),
-        "pnas" => Ok(RebalancerKind::Pnas),
-        "one-to-one" => Ok(RebalancerKind::OneToOne),
-        "proactive" => Ok(RebalancerKind::Proactive),
-        _ => Err(format!("`{s}`: use none, pnas, one-to-one or proactive")),
-    }
-}
-
-fn parse_partition(s: &str) -> Result<Partition, String> {
-    match s {
-        "none" => Ok(Partition::None),
-        "kmeans" => Ok(Partition::Kmeans),
-        "round-robin" => Ok(Partition::RoundRobin),
-        _ => Err(format!("`{s}`: use none, kmeans or round-robin")),
     }
 }
 
@@ -214,7 +196,7 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
             p.epoch_s
         ));
     };
-    let res = ridepool_sim::simulate(&s, &inputs, &stop, &mut progress);
+    let res = ridepool_sim::simulate(&s, &inputs, &stop, &mut progress)?;
     bar.finish_and_clear();
     output::write(&args.out, &res).with_context(|| format!("writing {}", args.out.display()))?;
     if let Err(e) = ridepool_experiment::report::simulation_report(&args.out, &res) {

@@ -13,24 +13,21 @@ fn main() {
     let o = oracle::build(Arc::new(net), oracle::Backend::Matrix);
     let snap: Snapshot =
         serde_json::from_slice(&std::fs::read(&args[2]).expect("read")).expect("json");
-    let mut cfg = DispatchConfig {
-        max_wait_s: 300.0,
-        max_delay_s: 600.0,
-        ..Default::default()
-    };
+    let mut cfg = DispatchConfig::default();
+    let tuning = &mut cfg.tuning;
     if let Some(g) = args.get(3) {
-        cfg.solver.mip_gap = g.parse().expect("gap");
+        tuning.solver.mip_gap = g.parse().expect("gap");
     }
     if let Ok(v) = std::env::var("VCAP") {
-        cfg.max_vehicles_per_request = v.parse().expect("VCAP");
+        tuning.max_vehicles_per_request = v.parse().expect("VCAP");
     }
     if let Ok(v) = std::env::var("RCAP") {
-        cfg.max_requests_per_vehicle = v.parse().expect("RCAP");
+        tuning.max_requests_per_vehicle = v.parse().expect("RCAP");
     }
     if let Some(t) = args.get(4) {
-        cfg.solver.time_limit_s = t.parse().expect("time");
+        tuning.solver.time_limit_s = t.parse().expect("time");
     }
-    let d = Dispatcher::new(cfg);
+    let d = Dispatcher::new(cfg, None).expect("dispatcher");
     let p = d.dispatch(&snap, o.as_ref());
     let s = &p.stats;
     println!(

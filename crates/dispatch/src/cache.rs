@@ -13,7 +13,7 @@
 //! ([`crate::Snapshot::travel_time_version`]); any change of version clears it (travel times
 //! may have decreased). Requests that leave the pool are forgotten.
 
-use crate::snapshot::Snapshot;
+use crate::snapshot::{Snapshot, VehicleId};
 use ridepool_demand::RequestId;
 use std::collections::HashMap;
 
@@ -21,7 +21,7 @@ use std::collections::HashMap;
 #[derive(Clone, Debug, Default)]
 pub struct FeasibilityCache {
     version: Option<u64>,
-    sets: HashMap<RequestId, Vec<u32>>,
+    sets: HashMap<RequestId, Vec<VehicleId>>,
     /// Times the cache was cleared by a version change.
     pub invalidations: u64,
 }
@@ -44,7 +44,7 @@ impl FeasibilityCache {
 
     /// The vehicles to check for `r`: the cached set intersected with `candidates` (both
     /// sorted), or all candidates for a request not seen before.
-    pub fn filter(&self, r: RequestId, candidates: &[u32]) -> Vec<u32> {
+    pub fn filter(&self, r: RequestId, candidates: &[VehicleId]) -> Vec<VehicleId> {
         match self.sets.get(&r) {
             None => candidates.to_vec(),
             Some(set) => candidates
@@ -56,7 +56,7 @@ impl FeasibilityCache {
     }
 
     /// Records the feasible vehicles found for `r` this epoch (sorted).
-    pub fn store(&mut self, r: RequestId, feasible: Vec<u32>) {
+    pub fn store(&mut self, r: RequestId, feasible: Vec<VehicleId>) {
         self.sets.insert(r, feasible);
     }
 

@@ -1,18 +1,117 @@
-//! The dispatcher's configuration: a typed struct read from TOML (unknown keys rejected).
+//! The dispatcher's configuration, in three parts:
+//!
+//! * [`Techniques`]: which of the paper's techniques are on (deadline checks, feasibility
+//!   cache, RV partition, rebalancing policy); a method is a preset of these;
+//! * [`DispatchTuning`]: every numeric knob (penalty, caps, budgets, planner, solver,
+//!   rebalancing parameters), read from TOML as the scenario's `[dispatch]` table (unknown keys
+//!   rejected, absent keys at their defaults). **This is the one definition of each knob**:
+//!   adding one is a field here (with its default and its check in [`DispatchTuning::validate`])
+//!   plus its use;
+//! * [`ServiceLimits`]: Ω and Δ, as [`Seconds`], built once per run. The dispatcher does not
+//!   read them for deadlines (those travel with each request in the snapshot); they set the
+//!   proactive rebalancer's idle range, and the simulator stamps the deadlines with them.
 
+use ridepool_network::Seconds;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
 /// How the route planner checks deadlines while enumerating stop orders.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Pruning {
     /// PNAS: a deadline is checked when the route reaches that stop.
     #[default]
     AtArrival,
-    /// Liu & Samaranayake: after each stop, every remaining stop is checked against a lower
-    /// bound of its arrival time; the branch is pruned at the first violation. Exact.
+    /// Liu & Samaranayake's "proactive constraint checks": after each stop, every remaining
+    /// stop is checked against a lower bound of its arrival time; the branch is pruned at the
+    /// first violation. Exact (it prunes only branches with no feasible completion).
+    LookAhead,
+}
+
+impl std::str::FromStr for Pruning {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "at-arrival" => Ok(Pruning::AtArrival),
+            "look-ahead" => Ok(Pruning::LookAhead),
+            _ => Err(format!("`{s}`: use at-arrival or look-ahead")),
+        }
+    }
+}
+
+impl fmt::Display for Pruning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Pruning::AtArrival => "at-arrival",
+            Pruning::LookAhead => "look-ahead",
+        })
+    }
+}
+
+/// How the RV work is split across workers.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Partition {
+    /// No explicit partition: requests are spread over the thread pool one by one (PNAS).
+    #[default]
+    None,
+    /// k-means on request origins, k = workers; each worker gets a self-contained package.
+    Kmeans,
+    /// Requests dealt out in turn; each worker gets a self-contained package.
+    RoundRobin,
+}
+
+impl std::str::FromStr for Partition {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(Partition::None),
+            "kmeans" => Ok(Partition::Kmeans),
+            "round-robin" => Ok(Partition::RoundRobin),
+            _ => Err(format!("`{s}`: use none, kmeans or round-robin")),
+        }
+    }
+}
+
+/// Which rebalancing policy to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RebalancerKind {
+    /// No rebalancing.
+    None,
+    /// PNAS: shared targets, rebalancing vehicles re-routed every epoch.
+    #[default]
+    Pnas,
+    /// Liu & Samaranayake: one-to-one, capped by sampling, no re-routing.
+    OneToOne,
+    /// One-to-one plus virtual requests from historical demand (needs a history model).
     Proactive,
+}
+
+impl std::str::FromStr for RebalancerKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "none" => Ok(RebalancerKind::None),
+            "pnas" => Ok(RebalancerKind::Pnas),
+            "one-to-one" => Ok(RebalancerKind::OneToOne),
+            "proactive" => Ok(RebalancerKind::Proactive),
+            _ => Err(format!("`{s}`: use none, pnas, one-to-one or proactive")),
+        }
+    }
+}
+
+/// The techniques of one run (a method's preset with any overrides applied).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Techniques {
+    /// Deadline checks of the exhaustive route search.
+    pub pruning: Pruning,
+    /// Feasibility cache of single-request trips (exact while travel times do not decrease).
+    pub cache: bool,
+    /// How RV work is split.
+    pub partition: Partition,
+    /// Rebalancing policy.
+    pub rebalancer: RebalancerKind,
 }
 
 /// Route planner options.
@@ -21,15 +120,12 @@ pub enum Pruning {
 pub struct PlannerConfig {
     /// Exhaustive search when a route has at most this many stops; insertion heuristic above.
     pub exhaustive_max_stops: usize,
-    /// Deadline-check strategy of the exhaustive search.
-    pub pruning: Pruning,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             exhaustive_max_stops: 12,
-            pruning: Pruning::AtArrival,
         }
     }
 }
@@ -62,34 +158,6 @@ impl Default for SolverConfig {
             threads: 1,
         }
     }
-}
-
-/// How the RV work is split across workers.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Partition {
-    /// No explicit partition: requests are spread over the thread pool one by one (PNAS).
-    #[default]
-    None,
-    /// k-means on request origins, k = workers; each worker gets a self-contained package.
-    Kmeans,
-    /// Requests dealt out in turn; each worker gets a self-contained package.
-    RoundRobin,
-}
-
-/// Which rebalancing policy to use.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum RebalancerKind {
-    /// No rebalancing.
-    None,
-    /// PNAS: shared targets, rebalancing vehicles re-routed every epoch.
-    #[default]
-    Pnas,
-    /// Liu & Samaranayake: one-to-one, capped by sampling, no re-routing.
-    OneToOne,
-    /// One-to-one plus virtual requests from historical demand.
-    Proactive,
 }
 
 /// Caps of the one-to-one rebalancing (paper defaults).
@@ -145,14 +213,10 @@ impl Default for ProactiveConfig {
     }
 }
 
-/// Everything the dispatcher is configured with.
+/// Every numeric knob of the dispatcher: the scenario's `[dispatch]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct DispatchConfig {
-    /// Ω: pickup by `t_r + Ω`, seconds.
-    pub max_wait_s: f64,
-    /// Δ: drop-off by `t_r + t*_r + Δ`, seconds (total delay, wait included).
-    pub max_delay_s: f64,
+pub struct DispatchTuning {
     /// Penalty per unassigned request in the ILP, seconds of delay.
     pub c_ko_s: f64,
     /// Largest trip considered (0 = vehicle capacity).
@@ -167,27 +231,17 @@ pub struct DispatchConfig {
     pub planner: PlannerConfig,
     /// ILP solver.
     pub solver: SolverConfig,
-    /// Feasibility cache of single-request trips (exact while travel times do not decrease).
-    pub cache: bool,
-    /// How RV work is split.
-    pub partition: Partition,
     /// Workers for the partitioned RV step (0 = the thread pool's size).
     pub workers: usize,
-    /// Rebalancing policy.
-    pub rebalancer: RebalancerKind,
     /// One-to-one caps.
     pub one_to_one: OneToOneConfig,
     /// Proactive rebalancing.
     pub proactive: ProactiveConfig,
-    /// Seed of the rebalancing samples and the request k-means.
-    pub seed: u64,
 }
 
-impl Default for DispatchConfig {
+impl Default for DispatchTuning {
     fn default() -> Self {
-        DispatchConfig {
-            max_wait_s: 300.0,
-            max_delay_s: 600.0,
+        DispatchTuning {
             c_ko_s: 10_000.0,
             max_trip_size: 0,
             max_vehicles_per_request: 0,
@@ -195,18 +249,14 @@ impl Default for DispatchConfig {
             rtv_budget_ms: 0,
             planner: PlannerConfig::default(),
             solver: SolverConfig::default(),
-            cache: false,
-            partition: Partition::None,
             workers: 0,
-            rebalancer: RebalancerKind::Pnas,
             one_to_one: OneToOneConfig::default(),
             proactive: ProactiveConfig::default(),
-            seed: 1,
         }
     }
 }
 
-/// A configuration value that cannot be used.
+/// A configuration value that cannot be used; `key` is relative to the `[dispatch]` table.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("config key `{key}`: {problem}")]
 pub struct ConfigError {
@@ -216,8 +266,8 @@ pub struct ConfigError {
     pub problem: String,
 }
 
-impl DispatchConfig {
-    /// Checks values and their consistency.
+impl DispatchTuning {
+    /// Checks every value.
     pub fn validate(&self) -> Result<(), ConfigError> {
         let err = |k: &str, p: String| {
             Err(ConfigError {
@@ -225,29 +275,7 @@ impl DispatchConfig {
                 problem: p,
             })
         };
-        let finite_pos = |x: f64| x.is_finite() && x > 0.0;
-        if !finite_pos(self.max_wait_s) {
-            return err(
-                "max_wait_s",
-                format!("{} must be positive", self.max_wait_s),
-            );
-        }
-        if !finite_pos(self.max_delay_s) {
-            return err(
-                "max_delay_s",
-                format!("{} must be positive", self.max_delay_s),
-            );
-        }
-        if self.max_delay_s < self.max_wait_s {
-            return err(
-                "max_delay_s",
-                format!(
-                    "Δ = {} is less than Ω = {}: total delay includes the wait",
-                    self.max_delay_s, self.max_wait_s
-                ),
-            );
-        }
-        if !finite_pos(self.c_ko_s) {
+        if !(self.c_ko_s.is_finite() && self.c_ko_s > 0.0) {
             return err("c_ko_s", format!("{} must be positive", self.c_ko_s));
         }
         if !(self.solver.time_limit_s.is_finite() && self.solver.time_limit_s >= 0.0) {
@@ -289,11 +317,66 @@ impl DispatchConfig {
     }
 }
 
-impl fmt::Display for Pruning {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Pruning::AtArrival => "at-arrival",
-            Pruning::Proactive => "proactive",
+/// Ω and Δ of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ServiceLimits {
+    /// Ω: pickup by `t_r + Ω`.
+    pub max_wait: Seconds,
+    /// Δ: drop-off by `t_r + t*_r + Δ` (total delay, wait included).
+    pub max_delay: Seconds,
+}
+
+impl Default for ServiceLimits {
+    fn default() -> Self {
+        ServiceLimits {
+            max_wait: Seconds::new(300),
+            max_delay: Seconds::new(600),
+        }
+    }
+}
+
+impl ServiceLimits {
+    /// From seconds, checked: both positive and finite, Δ ≥ Ω. The error names the key
+    /// (`max_wait_s` or `max_delay_s`).
+    pub fn from_secs(max_wait_s: f64, max_delay_s: f64) -> Result<Self, ConfigError> {
+        let err = |k: &str, p: String| {
+            Err(ConfigError {
+                key: k.into(),
+                problem: p,
+            })
+        };
+        let finite_pos = |x: f64| x.is_finite() && x > 0.0;
+        if !finite_pos(max_wait_s) {
+            return err("max_wait_s", format!("{max_wait_s} must be positive"));
+        }
+        if !finite_pos(max_delay_s) {
+            return err("max_delay_s", format!("{max_delay_s} must be positive"));
+        }
+        if max_delay_s < max_wait_s {
+            return err(
+                "max_delay_s",
+                format!(
+                    "Δ = {max_delay_s} is less than Ω = {max_wait_s}: total delay includes the wait"
+                ),
+            );
+        }
+        Ok(ServiceLimits {
+            max_wait: Seconds::from_secs_f64(max_wait_s),
+            max_delay: Seconds::from_secs_f64(max_delay_s),
         })
     }
+}
+
+/// Everything the dispatcher is configured with.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DispatchConfig {
+    /// The techniques.
+    pub techniques: Techniques,
+    /// The knobs.
+    pub tuning: DispatchTuning,
+    /// Ω and Δ.
+    pub limits: ServiceLimits,
+    /// Seed of the rebalancing samples and the request k-means (the scenario's dispatch
+    /// stream).
+    pub seed: u64,
 }

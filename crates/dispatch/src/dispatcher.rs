@@ -1,19 +1,22 @@
 //! One epoch of dispatch: RV graph → RTV graph → assignment ILP → rebalancing.
+//!
+//! [`Dispatcher::dispatch`] runs the phases in that order; each is a named step below, and
+//! [`EpochStats`] collects the figures each step produces.
 
 use crate::assign::decompose::Decomposing;
 use crate::assign::greedy;
 use crate::assign::highs_solver::HighsSolver;
-use crate::assign::{AssignmentProblem, AssignmentSolver, Column, Selection};
+use crate::assign::{AssignmentProblem, AssignmentSolver, Column, Selection, SolverOutput};
 use crate::cache::FeasibilityCache;
-use crate::config::{DispatchConfig, RebalancerKind};
+use crate::config::DispatchConfig;
 use crate::planner::Planner;
-use crate::rebalance::one_to_one::OneToOneRebalancer;
-use crate::rebalance::pnas::PnasRebalancer;
-use crate::rebalance::{Move, RebalanceInput, Rebalancer};
+use crate::rebalance::{self, Move, RebalanceInput, Rebalancer};
 use crate::route::Route;
 use crate::rtv::{self, RtvGraph};
-use crate::rv::{self, RvGraph};
-use crate::snapshot::{Snapshot, VehicleId};
+use crate::rv::{self, RvGraph, RvStats};
+use crate::snapshot::{PoolIdx, Snapshot, VehicleId};
+use crate::DispatchError;
+use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
 use ridepool_network::TravelTimeOracle;
 use serde::{Deserialize, Serialize};
@@ -31,7 +34,9 @@ pub struct VehiclePlan {
     pub route: Route,
 }
 
-/// Figures of one epoch, as the paper reports them.
+/// Figures of one epoch, as the paper reports them. Every field reaches `epochs.csv` (the
+/// simulator's record destructures this struct exhaustively, and a test compares the CSV
+/// header with these field names).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpochStats {
     /// Requests in the pool.
@@ -96,6 +101,39 @@ pub struct EpochStats {
     pub assignment_digest: u64,
 }
 
+impl EpochStats {
+    /// Takes the RV step's figures (every field, so a new one cannot be forgotten).
+    fn record_rv(&mut self, rs: RvStats) {
+        let RvStats {
+            candidates,
+            checks,
+            shipped_kmeans,
+            shipped_round_robin,
+            unserviceable,
+        } = rs;
+        self.rv_candidates = candidates;
+        self.rv_checks = checks;
+        self.shipped_kmeans = shipped_kmeans;
+        self.shipped_round_robin = shipped_round_robin;
+        self.unserviceable = unserviceable;
+    }
+
+    /// The graphs' sizes and the digest of the trip sets.
+    fn record_graphs(&mut self, snap: &Snapshot, rvg: &RvGraph, rtvg: &RtvGraph) {
+        self.rv_edges = rvg.rv_edges();
+        self.rr_edges = rvg.rr_edges();
+        self.trips_by_size = rtvg.trips_by_size();
+        self.rtv_truncated = rtvg.vehicles.iter().filter(|v| v.truncated).count();
+        self.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
+        self.search_nodes = rvg.search_nodes + rtvg.search_nodes();
+        self.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
+            std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
+                std::iter::once(u32::MAX).chain(t.requests.iter().map(|&r| snap.request(r).id.0))
+            }))
+        }));
+    }
+}
+
 /// FNV-1a over a stream of `u32`s.
 fn fnv(words: impl Iterator<Item = u32>) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -121,6 +159,15 @@ pub struct EpochPlan {
     pub stats: EpochStats,
 }
 
+/// What the assignment leaves for the plans and the rebalancer.
+struct Outcome {
+    plans: Vec<VehiclePlan>,
+    /// Vehicles with no passengers and no trip, ascending.
+    idle: Vec<VehicleId>,
+    /// Pool requests no chosen trip covers, ascending.
+    unassigned: Vec<PoolIdx>,
+}
+
 /// The RTV dispatcher.
 pub struct Dispatcher {
     cfg: DispatchConfig,
@@ -130,25 +177,19 @@ pub struct Dispatcher {
 }
 
 impl Dispatcher {
-    /// HiGHS and the configured rebalancer (PNAS, one-to-one or none; proactive needs a
-    /// history model: build it with [`Dispatcher::with_parts`]).
-    pub fn new(cfg: DispatchConfig) -> Self {
-        let reb: Box<dyn Rebalancer> = match cfg.rebalancer {
-            RebalancerKind::Pnas => Box::new(PnasRebalancer),
-            RebalancerKind::None => Box::new(crate::rebalance::NoRebalancing),
-            RebalancerKind::OneToOne | RebalancerKind::Proactive => {
-                Box::new(OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed))
-            }
-        };
-        Self::with_rebalancer(cfg, reb)
+    /// The default solver (HiGHS behind the exact decomposition) and the configured rebalancer.
+    /// Proactive rebalancing needs the history model: without one this is an error, never a
+    /// silent downgrade.
+    pub fn new(cfg: DispatchConfig, history: Option<&HistoryModel>) -> Result<Self, DispatchError> {
+        let rebalancer = rebalance::build(&cfg, history)?;
+        Ok(Self::with_parts(
+            cfg,
+            Box::new(Decomposing::new(HighsSolver)),
+            rebalancer,
+        ))
     }
 
-    /// The default solver (HiGHS behind the exact decomposition) with a given rebalancer.
-    pub fn with_rebalancer(cfg: DispatchConfig, rebalancer: Box<dyn Rebalancer>) -> Self {
-        Self::with_parts(cfg, Box::new(Decomposing::new(HighsSolver)), rebalancer)
-    }
-
-    /// With a chosen solver and rebalancer.
+    /// With a chosen solver and rebalancer (fault injection, custom policies).
     pub fn with_parts(
         cfg: DispatchConfig,
         solver: Box<dyn AssignmentSolver>,
@@ -167,29 +208,32 @@ impl Dispatcher {
         self.cache.lock().map_or(0, |c| c.invalidations)
     }
 
-    fn rv(
-        &self,
-        planner: &Planner<'_>,
-        snap: &Snapshot,
-        oracle: &dyn TravelTimeOracle,
-    ) -> (RvGraph, rv::RvStats) {
-        if self.cfg.cache {
-            let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
-            rv::build(planner, snap, &self.cfg, oracle, Some(&mut guard))
-        } else {
-            rv::build(planner, snap, &self.cfg, oracle, None)
-        }
-    }
-
     /// The configuration.
     pub fn config(&self) -> &DispatchConfig {
         &self.cfg
     }
 
-    /// RV and RTV graphs and the ILP instance (exposed for tests and benchmarks).
+    fn planner<'a>(&self, oracle: &'a dyn TravelTimeOracle) -> Planner<'a> {
+        Planner::new(
+            oracle,
+            self.cfg.tuning.planner.clone(),
+            self.cfg.techniques.pruning,
+        )
+    }
+
+    fn rv(&self, planner: &Planner<'_>, snap: &Snapshot) -> (RvGraph, RvStats) {
+        if self.cfg.techniques.cache {
+            let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+            rv::build(planner, snap, &self.cfg, Some(&mut guard))
+        } else {
+            rv::build(planner, snap, &self.cfg, None)
+        }
+    }
+
+    /// RV and RTV graphs (for tests and benchmarks; uses and updates the cache like an epoch).
     pub fn graphs(&self, snap: &Snapshot, oracle: &dyn TravelTimeOracle) -> (RvGraph, RtvGraph) {
-        let planner = Planner::new(oracle, self.cfg.planner.clone());
-        let (rvg, _) = self.rv(&planner, snap, oracle);
+        let planner = self.planner(oracle);
+        let (rvg, _) = self.rv(&planner, snap);
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         (rvg, rtvg)
     }
@@ -200,22 +244,19 @@ impl Dispatcher {
             pool: snap.requests.len(),
             ..Default::default()
         };
-        let planner = Planner::new(oracle, self.cfg.planner.clone());
+        let planner = self.planner(oracle);
         let t = Instant::now();
-        let (rvg, rs) = self.rv(&planner, snap, oracle);
+        let (rvg, rs) = self.rv(&planner, snap);
         st.rv_s = t.elapsed().as_secs_f64();
-        st.rv_candidates = rs.candidates;
-        st.rv_checks = rs.checks;
-        st.shipped_kmeans = rs.shipped_kmeans;
-        st.shipped_round_robin = rs.shipped_round_robin;
-        st.unserviceable = rs.unserviceable;
+        st.record_rv(rs);
         let t = Instant::now();
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         st.rtv_s = t.elapsed().as_secs_f64();
         self.finish(snap, oracle, &rvg, &rtvg, st)
     }
 
-    /// Assignment and rebalancing on given graphs.
+    /// Assignment and rebalancing on given graphs: choose the trips, build the plans, move the
+    /// idle vehicles.
     pub fn finish(
         &self,
         snap: &Snapshot,
@@ -224,22 +265,36 @@ impl Dispatcher {
         rtvg: &RtvGraph,
         mut st: EpochStats,
     ) -> EpochPlan {
-        st.rv_edges = rvg.rv_edges();
-        st.rr_edges = rvg.rr_edges();
-        st.trips_by_size = rtvg.trips_by_size();
-        st.rtv_truncated = rtvg.vehicles.iter().filter(|v| v.truncated).count();
-        st.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
-        st.search_nodes = rvg.search_nodes + rtvg.search_nodes();
-        st.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
-            std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
-                std::iter::once(u32::MAX)
-                    .chain(t.requests.iter().map(|&r| snap.requests[r as usize].id.0))
-            }))
-        }));
-
+        st.record_graphs(snap, rvg, rtvg);
         let t = Instant::now();
         let (problem, keep) = self.problem(snap, rtvg, &mut st);
-        let warm = greedy::solve(&problem, &keep);
+        let selection = self.choose_selection(&problem, &keep, rtvg, &mut st);
+        st.ilp_s = t.elapsed().as_secs_f64();
+        let out = build_plans(snap, rtvg, &problem, &selection);
+        st.assignment_digest = fnv(out.plans.iter().flat_map(|p| {
+            std::iter::once(u32::MAX - p.vehicle.0).chain(p.requests.iter().map(|r| r.0))
+        }));
+        st.assigned = snap.requests.len() - out.unassigned.len();
+        st.idle_vehicles = out.idle.len();
+        let moves = self.rebalance(snap, oracle, &out, &mut st);
+        EpochPlan {
+            plans: out.plans,
+            moves,
+            unassigned: out.unassigned.iter().map(|&r| snap.request(r).id).collect(),
+            stats: st,
+        }
+    }
+
+    /// The assignment to apply: the solver's, if it is valid and no worse than the greedy warm
+    /// start; the greedy one otherwise (with the reason in the status).
+    fn choose_selection(
+        &self,
+        problem: &AssignmentProblem,
+        keep: &[bool],
+        rtvg: &RtvGraph,
+        st: &mut EpochStats,
+    ) -> Selection {
+        let warm = greedy::solve(problem, keep);
         let warm_obj = problem.evaluate(&warm);
         let base_total: f64 = rtvg
             .vehicles
@@ -252,13 +307,13 @@ impl Dispatcher {
         st.ilp_rows = problem.rows();
         let solved = if problem.columns.is_empty() {
             // Nothing to choose: every request pays its slack (or none are open).
-            Ok(crate::assign::SolverOutput {
+            Ok(SolverOutput {
                 columns: Vec::new(),
                 status: "Empty".into(),
                 gap: 0.0,
             })
         } else {
-            self.solver.solve(&problem, &warm, &self.cfg.solver)
+            self.solver.solve(problem, &warm, &self.cfg.tuning.solver)
         };
         let selection = match solved {
             Ok(out) => {
@@ -292,74 +347,34 @@ impl Dispatcher {
         st.objective = problem
             .evaluate(&selection)
             .map_or(f64::NAN, |o| o + base_total);
-        st.ilp_s = t.elapsed().as_secs_f64();
+        selection
+    }
 
-        // Plans: chosen trips, and passengers-only routes for the rest.
-        let mut chosen: Vec<Option<usize>> = vec![None; snap.vehicles.len()];
-        let mut covered = vec![false; snap.requests.len()];
-        for &c in &selection.columns {
-            let col = &problem.columns[c];
-            chosen[col.vehicle as usize] = Some(col.trip as usize);
-            for &r in &col.requests {
-                covered[r as usize] = true;
-            }
-        }
-        let mut plans = Vec::new();
-        let mut idle = Vec::new();
-        for (vi, v) in snap.vehicles.iter().enumerate() {
-            let vt = &rtvg.vehicles[vi];
-            match chosen[vi] {
-                Some(ti) => {
-                    let trip = &vt.trips[ti];
-                    plans.push(VehiclePlan {
-                        vehicle: v.id,
-                        requests: trip
-                            .requests
-                            .iter()
-                            .map(|&r| snap.requests[r as usize].id)
-                            .collect(),
-                        route: trip.route.clone(),
-                    });
-                }
-                None if !v.onboard.is_empty() => plans.push(VehiclePlan {
-                    vehicle: v.id,
-                    requests: Vec::new(),
-                    route: vt.base.clone(),
-                }),
-                None => idle.push(vi as u32),
-            }
-        }
-        st.assignment_digest = fnv(plans.iter().flat_map(|p| {
-            std::iter::once(u32::MAX - p.vehicle.0).chain(p.requests.iter().map(|r| r.0))
-        }));
-        let unassigned_idx: Vec<u32> = (0..snap.requests.len() as u32)
-            .filter(|&r| !covered[r as usize])
-            .collect();
-        st.assigned = snap.requests.len() - unassigned_idx.len();
-        st.idle_vehicles = idle.len();
+    /// Rebalancing moves for the vehicles the assignment left idle.
+    fn rebalance(
+        &self,
+        snap: &Snapshot,
+        oracle: &dyn TravelTimeOracle,
+        out: &Outcome,
+        st: &mut EpochStats,
+    ) -> Vec<Move> {
         let t = Instant::now();
         let reb = self.rebalancer.rebalance(&RebalanceInput {
             snapshot: snap,
-            idle: &idle,
-            unassigned: &unassigned_idx,
+            idle: &out.idle,
+            unassigned: &out.unassigned,
             oracle,
         });
-        let moves = reb.moves;
         st.virtual_targets = reb.virtual_targets;
         st.rebalance_s = t.elapsed().as_secs_f64();
-        st.rebalancing_moves = moves.len();
-        EpochPlan {
-            plans,
-            moves,
-            unassigned: unassigned_idx
-                .iter()
-                .map(|&r| snap.requests[r as usize].id)
-                .collect(),
-            stats: st,
-        }
+        st.rebalancing_moves = reb.moves.len();
+        reb.moves
     }
 
     /// The ILP instance and, per column, whether it repeats the vehicle's earlier assignment.
+    /// The ILP's rows are its own index space (`assign` also builds sub-problems with local
+    /// rows); here vehicle row `i` is `VehicleId(i)` and request row `j` is `PoolIdx(j)`, and
+    /// this function and [`build_plans`] are the only places that convert.
     fn problem(
         &self,
         snap: &Snapshot,
@@ -369,13 +384,12 @@ impl Dispatcher {
         let mut columns = Vec::new();
         let mut keep = Vec::new();
         let mut coverable = vec![false; snap.requests.len()];
-        for (vi, vt) in rtvg.vehicles.iter().enumerate() {
-            let v = &snap.vehicles[vi];
+        for (v, vt) in snap.vehicles.iter().zip(&rtvg.vehicles) {
             let mut prev: Vec<RequestId> = v.assigned.clone();
             prev.sort_unstable();
             for (ti, trip) in vt.trips.iter().enumerate() {
                 for &r in &trip.requests {
-                    coverable[r as usize] = true;
+                    coverable[r.idx()] = true;
                 }
                 let repeats = !prev.is_empty()
                     && trip.requests.len() == prev.len()
@@ -383,22 +397,22 @@ impl Dispatcher {
                         .requests
                         .iter()
                         .zip(&prev)
-                        .all(|(&r, id)| snap.requests[r as usize].id == *id);
+                        .all(|(&r, id)| snap.request(r).id == *id);
                 keep.push(repeats);
                 columns.push(Column {
-                    vehicle: vi as u32,
+                    vehicle: v.id.0,
                     trip: ti as u32,
-                    requests: trip.requests.clone(),
+                    requests: trip.requests.iter().map(|r| r.0).collect(),
                     cost: (trip.route.cost - vt.base.cost).as_secs_f64(),
                 });
             }
         }
-        let c_ko = self.cfg.c_ko_s;
+        let c_ko = self.cfg.tuning.c_ko_s;
         let slack = snap
             .requests
             .iter()
-            .enumerate()
-            .map(|(i, r)| match (r.assigned_to, coverable[i]) {
+            .zip(&coverable)
+            .map(|(r, &coverable)| match (r.assigned_to, coverable) {
                 (None, _) => Some(c_ko),
                 (Some(_), true) => None,
                 (Some(_), false) => {
@@ -416,5 +430,50 @@ impl Dispatcher {
             },
             keep,
         )
+    }
+}
+
+/// Plans from a selection: the chosen trips, passengers-only routes for the other vehicles
+/// with passengers; the rest are idle.
+fn build_plans(
+    snap: &Snapshot,
+    rtvg: &RtvGraph,
+    problem: &AssignmentProblem,
+    selection: &Selection,
+) -> Outcome {
+    let mut chosen: Vec<Option<usize>> = vec![None; snap.vehicles.len()];
+    let mut covered = vec![false; snap.requests.len()];
+    for &c in &selection.columns {
+        let col = &problem.columns[c];
+        chosen[col.vehicle as usize] = Some(col.trip as usize);
+        for &r in &col.requests {
+            covered[r as usize] = true;
+        }
+    }
+    let mut plans = Vec::new();
+    let mut idle = Vec::new();
+    for ((v, vt), choice) in snap.vehicles.iter().zip(&rtvg.vehicles).zip(chosen) {
+        match choice {
+            Some(ti) => {
+                let trip = &vt.trips[ti];
+                plans.push(VehiclePlan {
+                    vehicle: v.id,
+                    requests: trip.requests.iter().map(|&r| snap.request(r).id).collect(),
+                    route: trip.route.clone(),
+                });
+            }
+            None if !v.onboard.is_empty() => plans.push(VehiclePlan {
+                vehicle: v.id,
+                requests: Vec::new(),
+                route: vt.base.clone(),
+            }),
+            None => idle.push(v.id),
+        }
+    }
+    let unassigned = snap.pool_indices().filter(|r| !covered[r.idx()]).collect();
+    Outcome {
+        plans,
+        idle,
+        unassigned,
     }
 }

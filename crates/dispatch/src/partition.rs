@@ -11,7 +11,7 @@
 use crate::config::Partition;
 use crate::planner::Planner;
 use crate::route::Route;
-use crate::snapshot::{PoolRequest, Snapshot, VehicleState};
+use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
 use ridepool_demand::cluster::{kmeans_points, project_m};
 use ridepool_network::TravelTimeOracle;
@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WorkPackage {
     /// Pool indices of its requests (to put results back).
-    pub pool_index: Vec<u32>,
+    pub pool_index: Vec<PoolIdx>,
     /// Its requests.
     pub requests: Vec<PoolRequest>,
     /// The states of the vehicles its requests may use (sorted by id).
@@ -31,7 +31,7 @@ pub struct WorkPackage {
 }
 
 /// A worker's answer: per request, `(vehicle id, route)` for every feasible vehicle.
-pub type WorkResult = Vec<Vec<(u32, Route)>>;
+pub type WorkResult = Vec<Vec<(VehicleId, Route)>>;
 
 /// Splits requests `0..n` into `k` groups.
 pub fn split(
@@ -40,7 +40,7 @@ pub fn split(
     oracle: &dyn TravelTimeOracle,
     k: usize,
     seed: u64,
-) -> Vec<Vec<u32>> {
+) -> Vec<Vec<PoolIdx>> {
     let n = snap.requests.len();
     let k = k.max(1);
     let mut groups = vec![Vec::new(); k];
@@ -52,7 +52,7 @@ pub fn split(
             match kmeans_points(&project_m(&coords, lat0), k, seed, 1) {
                 Ok((labels, _)) => {
                     for (r, &l) in labels.iter().enumerate() {
-                        groups[l as usize % k].push(r as u32);
+                        groups[l as usize % k].push(PoolIdx(r as u32));
                     }
                 }
                 Err(_) => return split(Partition::RoundRobin, snap, oracle, k, seed),
@@ -60,7 +60,7 @@ pub fn split(
         }
         _ => {
             for r in 0..n {
-                groups[r % k].push(r as u32);
+                groups[r % k].push(PoolIdx(r as u32));
             }
         }
     }
@@ -68,14 +68,14 @@ pub fn split(
 }
 
 /// Vehicle states shipped by a split: Σ over groups of |∪ check lists|.
-pub fn shipped(groups: &[Vec<u32>], check: &[Vec<u32>], n_vehicles: usize) -> usize {
+pub fn shipped(groups: &[Vec<PoolIdx>], check: &[Vec<VehicleId>], n_vehicles: usize) -> usize {
     let mut mark = vec![usize::MAX; n_vehicles];
     let mut total = 0;
     for (g, reqs) in groups.iter().enumerate() {
         for &r in reqs {
-            for &v in &check[r as usize] {
-                if mark[v as usize] != g {
-                    mark[v as usize] = g;
+            for &v in &check[r.idx()] {
+                if mark[v.idx()] != g {
+                    mark[v.idx()] = g;
                     total += 1;
                 }
             }
@@ -85,27 +85,21 @@ pub fn shipped(groups: &[Vec<u32>], check: &[Vec<u32>], n_vehicles: usize) -> us
 }
 
 /// Builds the package of one group.
-pub fn package(snap: &Snapshot, group: &[u32], check: &[Vec<u32>]) -> WorkPackage {
-    let mut vs: Vec<u32> = group
+pub fn package(snap: &Snapshot, group: &[PoolIdx], check: &[Vec<VehicleId>]) -> WorkPackage {
+    let mut vs: Vec<VehicleId> = group
         .iter()
-        .flat_map(|&r| check[r as usize].iter().copied())
+        .flat_map(|&r| check[r.idx()].iter().copied())
         .collect();
     vs.sort_unstable();
     vs.dedup();
-    let local = |v: u32| vs.binary_search(&v).map_or(0, |i| i as u32);
+    let local = |v: VehicleId| vs.binary_search(&v).map_or(0, |i| i as u32);
     WorkPackage {
         pool_index: group.to_vec(),
-        requests: group
-            .iter()
-            .map(|&r| snap.requests[r as usize].clone())
-            .collect(),
-        vehicles: vs
-            .iter()
-            .map(|&v| snap.vehicles[v as usize].clone())
-            .collect(),
+        requests: group.iter().map(|&r| snap.request(r).clone()).collect(),
+        vehicles: vs.iter().map(|&v| snap.vehicle(v).clone()).collect(),
         check: group
             .iter()
-            .map(|&r| check[r as usize].iter().map(|&v| local(v)).collect())
+            .map(|&r| check[r.idx()].iter().map(|&v| local(v)).collect())
             .collect(),
     }
 }
@@ -113,7 +107,7 @@ pub fn package(snap: &Snapshot, group: &[u32], check: &[Vec<u32>]) -> WorkPackag
 /// Runs one package, using the worker's own cores (here: the shared rayon pool);
 /// `nodes` counts search nodes.
 pub fn run(planner: &Planner<'_>, pkg: &WorkPackage, nodes: &mut u64) -> WorkResult {
-    let per: Vec<(Vec<(u32, Route)>, u64)> = pkg
+    let per: Vec<(Vec<(VehicleId, Route)>, u64)> = pkg
         .requests
         .par_iter()
         .zip(&pkg.check)
@@ -123,7 +117,7 @@ pub fn run(planner: &Planner<'_>, pkg: &WorkPackage, nodes: &mut u64) -> WorkRes
                 .iter()
                 .filter_map(|&li| {
                     let v = &pkg.vehicles[li as usize];
-                    planner.plan(v, &[r], &mut n).map(|route| (v.id.0, route))
+                    planner.plan(v, &[r], &mut n).map(|route| (v.id, route))
                 })
                 .collect();
             (edges, n)

@@ -10,7 +10,7 @@ use crate::config::DispatchConfig;
 use crate::planner::Planner;
 use crate::route::Route;
 use crate::rv::RvGraph;
-use crate::snapshot::{PoolRequest, Snapshot, VehicleState};
+use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
 use std::collections::HashSet;
 use std::time::{Duration, Instant};
@@ -18,8 +18,8 @@ use std::time::{Duration, Instant};
 /// A feasible trip for one vehicle.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Trip {
-    /// Pool indices of its requests, sorted.
-    pub requests: Vec<u32>,
+    /// Its requests, sorted.
+    pub requests: Vec<PoolIdx>,
     /// The cheapest route (passengers included).
     pub route: Route,
 }
@@ -91,9 +91,9 @@ fn vehicle_trips(
     snap: &Snapshot,
     rv: &RvGraph,
     cfg: &DispatchConfig,
-    vi: usize,
+    vi: VehicleId,
 ) -> VehicleTrips {
-    let v = &snap.vehicles[vi];
+    let v = snap.vehicle(vi);
     let mut out = VehicleTrips::default();
     let mut nodes = 0u64;
     match planner.plan(v, &[], &mut nodes) {
@@ -104,7 +104,8 @@ fn vehicle_trips(
         None => out.base = best_effort(planner, v),
     }
     let start = Instant::now();
-    let budget = (cfg.rtv_budget_ms > 0).then(|| Duration::from_millis(cfg.rtv_budget_ms));
+    let budget_ms = cfg.tuning.rtv_budget_ms;
+    let budget = (budget_ms > 0).then(|| Duration::from_millis(budget_ms));
     let over = |out: &mut VehicleTrips| {
         if budget.is_some_and(|b| start.elapsed() > b) {
             out.truncated = true;
@@ -113,17 +114,16 @@ fn vehicle_trips(
             false
         }
     };
-    let max_k = match cfg.max_trip_size {
+    let max_k = match cfg.tuning.max_trip_size {
         0 => v.capacity as usize,
         m => m.min(v.capacity as usize),
     };
-    let reqs = |ids: &[u32]| -> Vec<&PoolRequest> {
-        ids.iter().map(|&i| &snap.requests[i as usize]).collect()
-    };
+    let reqs =
+        |ids: &[PoolIdx]| -> Vec<&PoolRequest> { ids.iter().map(|&i| snap.request(i)).collect() };
     // Size 1: the RV edges.
-    let mut level: Vec<Vec<u32>> = Vec::new();
-    for &r in &rv.by_vehicle[vi] {
-        if let Some((_, route)) = rv.rv[r as usize].iter().find(|(w, _)| *w as usize == vi) {
+    let mut level: Vec<Vec<PoolIdx>> = Vec::new();
+    for &r in &rv.by_vehicle[vi.idx()] {
+        if let Some(route) = rv.edge(r, vi) {
             out.trips.push(Trip {
                 requests: vec![r],
                 route: route.clone(),
@@ -133,8 +133,8 @@ fn vehicle_trips(
     }
     let mut k = 2;
     while k <= max_k && level.len() >= 2 && !out.truncated {
-        let known: HashSet<&[u32]> = level.iter().map(Vec::as_slice).collect();
-        let mut next: Vec<Vec<u32>> = Vec::new();
+        let known: HashSet<&[PoolIdx]> = level.iter().map(Vec::as_slice).collect();
+        let mut next: Vec<Vec<PoolIdx>> = Vec::new();
         'outer: for i in 0..level.len() {
             for j in i + 1..level.len() {
                 let (a, b) = (&level[i], &level[j]);
@@ -181,14 +181,14 @@ fn vehicle_trips(
         k += 1;
     }
     // The requests assigned to this vehicle earlier must remain servable by it.
-    let mut prev: Vec<u32> = v
+    let mut prev: Vec<PoolIdx> = v
         .assigned
         .iter()
         .filter_map(|id| {
             snap.requests
                 .binary_search_by_key(id, |r| r.id)
                 .ok()
-                .map(|i| i as u32)
+                .map(|i| PoolIdx(i as u32))
         })
         .collect();
     prev.sort_unstable();
@@ -213,7 +213,7 @@ pub fn build(
 ) -> RtvGraph {
     let vehicles = (0..snap.vehicles.len())
         .into_par_iter()
-        .map(|vi| vehicle_trips(planner, snap, rv, cfg, vi))
+        .map(|vi| vehicle_trips(planner, snap, rv, cfg, VehicleId(vi as u32)))
         .collect();
     RtvGraph { vehicles }
 }

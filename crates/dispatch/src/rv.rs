@@ -11,21 +11,22 @@ use crate::config::{DispatchConfig, Partition};
 use crate::partition;
 use crate::planner::Planner;
 use crate::route::Route;
-use crate::snapshot::{Snapshot, VehicleState};
+use crate::snapshot::{PoolIdx, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
 use ridepool_network::{Seconds, TravelTimeOracle};
 
-/// Request–vehicle and request–request edges of one epoch. Requests are pool indices.
+/// Request–vehicle and request–request edges of one epoch. The outer vectors are indexed by
+/// [`PoolIdx`] (per request) or [`VehicleId`] (per vehicle).
 #[derive(Clone, Debug, Default)]
 pub struct RvGraph {
     /// Per request: candidate vehicles that can reach its origin in time (sorted).
-    pub candidates: Vec<Vec<u32>>,
+    pub candidates: Vec<Vec<VehicleId>>,
     /// Per request: `(vehicle, single-request route)` for every feasible vehicle (sorted).
-    pub rv: Vec<Vec<(u32, Route)>>,
+    pub rv: Vec<Vec<(VehicleId, Route)>>,
     /// Per vehicle: requests with an RV edge (sorted).
-    pub by_vehicle: Vec<Vec<u32>>,
+    pub by_vehicle: Vec<Vec<PoolIdx>>,
     /// Per request: requests it can share with (sorted).
-    pub rr: Vec<Vec<u32>>,
+    pub rr: Vec<Vec<PoolIdx>>,
     /// Planner search nodes spent.
     pub search_nodes: u64,
 }
@@ -40,8 +41,16 @@ impl RvGraph {
         self.rr.iter().map(Vec::len).sum::<usize>() / 2
     }
     /// Whether requests `a` and `b` share an RR edge.
-    pub fn shareable(&self, a: u32, b: u32) -> bool {
-        self.rr[a as usize].binary_search(&b).is_ok()
+    pub fn shareable(&self, a: PoolIdx, b: PoolIdx) -> bool {
+        self.rr[a.idx()].binary_search(&b).is_ok()
+    }
+
+    /// The RV edge of request `r` and vehicle `v`, if any.
+    pub fn edge(&self, r: PoolIdx, v: VehicleId) -> Option<&Route> {
+        self.rv[r.idx()]
+            .iter()
+            .find(|(w, _)| *w == v)
+            .map(|(_, route)| route)
     }
 }
 
@@ -50,24 +59,25 @@ pub fn candidates(
     snap: &Snapshot,
     oracle: &dyn TravelTimeOracle,
     cfg: &DispatchConfig,
-) -> Vec<Vec<u32>> {
+) -> Vec<Vec<VehicleId>> {
+    let cap = cfg.tuning.max_vehicles_per_request;
     snap.requests
         .par_iter()
         .map(|r| {
-            let mut c: Vec<(Seconds, u32)> = snap
+            let mut c: Vec<(Seconds, VehicleId)> = snap
                 .vehicles
                 .iter()
                 .filter(|v| v.capacity > 0)
                 .filter_map(|v| {
                     let t = v.time + oracle.tt(v.node, r.origin);
-                    (t <= r.pickup_deadline).then_some((t, v.id.0))
+                    (t <= r.pickup_deadline).then_some((t, v.id))
                 })
                 .collect();
-            if cfg.max_vehicles_per_request > 0 && c.len() > cfg.max_vehicles_per_request {
+            if cap > 0 && c.len() > cap {
                 c.sort_unstable();
-                c.truncate(cfg.max_vehicles_per_request);
+                c.truncate(cap);
             }
-            let mut ids: Vec<u32> = c.into_iter().map(|(_, v)| v).collect();
+            let mut ids: Vec<VehicleId> = c.into_iter().map(|(_, v)| v).collect();
             ids.sort_unstable();
             ids
         })
@@ -78,18 +88,14 @@ pub fn candidates(
 pub fn request_edges(
     planner: &Planner<'_>,
     snap: &Snapshot,
-    req: u32,
-    cands: &[u32],
+    req: PoolIdx,
+    cands: &[VehicleId],
     nodes: &mut u64,
-) -> Vec<(u32, Route)> {
-    let r = &snap.requests[req as usize];
+) -> Vec<(VehicleId, Route)> {
+    let r = snap.request(req);
     cands
         .iter()
-        .filter_map(|&v| {
-            planner
-                .plan(&snap.vehicles[v as usize], &[r], nodes)
-                .map(|rt| (v, rt))
-        })
+        .filter_map(|&v| planner.plan(snap.vehicle(v), &[r], nodes).map(|rt| (v, rt)))
         .collect()
 }
 
@@ -101,7 +107,7 @@ fn rr_row(
     cap: u8,
     live: &[bool],
     nodes: &mut u64,
-) -> Vec<u32> {
+) -> Vec<PoolIdx> {
     let oracle = planner.oracle();
     let ra = &snap.requests[a];
     let mut out = Vec::new();
@@ -127,7 +133,7 @@ fn rr_row(
         let ok = (ab && planner.plan(&virt(ra.origin), &[ra, rb], nodes).is_some())
             || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
         if ok {
-            out.push(b as u32);
+            out.push(PoolIdx(b as u32));
         }
     }
     out
@@ -154,13 +160,13 @@ pub fn assemble(
     planner: &Planner<'_>,
     snap: &Snapshot,
     cfg: &DispatchConfig,
-    candidates: Vec<Vec<u32>>,
-    mut rv: Vec<Vec<(u32, Route)>>,
+    candidates: Vec<Vec<VehicleId>>,
+    mut rv: Vec<Vec<(VehicleId, Route)>>,
     mut search_nodes: u64,
     skip_unserviceable: bool,
 ) -> RvGraph {
     let nv = snap.vehicles.len();
-    let mut by_vehicle: Vec<Vec<(Seconds, u32)>> = vec![Vec::new(); nv];
+    let mut by_vehicle: Vec<Vec<(Seconds, PoolIdx)>> = vec![Vec::new(); nv];
     for (r, edges) in rv.iter().enumerate() {
         for (v, route) in edges {
             let pickup = route
@@ -168,25 +174,25 @@ pub fn assemble(
                 .iter()
                 .find(|s| s.request == snap.requests[r].id)
                 .map_or(Seconds::INFINITY, |s| s.time);
-            by_vehicle[*v as usize].push((pickup, r as u32));
+            by_vehicle[v.idx()].push((pickup, PoolIdx(r as u32)));
         }
     }
-    if cfg.max_requests_per_vehicle > 0 {
-        let cap = cfg.max_requests_per_vehicle;
+    let cap = cfg.tuning.max_requests_per_vehicle;
+    if cap > 0 {
         for (v, list) in by_vehicle.iter_mut().enumerate() {
             if list.len() > cap {
                 list.sort_unstable();
                 for &(_, r) in &list[cap..] {
-                    rv[r as usize].retain(|(w, _)| *w as usize != v);
+                    rv[r.idx()].retain(|(w, _)| w.idx() != v);
                 }
                 list.truncate(cap);
             }
         }
     }
-    let by_vehicle: Vec<Vec<u32>> = by_vehicle
+    let by_vehicle: Vec<Vec<PoolIdx>> = by_vehicle
         .into_iter()
         .map(|l| {
-            let mut ids: Vec<u32> = l.into_iter().map(|(_, r)| r).collect();
+            let mut ids: Vec<PoolIdx> = l.into_iter().map(|(_, r)| r).collect();
             ids.sort_unstable();
             ids
         })
@@ -202,7 +208,7 @@ pub fn assemble(
         .iter()
         .map(|e| !skip_unserviceable || !e.is_empty())
         .collect();
-    let half: Vec<(Vec<u32>, u64)> = (0..snap.requests.len())
+    let half: Vec<(Vec<PoolIdx>, u64)> = (0..snap.requests.len())
         .into_par_iter()
         .map(|a| {
             let mut n = 0;
@@ -210,16 +216,16 @@ pub fn assemble(
                 return (Vec::new(), 0);
             }
             let mut row = rr_row(planner, snap, a, cap, &live, &mut n);
-            row.retain(|&b| live[b as usize]);
+            row.retain(|&b| live[b.idx()]);
             (row, n)
         })
         .collect();
-    let mut rr: Vec<Vec<u32>> = vec![Vec::new(); snap.requests.len()];
+    let mut rr: Vec<Vec<PoolIdx>> = vec![Vec::new(); snap.requests.len()];
     for (a, (row, n)) in half.into_iter().enumerate() {
         search_nodes += n;
         for b in row {
             rr[a].push(b);
-            rr[b as usize].push(a as u32);
+            rr[b.idx()].push(PoolIdx(a as u32));
         }
     }
     for row in &mut rr {
@@ -242,11 +248,11 @@ pub fn build(
     planner: &Planner<'_>,
     snap: &Snapshot,
     cfg: &DispatchConfig,
-    oracle: &dyn TravelTimeOracle,
     mut cache: Option<&mut FeasibilityCache>,
 ) -> (RvGraph, RvStats) {
+    let oracle = planner.oracle();
     let cands = candidates(snap, oracle, cfg);
-    let check: Vec<Vec<u32>> = match cache.as_deref_mut() {
+    let check: Vec<Vec<VehicleId>> = match cache.as_deref_mut() {
         Some(c) => {
             c.begin_epoch(snap);
             snap.requests
@@ -262,13 +268,14 @@ pub fn build(
         checks: check.iter().map(Vec::len).sum(),
         ..Default::default()
     };
-    let (rv, nodes): (Vec<Vec<(u32, Route)>>, u64) = match cfg.partition {
+    let (rv, nodes): (Vec<Vec<(VehicleId, Route)>>, u64) = match cfg.techniques.partition {
         Partition::None => {
-            let per: Vec<(Vec<(u32, Route)>, u64)> = (0..snap.requests.len() as u32)
+            let per: Vec<(Vec<(VehicleId, Route)>, u64)> = (0..snap.requests.len() as u32)
                 .into_par_iter()
                 .map(|r| {
                     let mut n = 0;
-                    let e = request_edges(planner, snap, r, &check[r as usize], &mut n);
+                    let r = PoolIdx(r);
+                    let e = request_edges(planner, snap, r, &check[r.idx()], &mut n);
                     (e, n)
                 })
                 .collect();
@@ -276,8 +283,8 @@ pub fn build(
             (per.into_iter().map(|p| p.0).collect(), nodes)
         }
         kind => {
-            let k = if cfg.workers > 0 {
-                cfg.workers
+            let k = if cfg.tuning.workers > 0 {
+                cfg.tuning.workers
             } else {
                 rayon::current_num_threads()
             };
@@ -299,12 +306,12 @@ pub fn build(
                     (r, n)
                 })
                 .collect();
-            let mut rv: Vec<Vec<(u32, Route)>> = vec![Vec::new(); snap.requests.len()];
+            let mut rv: Vec<Vec<(VehicleId, Route)>> = vec![Vec::new(); snap.requests.len()];
             let mut nodes = 0;
             for (pkg, (res, n)) in packages.iter().zip(results) {
                 nodes += n;
                 for (&pi, edges) in pkg.pool_index.iter().zip(res) {
-                    rv[pi as usize] = edges;
+                    rv[pi.idx()] = edges;
                 }
             }
             (rv, nodes)
@@ -316,6 +323,6 @@ pub fn build(
         }
     }
     stats.unserviceable = rv.iter().filter(|e| e.is_empty()).count();
-    let g = assemble(planner, snap, cfg, cands, rv, nodes, cfg.cache);
+    let g = assemble(planner, snap, cfg, cands, rv, nodes, cfg.techniques.cache);
     (g, stats)
 }

@@ -23,6 +23,19 @@ impl fmt::Display for VehicleId {
     }
 }
 
+/// Position of a request in [`Snapshot::requests`] (this epoch's pool), not its
+/// [`RequestId`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub struct PoolIdx(pub u32);
+
+impl PoolIdx {
+    /// As `usize`.
+    #[inline]
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
 /// A request already on board.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Passenger {
@@ -106,4 +119,23 @@ pub struct Snapshot {
     /// feasibility cache is cleared when it does.
     #[serde(default)]
     pub travel_time_version: u64,
+}
+
+impl Snapshot {
+    /// The pool request at `r`.
+    #[inline]
+    pub fn request(&self, r: PoolIdx) -> &PoolRequest {
+        &self.requests[r.idx()]
+    }
+
+    /// The vehicle `v`.
+    #[inline]
+    pub fn vehicle(&self, v: VehicleId) -> &VehicleState {
+        &self.vehicles[v.idx()]
+    }
+
+    /// Every pool index, ascending.
+    pub fn pool_indices(&self) -> impl Iterator<Item = PoolIdx> {
+        (0..self.requests.len() as u32).map(PoolIdx)
+    }
 }

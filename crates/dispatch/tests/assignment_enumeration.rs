@@ -9,7 +9,7 @@ use ridepool_dispatch::assign::{
 };
 use ridepool_dispatch::config::SolverConfig;
 use ridepool_dispatch::rebalance::NoRebalancing;
-use ridepool_dispatch::{DispatchConfig, Dispatcher, PoolRequest, Snapshot};
+use ridepool_dispatch::{DispatchConfig, DispatchTuning, Dispatcher, PoolRequest, Snapshot};
 use ridepool_network::{Seconds, TravelTimeOracle};
 
 const C_KO: f64 = 10_000.0;
@@ -82,7 +82,10 @@ fn rtv_plus_ilp_equals_enumeration() {
     let o = grid_oracle();
     let d = Dispatcher::with_parts(
         DispatchConfig {
-            c_ko_s: C_KO,
+            tuning: DispatchTuning {
+                c_ko_s: C_KO,
+                ..Default::default()
+            },
             ..Default::default()
         },
         Box::new(ridepool_dispatch::assign::highs_solver::HighsSolver),

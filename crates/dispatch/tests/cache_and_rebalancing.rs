@@ -11,7 +11,7 @@ use ridepool_dispatch::rebalance::pnas::PnasRebalancer;
 use ridepool_dispatch::rebalance::proactive::ProactiveRebalancer;
 use ridepool_dispatch::rebalance::{RebalanceInput, Rebalancer};
 use ridepool_dispatch::{
-    DispatchConfig, Dispatcher, PoolRequest, Snapshot, VehicleId, VehicleState,
+    DispatchConfig, Dispatcher, PoolIdx, PoolRequest, Snapshot, Techniques, VehicleId, VehicleState,
 };
 use ridepool_network::oracle::{self, Backend, TravelTimeOracle};
 use ridepool_network::{import, LatLon, NodeId, Seconds};
@@ -62,15 +62,15 @@ fn cache_is_cleared_when_travel_times_change() {
     // Slow city (40 s per block): the far corner is out of reach within Ω = 200 s.
     // Then travel times drop (10 s per block): now it is reachable.
     let (slow, fast) = (grid(3.0), grid(12.0));
-    let cfg = DispatchConfig {
-        cache: true,
+    let with_cache = |cache| DispatchConfig {
+        techniques: Techniques {
+            cache,
+            ..Default::default()
+        },
         ..Default::default()
     };
-    let cached = Dispatcher::new(cfg.clone());
-    let plain = Dispatcher::new(DispatchConfig {
-        cache: false,
-        ..cfg
-    });
+    let cached = Dispatcher::new(with_cache(true), None).expect("dispatcher");
+    let plain = Dispatcher::new(with_cache(false), None).expect("dispatcher");
     let (t0, t1) = (Seconds::new(1000), Seconds::new(1030));
     let p0 = cached.dispatch(&snapshot(slow.as_ref(), t0, 0), slow.as_ref());
     assert_eq!(p0.stats.assigned, 0);
@@ -82,10 +82,7 @@ fn cache_is_cleared_when_travel_times_change() {
     assert_eq!(cached.cache_invalidations(), 1);
     // Without the bump the premise is broken and the cache would (wrongly) keep the request
     // unserviceable: the rule is what keeps the cache exact.
-    let stale = Dispatcher::new(DispatchConfig {
-        cache: true,
-        ..Default::default()
-    });
+    let stale = Dispatcher::new(with_cache(true), None).expect("dispatcher");
     stale.dispatch(&snapshot(slow.as_ref(), t0, 7), slow.as_ref());
     let wrong = stale.dispatch(&snapshot(fast.as_ref(), t1, 7), fast.as_ref());
     assert_eq!(wrong.stats.assigned, 0);
@@ -172,8 +169,8 @@ fn rebalancers_are_optimal() {
     for case in 0..200 {
         let (nv, nr) = (1 + rng.below(5) as usize, 1 + rng.below(5) as usize);
         let s = random_input(o.as_ref(), &mut rng, nv, nr);
-        let idle: Vec<u32> = (0..nv as u32).collect();
-        let unassigned: Vec<u32> = (0..nr as u32).collect();
+        let idle: Vec<VehicleId> = (0..nv as u32).map(VehicleId).collect();
+        let unassigned: Vec<PoolIdx> = (0..nr as u32).map(PoolIdx).collect();
         let inp = RebalanceInput {
             snapshot: &s,
             idle: &idle,
@@ -228,8 +225,8 @@ fn one_to_one_respects_caps_and_does_not_reroute() {
     let mut rng = Lcg(77);
     let mut s = random_input(o.as_ref(), &mut rng, 30, 20);
     s.vehicles[0].rebalancing = true;
-    let idle: Vec<u32> = (0..30).collect();
-    let unassigned: Vec<u32> = (0..20).collect();
+    let idle: Vec<VehicleId> = (0..30).map(VehicleId).collect();
+    let unassigned: Vec<PoolIdx> = (0..20).map(PoolIdx).collect();
     let inp = RebalanceInput {
         snapshot: &s,
         idle: &idle,
@@ -304,7 +301,7 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
         requests: vec![],
         travel_time_version: 0,
     };
-    let idle_ids = [0u32, 1];
+    let idle_ids = [VehicleId(0), VehicleId(1)];
     let inp = RebalanceInput {
         snapshot: &s,
         idle: &idle_ids,
@@ -321,7 +318,7 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
     };
     let inp = RebalanceInput {
         snapshot: &far,
-        idle: &[0],
+        idle: &[VehicleId(0)],
         unassigned: &[],
         oracle: o.as_ref(),
     };
@@ -331,4 +328,19 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
     assert_eq!(out.virtual_targets, 2);
     assert_eq!(out.moves.len(), 1);
     assert_eq!(out.moves[0].target, NodeId(35));
+}
+
+#[test]
+fn proactive_rebalancing_without_history_is_an_error_not_a_downgrade() {
+    let cfg = DispatchConfig {
+        techniques: Techniques {
+            rebalancer: ridepool_dispatch::config::RebalancerKind::Proactive,
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    assert_eq!(
+        Dispatcher::new(cfg, None).err(),
+        Some(ridepool_dispatch::DispatchError::MissingHistory)
+    );
 }

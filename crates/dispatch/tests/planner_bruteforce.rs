@@ -87,8 +87,8 @@ proptest! {
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
         let want = brute_force(o, &v, &refs);
         let mut results = Vec::new();
-        for (pruning, counter) in [(Pruning::AtArrival, &NODES_AT_ARRIVAL), (Pruning::Proactive, &NODES_PROACTIVE)] {
-            let p = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12, pruning });
+        for (pruning, counter) in [(Pruning::AtArrival, &NODES_AT_ARRIVAL), (Pruning::LookAhead, &NODES_PROACTIVE)] {
+            let p = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12 }, pruning);
             let mut nodes = 0;
             let got = p.plan(&v, &refs, &mut nodes);
             counter.fetch_add(nodes, Ordering::Relaxed);
@@ -101,7 +101,7 @@ proptest! {
         // Same route, stop for stop, from both strategies.
         prop_assert_eq!(&results[0], &results[1]);
         // The insertion heuristic returns only valid routes, never cheaper than the optimum.
-        let ins = Planner::new(o, PlannerConfig { exhaustive_max_stops: 2, pruning: Pruning::AtArrival });
+        let ins = Planner::new(o, PlannerConfig { exhaustive_max_stops: 2 }, Pruning::AtArrival);
         let mut nodes = 0;
         if let Some(r) = ins.plan(&v, &refs, &mut nodes) {
             prop_assert!(valid(o, &v, &refs, &r).is_ok());
@@ -130,13 +130,13 @@ fn proactive_pruning_searches_fewer_nodes() {
             .map(|k| request(o, &mut rng, k, now, 120 + (i % 3) * 90, 240 + (i % 3) * 180))
             .collect();
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        for (pruning, n) in [(Pruning::AtArrival, &mut a), (Pruning::Proactive, &mut b)] {
+        for (pruning, n) in [(Pruning::AtArrival, &mut a), (Pruning::LookAhead, &mut b)] {
             Planner::new(
                 o,
                 PlannerConfig {
                     exhaustive_max_stops: 12,
-                    pruning,
                 },
+                pruning,
             )
             .plan(&v, &refs, n);
         }

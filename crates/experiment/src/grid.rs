@@ -14,8 +14,8 @@
 //! cell is checked as a whole [`Scenario`] (unknown keys and bad
 //! values are errors that name the key).
 
-use ridepool_sim::config::toml_error;
-use ridepool_sim::Scenario;
+use ridepool_sim::config::TomlError;
+use ridepool_sim::{Scenario, Summary};
 use std::path::{Path, PathBuf};
 use toml::{Table, Value};
 
@@ -40,6 +40,17 @@ pub enum GridError {
         /// What is wrong.
         problem: String,
     },
+}
+
+/// What happened to one cell.
+#[derive(Clone, Debug)]
+pub struct CellOutcome {
+    /// The cell.
+    pub cell: Cell,
+    /// Its summary.
+    pub summary: Summary,
+    /// Whether it was skipped (already done).
+    pub resumed: bool,
 }
 
 /// One cell: its varying values and the full scenario. Grid keys are taken in alphabetical
@@ -100,7 +111,7 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
     let text = std::fs::read_to_string(path).map_err(|e| ferr(e.to_string()))?;
     let doc: Table = text
         .parse::<Table>()
-        .map_err(|e| ferr(toml_error(&text, &e)))?;
+        .map_err(|e| ferr(TomlError::new(&text, &e).to_string()))?;
     for k in doc.keys() {
         if k != "base" && k != "grid" {
             return Err(ferr(format!(

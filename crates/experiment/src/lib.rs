@@ -8,11 +8,13 @@
 //!   reference table, and the figures drawn by [`plot`];
 //! * [`reference`]: published tables such as the paper's Table 1.
 
+mod error;
 pub mod grid;
 pub mod plot;
 pub mod reference;
 pub mod report;
 pub mod runner;
 
-pub use grid::Cell;
-pub use runner::{run, CellOutcome, ExperimentError, Note, RunOptions};
+pub use error::{CellError, ExperimentError, ReportError};
+pub use grid::{Cell, CellOutcome};
+pub use runner::{run, Note, RunOptions};

@@ -4,6 +4,7 @@
 //! `fonts-dejavu-core`, installed by `scripts/install-deps.sh`) or at `$RIDEPOOL_FONT`. Without
 //! one no figure is drawn and the caller is told so.
 
+use crate::error::ReportError;
 use plotters::prelude::*;
 use plotters::style::{register_font, FontStyle};
 use std::path::{Path, PathBuf};
@@ -183,12 +184,16 @@ pub fn figure(
     title: &str,
     panels: &[Panel],
     cols: usize,
-) -> Result<Vec<PathBuf>, String> {
+) -> Result<Vec<PathBuf>, ReportError> {
+    let fail = |problem: String| ReportError::Figure {
+        path: stem.into(),
+        problem,
+    };
     if !fonts_ready() {
-        return Err(
+        return Err(fail(
             "no font found (install fonts-dejavu-core or set RIDEPOOL_FONT): figures skipped"
                 .into(),
-        );
+        ));
     }
     let rows = panels.len().div_ceil(cols.max(1)).max(1) as u32;
     let size = (480 * cols.max(1) as u32, 360 * rows + 40);
@@ -199,12 +204,14 @@ pub fn figure(
         title,
         panels,
         cols,
-    )?;
+    )
+    .map_err(fail)?;
     draw(
         BitMapBackend::new(&png, size).into_drawing_area(),
         title,
         panels,
         cols,
-    )?;
+    )
+    .map_err(fail)?;
     Ok(vec![svg, png])
 }

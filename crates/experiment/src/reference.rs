@@ -1,5 +1,6 @@
 //! Published reference results (e.g. the paper's Table 1) and the cell-by-cell comparison.
 
+use crate::error::ReportError;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -37,15 +38,23 @@ pub fn method_key(paper: &str) -> Option<&'static str> {
 }
 
 /// Reads a reference CSV (lines starting with `#` are comments).
-pub fn read(path: &Path) -> Result<Vec<RefRow>, String> {
+pub fn read(path: &Path) -> Result<Vec<RefRow>, ReportError> {
     let mut r = csv::ReaderBuilder::new()
         .comment(Some(b'#'))
         .trim(csv::Trim::All)
         .from_path(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| ReportError::file(path, e))?;
     let mut out = Vec::new();
-    for (i, row) in r.deserialize::<RefRow>().enumerate() {
-        out.push(row.map_err(|e| format!("{}: row {}: {e}", path.display(), i + 1))?);
+    for row in r.deserialize::<RefRow>() {
+        out.push(row.map_err(|e| {
+            // The csv crate knows the line even with comment lines skipped.
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            ReportError::Line {
+                path: path.into(),
+                line,
+                problem: e.to_string(),
+            }
+        })?);
     }
     Ok(out)
 }

@@ -1,18 +1,20 @@
 //! Reports: Markdown with tables and figures, for one simulation and for a grid, and the
 //! comparison against a reference table.
 
+use crate::error::ReportError;
+use crate::grid::CellOutcome;
 use crate::plot::{figure, Panel, Series};
 use crate::reference::{method_key, RefRow};
-use crate::runner::CellOutcome;
 use ridepool_sim::{SimResult, Summary};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn write(path: &Path, text: &str) -> Result<(), String> {
+/// Writes `bytes` under a temporary name and renames it, so a file that exists is complete.
+fn write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    std::fs::write(&tmp, bytes).map_err(|e| ReportError::file(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| ReportError::file(path, e))
 }
 
 /// The summary as (metric, value) rows, shared by the Markdown report and the CLI table.
@@ -81,22 +83,25 @@ pub fn summary_table(s: &Summary) -> String {
 }
 
 /// `report.md` and `timeseries.{svg,png}` for one simulation's folder.
-pub fn simulation_report(dir: &Path, res: &SimResult) -> Result<(), String> {
+pub fn simulation_report(dir: &Path, res: &SimResult) -> Result<(), ReportError> {
     report_from_parts(dir, &res.summary, &res.epochs)
 }
 
 /// Rebuilds `report.md` and the time series of a finished simulation from its
 /// `summary.json` and `epochs.csv`.
-pub fn rebuild_simulation_report(dir: &Path) -> Result<(), String> {
+pub fn rebuild_simulation_report(dir: &Path) -> Result<(), ReportError> {
     let sp = dir.join("summary.json");
-    let bytes = std::fs::read(&sp).map_err(|e| format!("{}: {e}", sp.display()))?;
-    let summary: Summary =
-        serde_json::from_slice(&bytes).map_err(|e| format!("{}: {e}", sp.display()))?;
+    let bytes = std::fs::read(&sp).map_err(|e| ReportError::file(&sp, e))?;
+    let summary: Summary = serde_json::from_slice(&bytes).map_err(|e| ReportError::file(&sp, e))?;
     let ep = dir.join("epochs.csv");
-    let mut rd = csv::Reader::from_path(&ep).map_err(|e| format!("{}: {e}", ep.display()))?;
+    let mut rd = csv::Reader::from_path(&ep).map_err(|e| ReportError::file(&ep, e))?;
     let mut epochs = Vec::new();
     for (i, row) in rd.deserialize().enumerate() {
-        epochs.push(row.map_err(|e| format!("{}:{}: {e}", ep.display(), i + 2))?);
+        epochs.push(row.map_err(|e| ReportError::Line {
+            path: ep.clone(),
+            line: i + 2,
+            problem: e.to_string(),
+        })?);
     }
     report_from_parts(dir, &summary, &epochs)
 }
@@ -105,8 +110,8 @@ fn report_from_parts(
     dir: &Path,
     summary: &Summary,
     epochs: &[ridepool_sim::metrics::EpochRecord],
-) -> Result<(), String> {
-    std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+) -> Result<(), ReportError> {
+    std::fs::create_dir_all(dir).map_err(|e| ReportError::file(dir, e))?;
     let hours = |e: &ridepool_sim::metrics::EpochRecord| e.time_s / 3600.0;
     let series = |label: &str, f: &dyn Fn(&ridepool_sim::metrics::EpochRecord) -> f64| Series {
         label: label.into(),
@@ -145,7 +150,7 @@ fn report_from_parts(
             let _ = writeln!(md, "\n(figures not drawn: {e})");
         }
     }
-    write(&dir.join("report.md"), &md)
+    write(&dir.join("report.md"), md.as_bytes())
 }
 
 /// One results row.
@@ -179,11 +184,99 @@ struct Row<'a> {
     rv_checks: u64,
     shipped_kmeans: u64,
     shipped_round_robin: u64,
+    rtv_truncated: u64,
+    unserviceable: u64,
+    infeasible_base: u64,
+    lost_assigned: u64,
     rv_s: f64,
     rtv_s: f64,
     ilp_s: f64,
     rebalance_s: f64,
     wall_s: f64,
+}
+
+impl<'a> Row<'a> {
+    /// The row of one cell. The summary is destructured without `..`, so a field added to
+    /// [`Summary`] does not compile until it is either carried here or named as left out.
+    fn new(o: &'a CellOutcome) -> Self {
+        let Summary {
+            method,
+            vehicles,
+            capacity,
+            max_wait_s,
+            max_delay_s,
+            seed,
+            n_requests,
+            n_served,
+            n_rejected: _,
+            service_rate,
+            mean_wait_s,
+            mean_in_vehicle_delay_s,
+            mean_total_delay_s,
+            n_epochs,
+            mean_epoch_s,
+            p95_epoch_s,
+            max_epoch_s,
+            vehicle_km,
+            empty_km,
+            rebalancing_km,
+            mean_occupancy,
+            audit_violations,
+            audit_by_kind: _,
+            audited: _,
+            ilp_fallbacks,
+            search_nodes,
+            rv_checks,
+            shipped_kmeans,
+            shipped_round_robin,
+            rtv_truncated,
+            unserviceable,
+            infeasible_base,
+            lost_assigned,
+            phase_s: [rv_s, rtv_s, ilp_s, rebalance_s],
+            wall_s,
+            complete: _,
+        } = &o.summary;
+        Row {
+            cell: &o.cell.name,
+            method,
+            vehicles: *vehicles,
+            capacity: *capacity,
+            max_wait_s: *max_wait_s,
+            max_delay_s: *max_delay_s,
+            seed: *seed,
+            window: &o.cell.scenario.window,
+            n_requests: *n_requests,
+            n_served: *n_served,
+            service_rate: *service_rate,
+            mean_wait_s: *mean_wait_s,
+            mean_in_vehicle_delay_s: *mean_in_vehicle_delay_s,
+            mean_total_delay_s: *mean_total_delay_s,
+            n_epochs: *n_epochs,
+            mean_epoch_s: *mean_epoch_s,
+            p95_epoch_s: *p95_epoch_s,
+            max_epoch_s: *max_epoch_s,
+            vehicle_km: *vehicle_km,
+            empty_km: *empty_km,
+            rebalancing_km: *rebalancing_km,
+            mean_occupancy: *mean_occupancy,
+            ilp_fallbacks: *ilp_fallbacks,
+            audit_violations: *audit_violations,
+            search_nodes: *search_nodes,
+            rv_checks: *rv_checks,
+            shipped_kmeans: *shipped_kmeans,
+            shipped_round_robin: *shipped_round_robin,
+            rtv_truncated: *rtv_truncated,
+            unserviceable: *unserviceable,
+            infeasible_base: *infeasible_base,
+            lost_assigned: *lost_assigned,
+            rv_s: *rv_s,
+            rtv_s: *rtv_s,
+            ilp_s: *ilp_s,
+            rebalance_s: *rebalance_s,
+            wall_s: *wall_s,
+        }
+    }
 }
 
 type Group = (u8, u64, u64);
@@ -197,52 +290,18 @@ pub fn grid_report(
     out: &Path,
     outcomes: &[CellOutcome],
     reference: Option<&[RefRow]>,
-) -> Result<(), String> {
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+) -> Result<(), ReportError> {
+    std::fs::create_dir_all(out).map_err(|e| ReportError::file(out, e))?;
+    let csv_path = out.join("results.csv");
     let mut w = csv::Writer::from_writer(Vec::new());
     for o in outcomes {
-        let s = &o.summary;
-        w.serialize(Row {
-            cell: &o.cell.name,
-            method: &s.method,
-            vehicles: s.vehicles,
-            capacity: s.capacity,
-            max_wait_s: s.max_wait_s,
-            max_delay_s: s.max_delay_s,
-            seed: s.seed,
-            window: &o.cell.scenario.window,
-            n_requests: s.n_requests,
-            n_served: s.n_served,
-            service_rate: s.service_rate,
-            mean_wait_s: s.mean_wait_s,
-            mean_in_vehicle_delay_s: s.mean_in_vehicle_delay_s,
-            mean_total_delay_s: s.mean_total_delay_s,
-            n_epochs: s.n_epochs,
-            mean_epoch_s: s.mean_epoch_s,
-            p95_epoch_s: s.p95_epoch_s,
-            max_epoch_s: s.max_epoch_s,
-            vehicle_km: s.vehicle_km,
-            empty_km: s.empty_km,
-            rebalancing_km: s.rebalancing_km,
-            mean_occupancy: s.mean_occupancy,
-            ilp_fallbacks: s.ilp_fallbacks,
-            audit_violations: s.audit_violations,
-            search_nodes: s.search_nodes,
-            rv_checks: s.rv_checks,
-            shipped_kmeans: s.shipped_kmeans,
-            shipped_round_robin: s.shipped_round_robin,
-            rv_s: s.phase_s[0],
-            rtv_s: s.phase_s[1],
-            ilp_s: s.phase_s[2],
-            rebalance_s: s.phase_s[3],
-            wall_s: s.wall_s,
-        })
-        .map_err(|e| e.to_string())?;
+        w.serialize(Row::new(o))
+            .map_err(|e| ReportError::file(&csv_path, e))?;
     }
-    let bytes = w.into_inner().map_err(|e| e.to_string())?;
-    let csv_path = out.join("results.csv");
-    std::fs::write(csv_path.with_extension("tmp"), bytes).map_err(|e| e.to_string())?;
-    std::fs::rename(csv_path.with_extension("tmp"), &csv_path).map_err(|e| e.to_string())?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ReportError::file(&csv_path, e))?;
+    write(&csv_path, &bytes)?;
 
     let mut md = String::from("# Experiment results\n\n");
     md.push_str("| cell | method | vehicles | cap | Ω/Δ (s) | requests | service rate | mean wait (s) | mean total delay (s) | epoch mean / p95 (s) | audit |\n|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -353,7 +412,7 @@ pub fn grid_report(
             }
         }
     }
-    write(&out.join("results.md"), &md)
+    write(&out.join("results.md"), md.as_bytes())
 }
 
 /// Ours against theirs, cell by cell: value, reference, ratio.

@@ -2,44 +2,13 @@
 //! skipping finished cells with `resume`. A cell's files appear atomically, so an interrupted
 //! run loses at most the cells that were running.
 
-use crate::grid::Cell;
+use crate::error::{CellError, ExperimentError};
+use crate::grid::{Cell, CellOutcome};
 use crate::report;
 use ridepool_sim::{load, output, Summary};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
-
-/// An experiment failure.
-#[derive(Debug, thiserror::Error)]
-pub enum ExperimentError {
-    /// A cell's inputs or outputs failed.
-    #[error("cell {cell}: {source}")]
-    Cell {
-        /// Cell name.
-        cell: String,
-        /// Cause.
-        source: ridepool_sim::SimError,
-    },
-    /// `resume` found a finished cell that was run with another scenario.
-    #[error(
-        "cell {cell}: {dir} holds a finished run of a different scenario (its scenario.toml \
-         differs from the grid's); delete that folder or choose another --out"
-    )]
-    Stale {
-        /// Cell name.
-        cell: String,
-        /// Its folder.
-        dir: PathBuf,
-    },
-    /// Writing combined results failed.
-    #[error("{path}: {problem}")]
-    Write {
-        /// File.
-        path: PathBuf,
-        /// What failed.
-        problem: String,
-    },
-}
 
 /// How to run a grid.
 #[derive(Clone, Debug)]
@@ -52,17 +21,6 @@ pub struct RunOptions {
     pub resume: bool,
     /// Threads in all (split among jobs; 0 = one per core).
     pub threads: usize,
-}
-
-/// What happened to one cell.
-#[derive(Clone, Debug)]
-pub struct CellOutcome {
-    /// The cell.
-    pub cell: Cell,
-    /// Its summary.
-    pub summary: Summary,
-    /// Whether it was skipped (already done).
-    pub resumed: bool,
 }
 
 /// Progress notifications.
@@ -111,13 +69,13 @@ fn run_cell(
     dir: &Path,
     stop: &AtomicBool,
     on_epoch: &mut dyn FnMut(f64),
-) -> Result<Summary, ridepool_sim::SimError> {
+) -> Result<Summary, CellError> {
     let inputs = load::load(&cell.scenario)?;
     let span = inputs.window.len().as_secs_f64().max(1.0);
     let start = inputs.window.start.as_secs_f64();
     let res = ridepool_sim::simulate(&cell.scenario, &inputs, stop, &mut |p| {
         on_epoch(((p.time.as_secs_f64() - start) / span).clamp(0.0, 1.0));
-    });
+    })?;
     std::fs::create_dir_all(dir).map_err(|e| ridepool_sim::SimError::Output {
         path: dir.into(),
         problem: e.to_string(),
@@ -129,10 +87,7 @@ fn run_cell(
             problem: e.to_string(),
         }
     })?;
-    report::simulation_report(dir, &res).map_err(|e| ridepool_sim::SimError::Output {
-        path: dir.into(),
-        problem: e,
-    })?;
+    report::simulation_report(dir, &res)?;
     output::write(dir, &res)?;
     Ok(res.summary)
 }

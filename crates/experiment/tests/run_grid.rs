@@ -68,7 +68,7 @@ fn grid_runs_resumes_and_reports() {
     let changed = grid::read(&g).expect("cells");
     let err = runner::run(&changed, &resume, &stop, &|_| {}).expect_err("stale cells");
     assert!(
-        matches!(err, runner::ExperimentError::Stale { .. }),
+        matches!(err, ridepool_experiment::ExperimentError::Stale { .. }),
         "{err}"
     );
 }

@@ -44,21 +44,13 @@ fn bench(c: &mut Criterion) {
     let inputs = load::load(&base).expect("inputs");
     let at = Seconds::new(8 * 3600 + 360);
     let params = RunParams {
-        window: inputs.window,
-        epoch: Seconds::new(30),
-        omega: Seconds::new(300),
-        delta: Seconds::new(600),
-        capacity: 4,
-        audit: false,
         capture_at: Some(at),
+        ..ridepool_sim::run_params(&base, &inputs).expect("params")
     };
     let t = Instant::now();
     let warm = engine::run(
-        &inputs.net,
-        inputs.oracle.as_ref(),
-        &ridepool_sim::dispatcher_for(&base, None),
-        &inputs.demand.requests,
-        &inputs.fleet,
+        inputs.run_inputs(),
+        &ridepool_sim::dispatcher_for(&base, &inputs).expect("dispatcher"),
         &params,
         &AtomicBool::new(false),
         &mut |_| {},
@@ -81,9 +73,11 @@ fn bench(c: &mut Criterion) {
             method,
             ..base.clone()
         };
-        let cfg = s.dispatch_config();
+        let cfg = s.dispatch_config().expect("config");
         let name = method.to_string();
-        let plan = Dispatcher::new(cfg.clone()).dispatch(&snap, o);
+        let plan = Dispatcher::new(cfg.clone(), None)
+            .expect("dispatcher")
+            .dispatch(&snap, o);
         let st = &plan.stats;
         eprintln!(
             "{name}: pool {} | candidates {} | rv edges {} rr edges {} | trips by size {:?} | ILP {} cols x {} rows, {} | assigned {} | moves {} | search nodes {} | rv {:.3} s rtv {:.3} s ilp {:.3} s rebalance {:.4} s | {:.0} planner checks/s in RV",
@@ -91,12 +85,12 @@ fn bench(c: &mut Criterion) {
             st.ilp_status, st.assigned, st.rebalancing_moves, st.search_nodes, st.rv_s, st.rtv_s, st.ilp_s,
             st.rebalance_s, st.rv_checks as f64 / st.rv_s.max(1e-9)
         );
-        let planner = Planner::new(o, cfg.planner.clone());
-        let (rvg, _) = rv::build(&planner, &snap, &cfg, o, None);
+        let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
+        let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
         let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
-        let disp = Dispatcher::new(cfg.clone());
+        let disp = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
         g.bench_function(format!("{name}/rv"), |b| {
-            b.iter(|| rv::build(&planner, &snap, &cfg, o, None))
+            b.iter(|| rv::build(&planner, &snap, &cfg, None))
         });
         g.bench_function(format!("{name}/rtv"), |b| {
             b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))

@@ -9,7 +9,7 @@
 
 use crate::events::Event;
 use ridepool_demand::RequestId;
-use ridepool_dispatch::VehicleId;
+use ridepool_dispatch::{ServiceLimits, VehicleId};
 use ridepool_network::{NodeId, RoadNetwork, Seconds};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -56,8 +56,7 @@ struct Outcome {
 pub struct Auditor<'a> {
     net: &'a RoadNetwork,
     requests: Vec<AuditRequest>,
-    omega: Seconds,
-    delta: Seconds,
+    limits: ServiceLimits,
     capacity: Vec<u8>,
     pos: Vec<(NodeId, Seconds)>,
     onboard: Vec<Vec<RequestId>>,
@@ -71,8 +70,7 @@ impl<'a> Auditor<'a> {
     pub fn new(
         net: &'a RoadNetwork,
         requests: Vec<AuditRequest>,
-        omega: Seconds,
-        delta: Seconds,
+        limits: ServiceLimits,
         fleet: &[(NodeId, u8)],
         t0: Seconds,
     ) -> Self {
@@ -80,8 +78,7 @@ impl<'a> Auditor<'a> {
             net,
             outcome: vec![Outcome::default(); requests.len()],
             requests,
-            omega,
-            delta,
+            limits,
             capacity: fleet.iter().map(|f| f.1).collect(),
             pos: fleet.iter().map(|f| (f.0, t0)).collect(),
             onboard: vec![Vec::new(); fleet.len()],
@@ -100,174 +97,203 @@ impl<'a> Auditor<'a> {
     /// Checks one epoch's events (in the order they happened per vehicle).
     pub fn check(&mut self, events: &[Event]) {
         for e in events {
-            self.check_one(e);
+            match *e {
+                Event::Move {
+                    vehicle,
+                    from,
+                    to,
+                    depart,
+                    arrive,
+                    load,
+                    ..
+                } => self.check_move(vehicle, from, to, (depart, arrive), load),
+                Event::Pickup {
+                    vehicle,
+                    request,
+                    node,
+                    time,
+                } => self.check_pickup(vehicle, request, node, time),
+                Event::Dropoff {
+                    vehicle,
+                    request,
+                    node,
+                    time,
+                } => self.check_dropoff(vehicle, request, node, time),
+                Event::Reject { request, time } => self.check_reject(request, time),
+            }
         }
     }
 
-    fn check_one(&mut self, e: &Event) {
-        match *e {
-            Event::Move {
-                vehicle,
-                from,
-                to,
-                depart,
-                arrive,
-                load,
-                ..
-            } => {
-                let v = vehicle.idx();
-                let (at, since) = self.pos[v];
-                if from != at {
-                    self.flag(
-                        Violation::Teleport,
-                        format!("{vehicle} moves from {from} but is at {at}"),
-                    );
-                }
-                if depart < since {
-                    self.flag(
-                        Violation::Teleport,
-                        format!("{vehicle} departs {from} at {depart} before arriving at {since}"),
-                    );
-                }
-                match self.net.edge_time(from, to) {
-                    Some(t) if arrive - depart == t => {}
-                    Some(t) => self.flag(
-                        Violation::Teleport,
-                        format!(
-                            "{vehicle} takes {} s on edge {from}->{to} of {t} s",
-                            arrive - depart
-                        ),
-                    ),
-                    None => self.flag(
-                        Violation::Teleport,
-                        format!("{vehicle} moves {from}->{to}: no such edge"),
-                    ),
-                }
-                if load as usize != self.onboard[v].len() {
-                    self.flag(
-                        Violation::Inconsistent,
-                        format!(
-                            "{vehicle} reports load {load}, has {}",
-                            self.onboard[v].len()
-                        ),
-                    );
-                }
-                self.pos[v] = (to, arrive);
-            }
-            Event::Pickup {
-                vehicle,
-                request,
-                node,
-                time,
-            } => {
-                let v = vehicle.idx();
-                let Some(r) = self.requests.get(request.idx()).copied() else {
-                    return self.flag(
-                        Violation::Inconsistent,
-                        format!("pickup of unknown {request}"),
-                    );
-                };
-                if self.pos[v].0 != node || node != r.origin {
-                    self.flag(
-                        Violation::Inconsistent,
-                        format!(
-                            "{request} picked up at {node}, origin {}, {vehicle} at {}",
-                            r.origin, self.pos[v].0
-                        ),
-                    );
-                }
-                if time < r.time || time > r.time + self.omega {
-                    self.flag(
-                        Violation::Wait,
-                        format!(
-                            "{request} picked up at {time}, requested {} (Ω {})",
-                            r.time, self.omega
-                        ),
-                    );
-                }
-                let o = &mut self.outcome[request.idx()];
-                if o.picked.is_some() || o.rejected.is_some() {
-                    return self.flag(
-                        Violation::Inconsistent,
-                        format!("{request} picked up twice or after rejection"),
-                    );
-                }
-                o.picked = Some((vehicle, time));
-                self.onboard[v].push(request);
-                if self.onboard[v].len() > self.capacity[v] as usize {
-                    self.flag(
-                        Violation::Capacity,
-                        format!(
-                            "{vehicle} carries {} > {}",
-                            self.onboard[v].len(),
-                            self.capacity[v]
-                        ),
-                    );
-                }
-            }
-            Event::Dropoff {
-                vehicle,
-                request,
-                node,
-                time,
-            } => {
-                let v = vehicle.idx();
-                let Some(r) = self.requests.get(request.idx()).copied() else {
-                    return self.flag(
-                        Violation::Inconsistent,
-                        format!("drop-off of unknown {request}"),
-                    );
-                };
-                if self.pos[v].0 != node || node != r.destination {
-                    self.flag(
-                        Violation::Inconsistent,
-                        format!("{request} dropped at {node}, destination {}", r.destination),
-                    );
-                }
-                if !self.onboard[v].contains(&request) {
-                    return self.flag(
-                        Violation::Inconsistent,
-                        format!("{request} dropped by {vehicle} that does not carry it"),
-                    );
-                }
-                self.onboard[v].retain(|&x| x != request);
-                if time > r.time + r.direct + self.delta {
-                    self.flag(
-                        Violation::Delay,
-                        format!(
-                            "{request} dropped at {time}, deadline {}",
-                            r.time + r.direct + self.delta
-                        ),
-                    );
-                }
-                let o = &mut self.outcome[request.idx()];
-                if o.dropped.is_some() {
-                    return self.flag(Violation::Inconsistent, format!("{request} dropped twice"));
-                }
-                o.dropped = Some(time);
-            }
-            Event::Reject { request, time } => {
-                let Some(r) = self.requests.get(request.idx()).copied() else {
-                    return self.flag(
-                        Violation::Inconsistent,
-                        format!("rejection of unknown {request}"),
-                    );
-                };
-                let o = &mut self.outcome[request.idx()];
-                if o.picked.is_some() || o.rejected.is_some() {
-                    return self.flag(
-                        Violation::Outcome,
-                        format!("{request} rejected after pickup or twice"),
-                    );
-                }
-                o.rejected = Some(time);
-                if time <= r.time + self.omega {
-                    self.flag(
-                        Violation::Outcome,
-                        format!("{request} rejected at {time} before its pickup deadline"),
-                    );
-                }
-            }
+    /// A move starts where the vehicle is, not before it got there, is a real edge taken at
+    /// its exact time, and reports the load the auditor counts.
+    fn check_move(
+        &mut self,
+        vehicle: VehicleId,
+        from: NodeId,
+        to: NodeId,
+        (depart, arrive): (Seconds, Seconds),
+        load: u8,
+    ) {
+        let v = vehicle.idx();
+        let (at, since) = self.pos[v];
+        if from != at {
+            self.flag(
+                Violation::Teleport,
+                format!("{vehicle} moves from {from} but is at {at}"),
+            );
+        }
+        if depart < since {
+            self.flag(
+                Violation::Teleport,
+                format!("{vehicle} departs {from} at {depart} before arriving at {since}"),
+            );
+        }
+        match self.net.edge_time(from, to) {
+            Some(t) if arrive - depart == t => {}
+            Some(t) => self.flag(
+                Violation::Teleport,
+                format!(
+                    "{vehicle} takes {} s on edge {from}->{to} of {t} s",
+                    arrive - depart
+                ),
+            ),
+            None => self.flag(
+                Violation::Teleport,
+                format!("{vehicle} moves {from}->{to}: no such edge"),
+            ),
+        }
+        if load as usize != self.onboard[v].len() {
+            self.flag(
+                Violation::Inconsistent,
+                format!(
+                    "{vehicle} reports load {load}, has {}",
+                    self.onboard[v].len()
+                ),
+            );
+        }
+        self.pos[v] = (to, arrive);
+    }
+
+    /// A pickup happens at the origin, where the vehicle is, within `[t_r, t_r + Ω]`, once,
+    /// never after a rejection, and within the vehicle's seats.
+    fn check_pickup(
+        &mut self,
+        vehicle: VehicleId,
+        request: RequestId,
+        node: NodeId,
+        time: Seconds,
+    ) {
+        let v = vehicle.idx();
+        let Some(r) = self.requests.get(request.idx()).copied() else {
+            return self.flag(
+                Violation::Inconsistent,
+                format!("pickup of unknown {request}"),
+            );
+        };
+        if self.pos[v].0 != node || node != r.origin {
+            self.flag(
+                Violation::Inconsistent,
+                format!(
+                    "{request} picked up at {node}, origin {}, {vehicle} at {}",
+                    r.origin, self.pos[v].0
+                ),
+            );
+        }
+        let omega = self.limits.max_wait;
+        if time < r.time || time > r.time + omega {
+            self.flag(
+                Violation::Wait,
+                format!(
+                    "{request} picked up at {time}, requested {} (Ω {omega})",
+                    r.time
+                ),
+            );
+        }
+        let o = &mut self.outcome[request.idx()];
+        if o.picked.is_some() || o.rejected.is_some() {
+            return self.flag(
+                Violation::Inconsistent,
+                format!("{request} picked up twice or after rejection"),
+            );
+        }
+        o.picked = Some((vehicle, time));
+        self.onboard[v].push(request);
+        if self.onboard[v].len() > self.capacity[v] as usize {
+            self.flag(
+                Violation::Capacity,
+                format!(
+                    "{vehicle} carries {} > {}",
+                    self.onboard[v].len(),
+                    self.capacity[v]
+                ),
+            );
+        }
+    }
+
+    /// A drop-off happens at the destination, from the vehicle that carries the request, by
+    /// `t_r + t*_r + Δ`, once.
+    fn check_dropoff(
+        &mut self,
+        vehicle: VehicleId,
+        request: RequestId,
+        node: NodeId,
+        time: Seconds,
+    ) {
+        let v = vehicle.idx();
+        let Some(r) = self.requests.get(request.idx()).copied() else {
+            return self.flag(
+                Violation::Inconsistent,
+                format!("drop-off of unknown {request}"),
+            );
+        };
+        if self.pos[v].0 != node || node != r.destination {
+            self.flag(
+                Violation::Inconsistent,
+                format!("{request} dropped at {node}, destination {}", r.destination),
+            );
+        }
+        if !self.onboard[v].contains(&request) {
+            return self.flag(
+                Violation::Inconsistent,
+                format!("{request} dropped by {vehicle} that does not carry it"),
+            );
+        }
+        self.onboard[v].retain(|&x| x != request);
+        let deadline = r.time + r.direct + self.limits.max_delay;
+        if time > deadline {
+            self.flag(
+                Violation::Delay,
+                format!("{request} dropped at {time}, deadline {deadline}"),
+            );
+        }
+        let o = &mut self.outcome[request.idx()];
+        if o.dropped.is_some() {
+            return self.flag(Violation::Inconsistent, format!("{request} dropped twice"));
+        }
+        o.dropped = Some(time);
+    }
+
+    /// A rejection comes after the pickup deadline, for a request never picked up, once.
+    fn check_reject(&mut self, request: RequestId, time: Seconds) {
+        let Some(r) = self.requests.get(request.idx()).copied() else {
+            return self.flag(
+                Violation::Inconsistent,
+                format!("rejection of unknown {request}"),
+            );
+        };
+        let o = &mut self.outcome[request.idx()];
+        if o.picked.is_some() || o.rejected.is_some() {
+            return self.flag(
+                Violation::Outcome,
+                format!("{request} rejected after pickup or twice"),
+            );
+        }
+        o.rejected = Some(time);
+        if time <= r.time + self.limits.max_wait {
+            self.flag(
+                Violation::Outcome,
+                format!("{request} rejected at {time} before its pickup deadline"),
+            );
         }
     }
 
@@ -358,8 +384,10 @@ mod tests {
         let mut a = Auditor::new(
             net,
             vec![r],
-            Seconds::new(300),
-            Seconds::new(600),
+            ServiceLimits {
+                max_wait: Seconds::new(300),
+                max_delay: Seconds::new(600),
+            },
             &[(NodeId(0), cap)],
             Seconds::ZERO,
         );

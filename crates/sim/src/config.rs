@@ -1,9 +1,9 @@
 //! The scenario: everything a simulation run is made of, as one typed struct read from TOML
 //! (unknown keys rejected). Absent keys take the embedded default scenario's values.
 
+use crate::seeds::Seeds;
 use ridepool_dispatch::config::{
-    OneToOneConfig, Partition, PlannerConfig, ProactiveConfig, Pruning, RebalancerKind,
-    SolverConfig,
+    DispatchConfig, DispatchTuning, Partition, Pruning, RebalancerKind, ServiceLimits, Techniques,
 };
 use ridepool_network::import::DayProfile;
 use serde::{Deserialize, Serialize};
@@ -92,16 +92,17 @@ impl HistorySpec {
     }
 }
 
-/// Overrides of a method's preset, for ablations (absent: the preset's choice).
+/// Overrides of a method's preset, for ablations (absent: the preset's choice). TOML table
+/// `[techniques]`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
-pub struct Techniques {
+pub struct TechniqueOverrides {
     /// Rebalancing policy.
     pub rebalancer: Option<RebalancerKind>,
     /// Feasibility cache.
     pub cache: Option<bool>,
-    /// Proactive constraint checks in the planner.
-    pub early_pruning: Option<bool>,
+    /// Deadline checks of the route search (`look-ahead` = the paper's proactive checks).
+    pub pruning: Option<Pruning>,
     /// RV partition.
     pub partition: Option<Partition>,
 }
@@ -148,50 +149,6 @@ fn default_weekday() -> String {
     "mon".into()
 }
 
-/// Dispatcher knobs beyond Ω and Δ.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct DispatchKnobs {
-    /// ILP penalty per unassigned request, seconds.
-    pub c_ko_s: f64,
-    /// Largest trip (0 = capacity).
-    pub max_trip_size: usize,
-    /// Nearest N vehicles per request (0 = all).
-    pub max_vehicles_per_request: usize,
-    /// Nearest N requests per vehicle (0 = all).
-    pub max_requests_per_vehicle: usize,
-    /// RTV budget per vehicle, ms (0 = none).
-    pub rtv_budget_ms: u64,
-    /// Planner.
-    pub planner: PlannerConfig,
-    /// Solver.
-    pub solver: SolverConfig,
-    /// Workers of the partitioned RV step (0 = threads).
-    pub workers: usize,
-    /// One-to-one rebalancing caps.
-    pub one_to_one: OneToOneConfig,
-    /// Proactive rebalancing parameters.
-    pub proactive: ProactiveConfig,
-}
-
-impl Default for DispatchKnobs {
-    fn default() -> Self {
-        let d = ridepool_dispatch::DispatchConfig::default();
-        DispatchKnobs {
-            c_ko_s: d.c_ko_s,
-            max_trip_size: d.max_trip_size,
-            max_vehicles_per_request: d.max_vehicles_per_request,
-            max_requests_per_vehicle: d.max_requests_per_vehicle,
-            rtv_budget_ms: d.rtv_budget_ms,
-            planner: d.planner,
-            solver: d.solver,
-            workers: d.workers,
-            one_to_one: d.one_to_one,
-            proactive: d.proactive,
-        }
-    }
-}
-
 /// A simulation scenario. `Scenario::default()` is the embedded default scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -227,17 +184,17 @@ pub struct Scenario {
     /// Dispatch method.
     pub method: Method,
     /// Overrides of the method's techniques.
-    pub techniques: Techniques,
+    pub techniques: TechniqueOverrides,
     /// History for proactive rebalancing.
     pub history: Option<HistorySpec>,
-    /// Seed for everything random (fleet placement, synthetic demand, sampling).
+    /// Seed of everything random; the streams are derived from it in [`crate::seeds`].
     pub seed: u64,
     /// Worker threads (0 = one per core).
     pub threads: usize,
     /// Run the auditor after every epoch.
     pub audit: bool,
-    /// Dispatcher knobs.
-    pub dispatch: DispatchKnobs,
+    /// Dispatcher knobs (`[dispatch]`; defined once, in the dispatch crate).
+    pub dispatch: DispatchTuning,
 }
 
 impl Default for Scenario {
@@ -261,12 +218,35 @@ impl Default for Scenario {
             max_delay_s: 600.0,
             epoch_s: 30.0,
             method: Method::Original,
-            techniques: Techniques::default(),
+            techniques: TechniqueOverrides::default(),
             history: None,
             seed: 1,
             threads: 0,
             audit: true,
-            dispatch: DispatchKnobs::default(),
+            dispatch: DispatchTuning::default(),
+        }
+    }
+}
+
+/// TOML that does not parse, or has unknown keys or wrong types: the parser's message as one
+/// line, with the line it points at.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{}{message}", line.map(|l| format!("line {l}: ")).unwrap_or_default())]
+pub struct TomlError {
+    /// 1-based line, when the parser names a position.
+    pub line: Option<usize>,
+    /// What is wrong (names the key).
+    pub message: String,
+}
+
+impl TomlError {
+    /// From a parser error on `text`.
+    pub fn new(text: &str, e: &toml::de::Error) -> Self {
+        TomlError {
+            line: e
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1),
+            message: e.message().replace('\n', " "),
         }
     }
 }
@@ -274,13 +254,21 @@ impl Default for Scenario {
 /// A scenario that cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum ScenarioError {
-    /// TOML that does not parse or has unknown keys.
-    #[error("{path}: {problem}")]
-    Toml {
+    /// A scenario file that cannot be read.
+    #[error("{}: {problem}", path.display())]
+    Read {
         /// File.
         path: PathBuf,
-        /// Parser message (names the key and line).
+        /// What failed.
         problem: String,
+    },
+    /// TOML that does not parse or has unknown keys (`path` when it came from a file).
+    #[error("{}{source}", path.as_ref().map(|p| format!("{}: ", p.display())).unwrap_or_default())]
+    Toml {
+        /// File.
+        path: Option<PathBuf>,
+        /// The parser's complaint.
+        source: TomlError,
     },
     /// A value out of range or inconsistent with another.
     #[error("scenario key `{key}`: {problem}")]
@@ -292,81 +280,81 @@ pub enum ScenarioError {
     },
 }
 
-/// A TOML error as one line: `line N: message`.
-pub fn toml_error(text: &str, e: &toml::de::Error) -> String {
-    let line = e
-        .span()
-        .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-    let msg = e.message().replace('\n', " ");
-    match line {
-        Some(l) => format!("line {l}: {msg}"),
-        None => msg,
-    }
-}
-
 impl Scenario {
     /// Reads a TOML scenario file.
     pub fn from_file(path: &std::path::Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Toml {
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
             path: path.into(),
             problem: e.to_string(),
         })?;
-        Self::from_toml(&text).map_err(|problem| ScenarioError::Toml {
-            path: path.into(),
-            problem,
+        toml::from_str(&text).map_err(|e| ScenarioError::Toml {
+            path: Some(path.into()),
+            source: TomlError::new(&text, &e),
         })
     }
 
-    /// Parses TOML text; the error is one line.
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e: toml::de::Error| toml_error(text, &e))
+    /// Parses TOML text.
+    pub fn from_toml(text: &str) -> Result<Self, ScenarioError> {
+        toml::from_str(text).map_err(|e| ScenarioError::Toml {
+            path: None,
+            source: TomlError::new(text, &e),
+        })
     }
 
-    /// The method's techniques with the overrides applied:
-    /// `(rebalancer, cache, early pruning, partition)`.
-    pub fn techniques(&self) -> (RebalancerKind, bool, bool, Partition) {
-        let (r, c, e, p) = match self.method {
-            Method::Original => (RebalancerKind::Pnas, false, false, Partition::None),
-            Method::Speedup => (RebalancerKind::OneToOne, true, true, Partition::Kmeans),
-            Method::Proactive => (RebalancerKind::Proactive, true, true, Partition::Kmeans),
+    /// The method's techniques with the overrides applied.
+    pub fn techniques(&self) -> Techniques {
+        let preset = match self.method {
+            Method::Original => Techniques {
+                pruning: Pruning::AtArrival,
+                cache: false,
+                partition: Partition::None,
+                rebalancer: RebalancerKind::Pnas,
+            },
+            Method::Speedup => Techniques {
+                pruning: Pruning::LookAhead,
+                cache: true,
+                partition: Partition::Kmeans,
+                rebalancer: RebalancerKind::OneToOne,
+            },
+            Method::Proactive => Techniques {
+                pruning: Pruning::LookAhead,
+                cache: true,
+                partition: Partition::Kmeans,
+                rebalancer: RebalancerKind::Proactive,
+            },
         };
-        let t = &self.techniques;
-        (
-            t.rebalancer.unwrap_or(r),
-            t.cache.unwrap_or(c),
-            t.early_pruning.unwrap_or(e),
-            t.partition.unwrap_or(p),
-        )
+        let o = &self.techniques;
+        Techniques {
+            pruning: o.pruning.unwrap_or(preset.pruning),
+            cache: o.cache.unwrap_or(preset.cache),
+            partition: o.partition.unwrap_or(preset.partition),
+            rebalancer: o.rebalancer.unwrap_or(preset.rebalancer),
+        }
+    }
+
+    /// Ω and Δ, checked (positive, Δ ≥ Ω): the one conversion of the two to seconds.
+    pub fn limits(&self) -> Result<ServiceLimits, ScenarioError> {
+        ServiceLimits::from_secs(self.max_wait_s, self.max_delay_s).map_err(|e| {
+            ScenarioError::Value {
+                key: e.key,
+                problem: e.problem,
+            }
+        })
+    }
+
+    /// The run's random streams.
+    pub fn seeds(&self) -> Seeds {
+        Seeds::from_seed(self.seed)
     }
 
     /// The dispatcher configuration this scenario implies.
-    pub fn dispatch_config(&self) -> ridepool_dispatch::DispatchConfig {
-        let k = &self.dispatch;
-        let (rebalancer, cache, early, partition) = self.techniques();
-        let mut planner = k.planner.clone();
-        planner.pruning = if early {
-            Pruning::Proactive
-        } else {
-            Pruning::AtArrival
-        };
-        ridepool_dispatch::DispatchConfig {
-            planner,
-            cache,
-            partition,
-            rebalancer,
-            workers: k.workers,
-            one_to_one: k.one_to_one.clone(),
-            proactive: k.proactive.clone(),
-            seed: self.seed,
-            max_wait_s: self.max_wait_s,
-            max_delay_s: self.max_delay_s,
-            c_ko_s: k.c_ko_s,
-            max_trip_size: k.max_trip_size,
-            max_vehicles_per_request: k.max_vehicles_per_request,
-            max_requests_per_vehicle: k.max_requests_per_vehicle,
-            rtv_budget_ms: k.rtv_budget_ms,
-            solver: k.solver.clone(),
-        }
+    pub fn dispatch_config(&self) -> Result<DispatchConfig, ScenarioError> {
+        Ok(DispatchConfig {
+            techniques: self.techniques(),
+            tuning: self.dispatch.clone(),
+            limits: self.limits()?,
+            seed: self.seeds().dispatch,
+        })
     }
 
     /// Checks every value and the consistency between them.
@@ -394,7 +382,8 @@ impl Scenario {
                 return err("sample", format!("{p} is not in (0, 1]"));
             }
         }
-        if self.techniques().0 == RebalancerKind::Proactive {
+        self.limits()?;
+        if self.techniques().rebalancer == RebalancerKind::Proactive {
             match &self.history {
                 None => {
                     return err(
@@ -435,15 +424,9 @@ impl Scenario {
                 problem: e.to_string(),
             })?;
         }
-        self.dispatch_config().validate().map_err(|e| {
-            let key = match e.key.as_str() {
-                "max_wait_s" | "max_delay_s" => e.key.clone(),
-                k => format!("dispatch.{k}"),
-            };
-            ScenarioError::Value {
-                key,
-                problem: e.problem,
-            }
+        self.dispatch.validate().map_err(|e| ScenarioError::Value {
+            key: format!("dispatch.{}", e.key),
+            problem: e.problem,
         })
     }
 }
@@ -457,7 +440,9 @@ mod tests {
         let d = Scenario::default();
         let text = toml::to_string(&d).expect("ser");
         assert_eq!(Scenario::from_toml(&text).expect("de"), d);
-        let e = Scenario::from_toml("vehicles = 10\ncolour = 3\n").expect_err("unknown");
+        let e = Scenario::from_toml("vehicles = 10\ncolour = 3\n")
+            .expect_err("unknown")
+            .to_string();
         assert!(e.contains("line 2") && e.contains("colour"), "{e}");
         assert!(Scenario::from_toml("[dispatch]\nfoo = 1").is_err());
         let s = Scenario {

@@ -1,17 +1,28 @@
 //! The epoch loop.
 //!
-//! Every `epoch_s`: requests that arrived join the pool; waiting requests whose pickup
-//! deadline has passed are rejected; vehicles are snapshotted at the next node they reach;
-//! the dispatcher assigns trips and rebalancing moves; vehicles then drive until the next
-//! epoch, picking up and dropping off at the exact times their routes reach the stops. After
-//! the window no request arrives and the loop runs on until every request has ended.
+//! Every `epoch_s` the loop takes these steps, each a method of [`EpochLoop`]:
+//!
+//! 1. **admit arrivals**: requests whose time has come join the pool;
+//! 2. **reject expired**: waiting (unassigned) requests whose pickup deadline has passed end;
+//! 3. **snapshot**: vehicles at the next node they reach, the open requests;
+//! 4. **dispatch**: the dispatcher assigns trips and rebalancing moves;
+//! 5. **apply the plan**: routes first, then rebalancing moves; everyone else stops after the
+//!    current edge;
+//! 6. **drive** until the next epoch, picking up and dropping off at the exact times the
+//!    routes reach the stops;
+//! 7. **account events**: request phases, distances;
+//! 8. **record** the epoch (and audit its events).
+//!
+//! After the window no request arrives and the loop runs on until every request has ended.
+//! [`EpochLoop::finish`] then turns the state into per-request records and the summary.
 
 use crate::audit::{AuditRequest, Auditor};
 use crate::events::{Event, Purpose};
 use crate::fleet::{PassengerInfo, Vehicle};
-use crate::metrics::{mean, percentile, EpochRecord, RequestRecord, Status, Summary};
+use crate::metrics::{EpochRecord, LoopFacts, RequestRecord, Status, Summary};
 use ridepool_demand::{Request, RequestId, TimeWindow};
-use ridepool_dispatch::{Dispatcher, Passenger, PoolRequest, Snapshot, VehicleId};
+use ridepool_dispatch::config::ServiceLimits;
+use ridepool_dispatch::{Dispatcher, EpochPlan, Passenger, PoolRequest, Snapshot, VehicleId};
 use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimeOracle};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -43,10 +54,8 @@ pub struct RunParams {
     pub window: TimeWindow,
     /// Epoch length.
     pub epoch: Seconds,
-    /// Ω.
-    pub omega: Seconds,
-    /// Δ.
-    pub delta: Seconds,
+    /// Ω and Δ.
+    pub limits: ServiceLimits,
     /// Seats per vehicle.
     pub capacity: u8,
     /// Run the auditor.
@@ -85,6 +94,20 @@ pub struct SimResult {
     pub captured: Option<Snapshot>,
 }
 
+/// The inputs of a run.
+#[derive(Clone, Copy)]
+pub struct RunInputs<'a> {
+    /// The network (edges and lengths).
+    pub net: &'a RoadNetwork,
+    /// Its travel times.
+    pub oracle: &'a dyn TravelTimeOracle,
+    /// Requests sorted by time, `requests[i].id == RequestId(i)`.
+    pub requests: &'a [Request],
+    /// Initial vehicle nodes.
+    pub fleet_start: &'a [NodeId],
+}
+
+/// Passenger facts the fleet needs at pickup (deadline and ideal drop-off).
 struct Table<'a> {
     requests: &'a [Request],
     state: &'a [ReqState],
@@ -104,183 +127,299 @@ impl PassengerInfo for Table<'_> {
     }
 }
 
-/// Runs a simulation. `requests` must be sorted by time with `requests[i].id == RequestId(i)`.
-/// `stop` interrupts the run between epochs (the result is then marked incomplete).
-#[allow(clippy::too_many_arguments)]
+/// Distances driven so far, km.
+#[derive(Clone, Copy, Debug, Default)]
+struct Distances {
+    all: f64,
+    empty: f64,
+    rebalancing: f64,
+    /// Passenger-km (km × load).
+    passenger: f64,
+}
+
+/// The loop's state between epochs.
+pub struct EpochLoop<'a> {
+    inp: RunInputs<'a>,
+    p: &'a RunParams,
+    dispatcher: &'a Dispatcher,
+    state: Vec<ReqState>,
+    fleet: Vec<Vehicle>,
+    auditor: Option<Auditor<'a>>,
+    epochs: Vec<EpochRecord>,
+    distances: Distances,
+    /// Requests before `next` have arrived.
+    next: usize,
+    /// Requests before `lo` are on board or ended: the scans start there.
+    lo: usize,
+    ended: usize,
+    served: usize,
+    /// The epoch time.
+    t: Seconds,
+    /// This epoch's events.
+    events: Vec<Event>,
+    captured: Option<Snapshot>,
+}
+
+/// Runs a simulation. `stop` interrupts the run between epochs (the result is then marked
+/// incomplete).
 pub fn run(
-    net: &RoadNetwork,
-    oracle: &dyn TravelTimeOracle,
+    inp: RunInputs<'_>,
     dispatcher: &Dispatcher,
-    requests: &[Request],
-    fleet_start: &[NodeId],
     p: &RunParams,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
 ) -> SimResult {
     let wall = Instant::now();
-    let mut state: Vec<ReqState> = requests
-        .iter()
-        .map(|r| ReqState {
-            phase: Phase::Future,
-            direct: oracle.tt(r.origin, r.destination),
-            vehicle: None,
-            pickup: None,
-            dropoff: None,
-        })
-        .collect();
-    let mut fleet: Vec<Vehicle> = fleet_start
-        .iter()
-        .enumerate()
-        .map(|(i, &n)| Vehicle::new(VehicleId(i as u32), p.capacity, n, p.window.start))
-        .collect();
-    let mut auditor = p.audit.then(|| {
-        let reqs = requests
+    let mut lp = EpochLoop::new(inp, dispatcher, p);
+    let complete = loop {
+        if stop.load(Ordering::Relaxed) {
+            break false;
+        }
+        let pr = lp.step();
+        progress(&pr);
+        if lp.all_ended() {
+            break true;
+        }
+        if lp.t > p.window.end + Seconds::new(2 * 86_400) {
+            // Cannot happen with consistent plans; never loop forever.
+            break false;
+        }
+    };
+    lp.finish(complete, wall)
+}
+
+impl<'a> EpochLoop<'a> {
+    /// The state at the window's start: every request in the future, the fleet at its start.
+    pub fn new(inp: RunInputs<'a>, dispatcher: &'a Dispatcher, p: &'a RunParams) -> Self {
+        let state: Vec<ReqState> = inp
+            .requests
             .iter()
-            .zip(&state)
-            .map(|(r, s)| AuditRequest {
-                origin: r.origin,
-                destination: r.destination,
-                time: r.time,
-                direct: s.direct,
+            .map(|r| ReqState {
+                phase: Phase::Future,
+                direct: inp.oracle.tt(r.origin, r.destination),
+                vehicle: None,
+                pickup: None,
+                dropoff: None,
             })
             .collect();
-        let start: Vec<(NodeId, u8)> = fleet_start.iter().map(|&n| (n, p.capacity)).collect();
-        Auditor::new(net, reqs, p.omega, p.delta, &start, p.window.start)
-    });
-    let mut epochs = Vec::new();
-    let (mut km, mut empty_km, mut rebal_km, mut pass_km) = (0.0, 0.0, 0.0, 0.0);
-    let mut next = 0usize;
-    let mut lo = 0usize;
-    let mut ended = 0usize;
-    let mut served = 0usize;
-    let mut t = p.window.start;
-    let mut events: Vec<Event> = Vec::new();
-    let mut complete = true;
-    let mut captured = None;
-    loop {
-        if stop.load(Ordering::Relaxed) {
-            complete = false;
-            break;
+        let fleet = inp
+            .fleet_start
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| Vehicle::new(VehicleId(i as u32), p.capacity, n, p.window.start))
+            .collect();
+        let auditor = p.audit.then(|| {
+            let reqs = inp
+                .requests
+                .iter()
+                .zip(&state)
+                .map(|(r, s)| AuditRequest {
+                    origin: r.origin,
+                    destination: r.destination,
+                    time: r.time,
+                    direct: s.direct,
+                })
+                .collect();
+            let start: Vec<(NodeId, u8)> =
+                inp.fleet_start.iter().map(|&n| (n, p.capacity)).collect();
+            Auditor::new(inp.net, reqs, p.limits, &start, p.window.start)
+        });
+        EpochLoop {
+            inp,
+            p,
+            dispatcher,
+            state,
+            fleet,
+            auditor,
+            epochs: Vec::new(),
+            distances: Distances::default(),
+            next: 0,
+            lo: 0,
+            ended: 0,
+            served: 0,
+            t: p.window.start,
+            events: Vec::new(),
+            captured: None,
         }
-        events.clear();
-        // Arrivals.
-        let first_new = next;
-        while next < requests.len() && requests[next].time <= t {
-            state[next].phase = Phase::Waiting;
-            next += 1;
+    }
+
+    /// The epoch time.
+    pub fn now(&self) -> Seconds {
+        self.t
+    }
+
+    /// Whether the window is over and every request has ended.
+    pub fn all_ended(&self) -> bool {
+        let n = self.inp.requests.len();
+        self.t >= self.p.window.end && self.next == n && self.ended == n
+    }
+
+    /// One epoch, all steps; returns the progress after it.
+    pub fn step(&mut self) -> Progress {
+        self.events.clear();
+        let new_requests = self.admit_arrivals();
+        self.reject_expired();
+        let occupancy = self.occupancy();
+        let snap = self.snapshot();
+        let t_dispatch = Instant::now();
+        let plan = self.dispatcher.dispatch(&snap, self.inp.oracle);
+        let epoch_s = t_dispatch.elapsed().as_secs_f64();
+        self.apply_plan(&snap, &plan);
+        let rebalancing_vehicles = self.fleet.iter().filter(|v| v.rebalancing).count();
+        let t_next = self.t + self.p.epoch;
+        self.drive(t_next);
+        self.account_events();
+        if let Some(a) = self.auditor.as_mut() {
+            a.check(&self.events);
         }
-        // Requests before `lo` are on board or ended: the scans below start there.
-        while lo < next
+        self.record(
+            plan,
+            LoopFacts {
+                new_requests,
+                rebalancing_vehicles,
+                occupancy,
+                epoch_s,
+            },
+        );
+        self.t = t_next;
+        Progress {
+            time: t_next,
+            served: self.served,
+            ended: self.ended,
+            total: self.inp.requests.len(),
+            epoch_s,
+        }
+    }
+
+    /// Step 1: requests whose time has come wait in the pool; returns how many arrived.
+    fn admit_arrivals(&mut self) -> usize {
+        let first_new = self.next;
+        let reqs = self.inp.requests;
+        while self.next < reqs.len() && reqs[self.next].time <= self.t {
+            self.state[self.next].phase = Phase::Waiting;
+            self.next += 1;
+        }
+        while self.lo < self.next
             && matches!(
-                state[lo].phase,
+                self.state[self.lo].phase,
                 Phase::Onboard(_) | Phase::Served | Phase::Rejected
             )
         {
-            lo += 1;
+            self.lo += 1;
         }
-        // Rejections: unassigned requests whose pickup deadline has passed.
-        for (i, s) in state.iter_mut().enumerate().take(next).skip(lo) {
-            if s.phase == Phase::Waiting && requests[i].time + p.omega < t {
+        self.next - first_new
+    }
+
+    /// Step 2: unassigned requests whose pickup deadline has passed are rejected.
+    fn reject_expired(&mut self) {
+        let omega = self.p.limits.max_wait;
+        for i in self.lo..self.next {
+            let s = &mut self.state[i];
+            if s.phase == Phase::Waiting && self.inp.requests[i].time + omega < self.t {
                 s.phase = Phase::Rejected;
-                ended += 1;
-                events.push(Event::Reject {
+                self.ended += 1;
+                self.events.push(Event::Reject {
                     request: RequestId(i as u32),
-                    time: t,
+                    time: self.t,
                 });
             }
         }
-        // Pool and snapshot.
-        let pool: Vec<PoolRequest> = state
-            .iter()
-            .enumerate()
-            .take(next)
-            .skip(lo)
-            .filter_map(|(i, s)| {
+    }
+
+    /// Vehicles by passengers on board, `;`-separated (0 first).
+    fn occupancy(&self) -> String {
+        let cap = self.p.capacity as usize;
+        let mut h = vec![0usize; cap + 1];
+        for v in &self.fleet {
+            h[v.onboard.len().min(cap)] += 1;
+        }
+        join(&h)
+    }
+
+    /// Step 3: the dispatcher's input (kept if this is the epoch to capture).
+    fn snapshot(&mut self) -> Snapshot {
+        let limits = self.p.limits;
+        let requests = (self.lo..self.next)
+            .filter_map(|i| {
+                let s = &self.state[i];
                 let assigned_to = match s.phase {
                     Phase::Waiting => None,
                     Phase::Assigned(v) => Some(v),
                     _ => return None,
                 };
-                let r = &requests[i];
+                let r = &self.inp.requests[i];
                 Some(PoolRequest {
                     id: r.id,
                     origin: r.origin,
                     destination: r.destination,
                     time: r.time,
                     direct: s.direct,
-                    pickup_deadline: r.time + p.omega,
-                    dropoff_deadline: r.time + s.direct + p.delta,
+                    pickup_deadline: r.time + limits.max_wait,
+                    dropoff_deadline: r.time + s.direct + limits.max_delay,
                     assigned_to,
                 })
             })
             .collect();
-        let occupancy = {
-            let mut h = vec![0usize; p.capacity as usize + 1];
-            for v in &fleet {
-                h[v.onboard.len().min(p.capacity as usize)] += 1;
-            }
-            h.iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(";")
-        };
         let snap = Snapshot {
-            now: t,
-            vehicles: fleet.iter().map(|v| v.snapshot(t)).collect(),
-            requests: pool,
+            now: self.t,
+            vehicles: self.fleet.iter().map(|v| v.snapshot(self.t)).collect(),
+            requests,
             travel_time_version: 0,
         };
-        if p.capture_at == Some(t) {
-            captured = Some(snap.clone());
+        if self.p.capture_at == Some(self.t) {
+            self.captured = Some(snap.clone());
         }
-        let t_dispatch = Instant::now();
-        let plan = dispatcher.dispatch(&snap, oracle);
-        let epoch_s = t_dispatch.elapsed().as_secs_f64();
+        snap
+    }
 
-        // Apply: routes, then rebalancing, then everyone else stops after the current edge.
-        let mut has_plan = vec![false; fleet.len()];
-        let mut now_assigned = vec![false; requests.len()];
+    /// Step 5: routes, then rebalancing moves; everyone else stops after the current edge.
+    /// Requests assigned before and not now are waiting again.
+    fn apply_plan(&mut self, snap: &Snapshot, plan: &EpochPlan) {
+        let (oracle, net, t) = (self.inp.oracle, self.inp.net, self.t);
+        let mut has_plan = vec![false; self.fleet.len()];
+        let mut now_assigned = vec![false; self.inp.requests.len()];
         for vp in &plan.plans {
-            let v = &mut fleet[vp.vehicle.idx()];
-            v.set_route(oracle, net, &vp.route, &vp.requests, t);
+            self.fleet[vp.vehicle.idx()].set_route(oracle, net, &vp.route, &vp.requests, t);
             has_plan[vp.vehicle.idx()] = true;
             for r in &vp.requests {
-                state[r.idx()].phase = Phase::Assigned(vp.vehicle);
+                self.state[r.idx()].phase = Phase::Assigned(vp.vehicle);
                 now_assigned[r.idx()] = true;
             }
         }
         for r in &snap.requests {
             if r.assigned_to.is_some() && !now_assigned[r.id.idx()] {
-                state[r.id.idx()].phase = Phase::Waiting;
+                self.state[r.id.idx()].phase = Phase::Waiting;
             }
         }
         for m in &plan.moves {
-            let v = &mut fleet[m.vehicle.idx()];
+            let v = &mut self.fleet[m.vehicle.idx()];
             if !has_plan[m.vehicle.idx()] && v.onboard.is_empty() {
                 v.set_rebalance(oracle, net, m.target, t);
                 has_plan[m.vehicle.idx()] = true;
             }
         }
-        for (i, v) in fleet.iter_mut().enumerate() {
-            if !has_plan[i] && !v.rebalancing {
+        for (v, planned) in self.fleet.iter_mut().zip(has_plan) {
+            if !planned && !v.rebalancing {
                 v.stop_after_edge();
             }
         }
-        let rebalancing_vehicles = fleet.iter().filter(|v| v.rebalancing).count();
+    }
 
-        // Drive until the next epoch.
-        let t_next = t + p.epoch;
-        {
-            let table = Table {
-                requests,
-                state: &state,
-                delta: p.delta,
-            };
-            for v in &mut fleet {
-                v.advance(t_next, &table, &mut events);
-            }
+    /// Step 6: every vehicle drives until `until`, emitting its events.
+    fn drive(&mut self, until: Seconds) {
+        let table = Table {
+            requests: self.inp.requests,
+            state: &self.state,
+            delta: self.p.limits.max_delay,
+        };
+        for v in &mut self.fleet {
+            v.advance(until, &table, &mut self.events);
         }
-        for e in &events {
+    }
+
+    /// Step 7: request phases and distances from this epoch's events.
+    fn account_events(&mut self) {
+        for e in &self.events {
             match *e {
                 Event::Move {
                     from,
@@ -289,14 +428,15 @@ pub fn run(
                     purpose,
                     ..
                 } => {
-                    let len = net.edge_length_m(from, to).unwrap_or(0.0) / 1000.0;
-                    km += len;
-                    pass_km += len * load as f64;
+                    let km = self.inp.net.edge_length_m(from, to).unwrap_or(0.0) / 1000.0;
+                    let d = &mut self.distances;
+                    d.all += km;
+                    d.passenger += km * load as f64;
                     if load == 0 {
-                        empty_km += len;
+                        d.empty += km;
                     }
                     if purpose == Purpose::Rebalancing {
-                        rebal_km += len;
+                        d.rebalancing += km;
                     }
                 }
                 Event::Pickup {
@@ -305,175 +445,206 @@ pub fn run(
                     time,
                     ..
                 } => {
-                    let s = &mut state[request.idx()];
+                    let s = &mut self.state[request.idx()];
                     s.phase = Phase::Onboard(vehicle);
                     s.pickup = Some(time);
                     s.vehicle = Some(vehicle);
                 }
                 Event::Dropoff { request, time, .. } => {
-                    let s = &mut state[request.idx()];
+                    let s = &mut self.state[request.idx()];
                     s.phase = Phase::Served;
                     s.dropoff = Some(time);
-                    ended += 1;
-                    served += 1;
+                    self.ended += 1;
+                    self.served += 1;
                 }
                 Event::Reject { .. } => {}
             }
         }
-        if let Some(a) = auditor.as_mut() {
-            a.check(&events);
-        }
-        let st = &plan.stats;
-        epochs.push(EpochRecord {
-            time_s: t.as_secs_f64(),
-            new_requests: next - first_new,
-            pool: st.pool,
-            rv_edges: st.rv_edges,
-            rr_edges: st.rr_edges,
-            trips_by_size: st
-                .trips_by_size
-                .iter()
-                .map(|x| x.to_string())
-                .collect::<Vec<_>>()
-                .join(";"),
-            ilp_columns: st.ilp_columns,
-            ilp_rows: st.ilp_rows,
-            ilp_status: st.ilp_status.clone(),
-            ilp_fallback: st.ilp_fallback,
-            ilp_gap: st.ilp_gap,
-            greedy_objective: st.greedy_objective,
-            objective: st.objective,
-            assigned: st.assigned,
-            idle_vehicles: st.idle_vehicles,
-            rebalancing_vehicles,
-            rebalancing_moves: st.rebalancing_moves,
-            occupancy,
-            search_nodes: st.search_nodes,
-            lost_assigned: st.lost_assigned,
-            rv_s: st.rv_s,
-            rtv_s: st.rtv_s,
-            ilp_s: st.ilp_s,
-            rebalance_s: st.rebalance_s,
-            epoch_s,
-            rv_checks: st.rv_checks,
-            rv_candidates: st.rv_candidates,
-            shipped_kmeans: st.shipped_kmeans,
-            shipped_round_robin: st.shipped_round_robin,
-            virtual_targets: st.virtual_targets,
-            trips_digest: format!("{:016x}", st.trips_digest),
-            assignment_digest: format!("{:016x}", st.assignment_digest),
-        });
-        progress(&Progress {
-            time: t_next,
-            served,
-            ended,
-            total: requests.len(),
-            epoch_s,
-        });
-        t = t_next;
-        if t >= p.window.end && next == requests.len() && ended == requests.len() {
-            break;
-        }
-        if t > p.window.end + Seconds::new(2 * 86_400) {
-            // Cannot happen with consistent plans; never loop forever.
-            complete = false;
-            break;
-        }
     }
-    if let Some(a) = auditor.as_mut() {
+
+    /// Step 8: the epoch's row of `epochs.csv`.
+    fn record(&mut self, plan: EpochPlan, facts: LoopFacts) {
+        self.epochs
+            .push(EpochRecord::new(self.t, plan.stats, facts));
+    }
+
+    /// Per-request records, the summary and the audit's verdict.
+    pub fn finish(mut self, complete: bool, wall: Instant) -> SimResult {
         if complete {
-            a.finish();
+            if let Some(a) = self.auditor.as_mut() {
+                a.finish();
+            }
+        }
+        let records: Vec<RequestRecord> = self
+            .inp
+            .requests
+            .iter()
+            .zip(&self.state)
+            .map(|(r, s)| self.request_record(r, s))
+            .collect();
+        let d = self.distances;
+        let mut summary = Summary::from_records(&records, &self.epochs, self.p.window.end);
+        summary.vehicle_km = d.all;
+        summary.empty_km = d.empty;
+        summary.rebalancing_km = d.rebalancing;
+        summary.mean_occupancy = if d.all > 0.0 {
+            d.passenger / d.all
+        } else {
+            0.0
+        };
+        if let Some(a) = &self.auditor {
+            summary.audited = true;
+            summary.audit_violations = a.total();
+            summary.audit_by_kind = a.counts().clone();
+        }
+        summary.wall_s = wall.elapsed().as_secs_f64();
+        summary.complete = complete;
+        SimResult {
+            requests: records,
+            epochs: self.epochs,
+            summary,
+            audit_messages: self
+                .auditor
+                .map(|a| a.messages().to_vec())
+                .unwrap_or_default(),
+            captured: self.captured,
         }
     }
-    let records: Vec<RequestRecord> = requests
-        .iter()
-        .zip(&state)
-        .map(|(r, s)| {
-            let status = if s.phase == Phase::Served {
-                Status::Served
-            } else {
-                Status::Rejected
-            };
-            let wait = s.pickup.map(|pk| pk - r.time);
-            let total = s.dropoff.map(|d| d - (r.time + s.direct));
-            RequestRecord {
-                id: r.id.0,
-                source_id: r.source_id,
-                request_time_s: r.time.as_secs_f64(),
-                origin: net.external_id(r.origin),
-                destination: net.external_id(r.destination),
-                direct_s: s.direct.as_secs_f64(),
-                status,
-                vehicle: s.vehicle.map(|v| v.0),
-                pickup_s: s.pickup.map(Seconds::as_secs_f64),
-                dropoff_s: s.dropoff.map(Seconds::as_secs_f64),
-                wait_s: wait.map(Seconds::as_secs_f64),
-                in_vehicle_delay_s: total.zip(wait).map(|(a, b)| (a - b).as_secs_f64()),
-                total_delay_s: total.map(Seconds::as_secs_f64),
-            }
-        })
-        .collect();
-    let served_recs: Vec<&RequestRecord> = records
-        .iter()
-        .filter(|r| r.status == Status::Served)
-        .collect();
-    let col = |f: fn(&RequestRecord) -> Option<f64>| {
-        served_recs.iter().filter_map(|r| f(r)).collect::<Vec<_>>()
-    };
-    // Epoch times over the request window only (as a run that stops at the window's end would
-    // see them); the drain after it, with an emptying pool, is left out.
-    let window_end = p.window.end.as_secs_f64();
-    let times: Vec<f64> = epochs
-        .iter()
-        .filter(|e| e.time_s < window_end)
-        .map(|e| e.epoch_s)
-        .collect();
-    let summary = Summary {
-        n_requests: records.len(),
-        n_served: served_recs.len(),
-        n_rejected: records.len() - served_recs.len(),
-        service_rate: if records.is_empty() {
-            f64::NAN
+
+    fn request_record(&self, r: &Request, s: &ReqState) -> RequestRecord {
+        let net = self.inp.net;
+        let status = if s.phase == Phase::Served {
+            Status::Served
         } else {
-            served_recs.len() as f64 / records.len() as f64
-        },
-        mean_wait_s: mean(&col(|r| r.wait_s)),
-        mean_in_vehicle_delay_s: mean(&col(|r| r.in_vehicle_delay_s)),
-        mean_total_delay_s: mean(&col(|r| r.total_delay_s)),
-        n_epochs: epochs.len(),
-        mean_epoch_s: mean(&times),
-        p95_epoch_s: percentile(&times, 0.95),
-        max_epoch_s: times.iter().copied().fold(f64::NAN, f64::max),
-        vehicle_km: km,
-        empty_km,
-        rebalancing_km: rebal_km,
-        mean_occupancy: if km > 0.0 { pass_km / km } else { 0.0 },
-        audit_violations: auditor.as_ref().map_or(0, Auditor::total),
-        audit_by_kind: auditor
-            .as_ref()
-            .map(|a| a.counts().clone())
-            .unwrap_or_default(),
-        audited: auditor.is_some(),
-        ilp_fallbacks: epochs.iter().filter(|e| e.ilp_fallback).count(),
-        search_nodes: epochs.iter().map(|e| e.search_nodes).sum(),
-        rv_checks: epochs.iter().map(|e| e.rv_checks as u64).sum(),
-        shipped_kmeans: epochs.iter().map(|e| e.shipped_kmeans as u64).sum(),
-        shipped_round_robin: epochs.iter().map(|e| e.shipped_round_robin as u64).sum(),
-        phase_s: [
-            epochs.iter().map(|e| e.rv_s).sum(),
-            epochs.iter().map(|e| e.rtv_s).sum(),
-            epochs.iter().map(|e| e.ilp_s).sum(),
-            epochs.iter().map(|e| e.rebalance_s).sum(),
-        ],
-        wall_s: wall.elapsed().as_secs_f64(),
-        complete,
-        ..Default::default()
-    };
-    SimResult {
-        requests: records,
-        epochs,
-        summary,
-        audit_messages: auditor.map(|a| a.messages().to_vec()).unwrap_or_default(),
-        captured,
+            Status::Rejected
+        };
+        let wait = s.pickup.map(|pk| pk - r.time);
+        let total = s.dropoff.map(|d| d - (r.time + s.direct));
+        RequestRecord {
+            id: r.id.0,
+            source_id: r.source_id,
+            request_time_s: r.time.as_secs_f64(),
+            origin: net.external_id(r.origin),
+            destination: net.external_id(r.destination),
+            direct_s: s.direct.as_secs_f64(),
+            status,
+            vehicle: s.vehicle.map(|v| v.0),
+            pickup_s: s.pickup.map(Seconds::as_secs_f64),
+            dropoff_s: s.dropoff.map(Seconds::as_secs_f64),
+            wait_s: wait.map(Seconds::as_secs_f64),
+            in_vehicle_delay_s: total.zip(wait).map(|(a, b)| (a - b).as_secs_f64()),
+            total_delay_s: total.map(Seconds::as_secs_f64),
+        }
+    }
+}
+
+/// `a;b;c`.
+pub(crate) fn join<T: ToString>(xs: &[T]) -> String {
+    xs.iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(";")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridepool_dispatch::DispatchConfig;
+    use ridepool_network::import;
+    use ridepool_network::oracle::{self, Backend};
+    use std::sync::Arc;
+
+    /// A 4x4 two-way grid, two requests (at 100 s and 200 s), one vehicle far from both.
+    fn setup() -> (Arc<RoadNetwork>, Arc<dyn TravelTimeOracle>, Vec<Request>) {
+        let (net, _) =
+            import::load("grid:4x4,oneway=two-way,jitter=0", &Default::default()).expect("grid");
+        let net = Arc::new(net);
+        let o = oracle::build(net.clone(), Backend::Matrix);
+        let req = |i: u32, t: i64, a: u32, b: u32| Request {
+            id: RequestId(i),
+            source_id: i as u64,
+            time: Seconds::new(t),
+            origin: NodeId(a),
+            destination: NodeId(b),
+            origin_coord: None,
+            destination_coord: None,
+            date: None,
+        };
+        (net, o, vec![req(0, 100, 0, 3), req(1, 200, 12, 15)])
+    }
+
+    fn params(omega: i64) -> RunParams {
+        RunParams {
+            window: TimeWindow {
+                start: Seconds::new(90),
+                end: Seconds::new(300),
+            },
+            epoch: Seconds::new(30),
+            limits: ServiceLimits {
+                max_wait: Seconds::new(omega),
+                max_delay: Seconds::new(2 * omega),
+            },
+            capacity: 2,
+            audit: true,
+            capture_at: None,
+        }
+    }
+
+    #[test]
+    fn arrivals_join_the_pool_at_their_time_and_expire_after_omega() {
+        let (net, o, reqs) = setup();
+        let p = params(60);
+        let d = Dispatcher::new(DispatchConfig::default(), None).expect("dispatcher");
+        // The steps are run by hand, without dispatching, so nothing is ever assigned.
+        let inp = RunInputs {
+            net: &net,
+            oracle: o.as_ref(),
+            requests: &reqs,
+            fleet_start: &[NodeId(5)],
+        };
+        let mut lp = EpochLoop::new(inp, &d, &p);
+        assert_eq!(lp.admit_arrivals(), 0, "nothing arrives before 100 s");
+        lp.t = Seconds::new(100);
+        assert_eq!(lp.admit_arrivals(), 1, "request 0 arrives at exactly 100 s");
+        assert_eq!(lp.snapshot().requests.len(), 1);
+        lp.t = Seconds::new(160);
+        lp.reject_expired();
+        assert_eq!(lp.ended, 0, "at t_r + Ω the request may still be picked up");
+        lp.t = Seconds::new(161);
+        lp.reject_expired();
+        assert_eq!(lp.ended, 1, "after t_r + Ω it is rejected");
+        assert!(matches!(
+            lp.events[..],
+            [Event::Reject {
+                request: RequestId(0),
+                ..
+            }]
+        ));
+        assert!(lp.snapshot().requests.is_empty());
+    }
+
+    #[test]
+    fn stepping_to_the_end_equals_run() {
+        let (net, o, reqs) = setup();
+        let p = params(300);
+        let fleet = [NodeId(5)];
+        let inp = RunInputs {
+            net: &net,
+            oracle: o.as_ref(),
+            requests: &reqs,
+            fleet_start: &fleet,
+        };
+        let d = Dispatcher::new(DispatchConfig::default(), None).expect("dispatcher");
+        let whole = run(inp, &d, &p, &AtomicBool::new(false), &mut |_| {});
+        let d = Dispatcher::new(DispatchConfig::default(), None).expect("dispatcher");
+        let mut lp = EpochLoop::new(inp, &d, &p);
+        while !lp.all_ended() {
+            lp.step();
+        }
+        let stepped = lp.finish(true, Instant::now());
+        assert_eq!(whole.requests, stepped.requests);
+        assert_eq!(whole.summary.n_served, 2, "both requests are served");
+        assert_eq!(stepped.summary.audit_violations, 0);
+        assert_eq!(whole.epochs.len(), stepped.epochs.len());
     }
 }

@@ -10,67 +10,49 @@
 //!   happens;
 //! * [`audit`]: an independent checker of every epoch's events;
 //! * [`metrics`] and [`output`]: per-request, per-epoch and summary figures, written atomically;
+//! * [`seeds`]: every random stream, derived from the scenario's seed in one place;
 //! * [`simulate`]: all of it for one scenario.
 
 pub mod audit;
 pub mod config;
 pub mod engine;
+mod error;
 pub mod events;
 pub mod fleet;
 pub mod load;
 pub mod metrics;
 pub mod output;
+pub mod seeds;
 
 pub use config::{Method, Scenario, ScenarioError};
-pub use engine::{Progress, RunParams, SimResult};
+pub use engine::{Progress, RunInputs, RunParams, SimResult};
+pub use error::SimError;
 pub use metrics::Summary;
 
-use ridepool_demand::history::HistoryModel;
-use ridepool_dispatch::config::RebalancerKind;
-use ridepool_dispatch::rebalance::one_to_one::OneToOneRebalancer;
-use ridepool_dispatch::rebalance::proactive::ProactiveRebalancer;
 use ridepool_dispatch::Dispatcher;
 use ridepool_network::Seconds;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-/// The simulation crate's errors.
-#[derive(Debug, thiserror::Error)]
-pub enum SimError {
-    /// Bad scenario.
-    #[error(transparent)]
-    Scenario(#[from] ScenarioError),
-    /// Network problem.
-    #[error(transparent)]
-    Network(#[from] ridepool_network::NetworkError),
-    /// Demand problem.
-    #[error(transparent)]
-    Demand(#[from] ridepool_demand::DemandError),
-    /// Malformed input file.
-    #[error(transparent)]
-    Input(#[from] ridepool_network::input::InputError),
-    /// Writing outputs failed.
-    #[error("{path}: {problem}")]
-    Output {
-        /// File or directory.
-        path: PathBuf,
-        /// What failed.
-        problem: String,
-    },
+/// The dispatcher a scenario implies (the history model comes from [`load::Loaded`]; proactive
+/// rebalancing without one is an error).
+pub fn dispatcher_for(s: &Scenario, inputs: &load::Loaded) -> Result<Dispatcher, SimError> {
+    Ok(Dispatcher::new(
+        s.dispatch_config()?,
+        inputs.history.as_ref(),
+    )?)
 }
 
-/// The dispatcher a scenario implies (the history model comes from [`load::Loaded`]).
-pub fn dispatcher_for(s: &Scenario, history: Option<&HistoryModel>) -> Dispatcher {
-    let cfg = s.dispatch_config();
-    match (cfg.rebalancer, history) {
-        (RebalancerKind::Proactive, Some(model)) => {
-            let inner = OneToOneRebalancer::new(cfg.one_to_one.clone(), cfg.seed);
-            let omega = Seconds::from_secs_f64(s.max_wait_s);
-            let reb = ProactiveRebalancer::new(model.clone(), cfg.proactive.clone(), omega, inner);
-            Dispatcher::with_rebalancer(cfg, Box::new(reb))
-        }
-        _ => Dispatcher::new(cfg),
-    }
+/// The run parameters of a scenario.
+pub fn run_params(s: &Scenario, inputs: &load::Loaded) -> Result<RunParams, SimError> {
+    Ok(RunParams {
+        window: inputs.window,
+        epoch: Seconds::from_secs_f64(s.epoch_s),
+        limits: s.limits()?,
+        capacity: s.capacity,
+        audit: s.audit,
+        capture_at: None,
+    })
 }
 
 /// Runs a loaded scenario with the dispatcher its method and techniques select.
@@ -79,8 +61,8 @@ pub fn simulate(
     inputs: &load::Loaded,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
-) -> SimResult {
-    let d = dispatcher_for(s, inputs.history.as_ref());
+) -> Result<SimResult, SimError> {
+    let d = dispatcher_for(s, inputs)?;
     simulate_with(s, inputs, &d, stop, progress)
 }
 
@@ -91,7 +73,7 @@ pub fn simulate_with(
     d: &Dispatcher,
     stop: &AtomicBool,
     progress: &mut dyn FnMut(&Progress),
-) -> SimResult {
+) -> Result<SimResult, SimError> {
     // Debugging aid: `RIDEPOOL_DUMP_SNAPSHOT=<seconds of day>:<file.json>` writes the
     // dispatcher's input of that epoch.
     let dump: Option<(Seconds, PathBuf)> =
@@ -103,24 +85,10 @@ pub fn simulate_with(
             ))
         });
     let params = RunParams {
-        window: inputs.window,
-        epoch: Seconds::from_secs_f64(s.epoch_s),
-        omega: Seconds::from_secs_f64(s.max_wait_s),
-        delta: Seconds::from_secs_f64(s.max_delay_s),
-        capacity: s.capacity,
-        audit: s.audit,
         capture_at: dump.as_ref().map(|d| d.0),
+        ..run_params(s, inputs)?
     };
-    let mut r = engine::run(
-        &inputs.net,
-        inputs.oracle.as_ref(),
-        d,
-        &inputs.demand.requests,
-        &inputs.fleet,
-        &params,
-        stop,
-        progress,
-    );
+    let mut r = engine::run(inputs.run_inputs(), d, &params, stop, progress);
     if let (Some((_, file)), Some(snap)) = (&dump, &r.captured) {
         if let Ok(json) = serde_json::to_vec(snap) {
             let _ = std::fs::write(file, json);
@@ -132,5 +100,5 @@ pub fn simulate_with(
     r.summary.max_wait_s = s.max_wait_s;
     r.summary.max_delay_s = s.max_delay_s;
     r.summary.seed = s.seed;
-    r
+    Ok(r)
 }

@@ -1,6 +1,7 @@
 //! Turning a [`Scenario`] into loaded inputs: network, oracle, requests and fleet positions.
 
 use crate::config::{DemandSpec, HistorySpec, Scenario, ScenarioError};
+use crate::engine::RunInputs;
 use crate::SimError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -40,8 +41,17 @@ pub struct Loaded {
     pub history: Option<HistoryModel>,
 }
 
-/// Salt so that fleet placement and demand use different random streams from one seed.
-const FLEET_SALT: u64 = 0xF1EE_7000_0000_0001;
+impl Loaded {
+    /// What the epoch loop reads.
+    pub fn run_inputs(&self) -> RunInputs<'_> {
+        RunInputs {
+            net: &self.net,
+            oracle: self.oracle.as_ref(),
+            requests: &self.demand.requests,
+            fleet_start: &self.fleet,
+        }
+    }
+}
 
 /// Loads the network only (shared by `load` and tools that need just the network).
 pub fn load_network(s: &Scenario) -> Result<(Arc<RoadNetwork>, CleanReport), SimError> {
@@ -65,14 +75,14 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
     let fleet = match &s.initial_positions {
         Some(p) => read_positions(p, &net, s.vehicles)?,
         None => {
-            let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ FLEET_SALT);
+            let mut rng = ChaCha8Rng::seed_from_u64(s.seeds().fleet);
             (0..s.vehicles)
                 .map(|_| NodeId(rng.random_range(0..net.num_nodes() as u32)))
                 .collect()
         }
     };
     let oracle = oracle::build(net.clone(), Backend::Auto);
-    let history = match (s.techniques().0, &s.history) {
+    let history = match (s.techniques().rebalancer, &s.history) {
         (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window)?),
         _ => None,
     };
@@ -139,7 +149,7 @@ pub fn load_history(
     } else {
         k_for_walking_range(net, p.alpha_m)?
     };
-    let clusters = NodeClusters::kmeans(net, k, s.seed)?;
+    let clusters = NodeClusters::kmeans(net, k, s.seeds().history_clusters)?;
     Ok(HistoryModel::build(
         days.iter().map(Vec::as_slice),
         clusters,
@@ -159,7 +169,7 @@ pub fn load_demand(
             let opts = ImportOptions {
                 window: Some(window),
                 sample: s.sample,
-                seed: s.seed,
+                seed: s.seeds().trip_sampling,
                 max_snap_m: s.max_snap_m,
                 ..Default::default()
             };
@@ -178,7 +188,7 @@ pub fn load_demand(
                 min_distance_m: *min_distance_m,
             },
             window,
-            s.seed,
+            s.seeds().demand,
         ),
         (None, DemandSpec::Zones { .. }) => {
             let (od, zones, opts) = zone_model(s, net, window)?;
@@ -220,7 +230,7 @@ fn zone_model(
             window: day,
             total: *total,
             scale: *scale,
-            seed: s.seed,
+            seed: s.seeds().demand,
         },
     ))
 }

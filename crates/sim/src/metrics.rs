@@ -1,6 +1,8 @@
 //! Records and summaries, as the paper defines them: per request, per epoch, per run.
 
 use crate::audit::Violation;
+use ridepool_dispatch::EpochStats;
+use ridepool_network::Seconds;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -45,7 +47,8 @@ pub struct RequestRecord {
     pub total_delay_s: Option<f64>,
 }
 
-/// One row of `epochs.csv`.
+/// One row of `epochs.csv`: the loop's own figures, then every field of the dispatcher's
+/// [`EpochStats`] (carried by [`EpochRecord::new`], which destructures it exhaustively).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpochRecord {
     /// Epoch time, seconds of day.
@@ -86,8 +89,14 @@ pub struct EpochRecord {
     pub occupancy: String,
     /// Planner search nodes.
     pub search_nodes: u64,
-    /// Earlier assignments no trip could keep.
+    /// Earlier assignments no trip could keep (should be 0).
     pub lost_assigned: usize,
+    /// Vehicles whose passengers-only route missed a deadline (should be 0).
+    pub infeasible_base: usize,
+    /// Vehicles whose RTV search hit the time budget.
+    pub rtv_truncated: usize,
+    /// Requests with no feasible vehicle.
+    pub unserviceable: usize,
     /// RV wall time, s.
     pub rv_s: f64,
     /// RTV wall time, s.
@@ -112,6 +121,101 @@ pub struct EpochRecord {
     pub trips_digest: String,
     /// Digest of the assignment (hex).
     pub assignment_digest: String,
+}
+
+/// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoopFacts {
+    /// Requests that arrived since the previous epoch.
+    pub new_requests: usize,
+    /// Vehicles rebalancing after this epoch's moves.
+    pub rebalancing_vehicles: usize,
+    /// Vehicles by passengers on board, `;`-separated.
+    pub occupancy: String,
+    /// Whole dispatch wall time, s.
+    pub epoch_s: f64,
+}
+
+impl EpochRecord {
+    /// The row of the epoch at `t`. `stats` is destructured without `..`: a field added to
+    /// [`EpochStats`] does not compile until it is carried here.
+    pub fn new(t: Seconds, stats: EpochStats, facts: LoopFacts) -> Self {
+        let EpochStats {
+            pool,
+            rv_edges,
+            rr_edges,
+            trips_by_size,
+            rtv_truncated,
+            ilp_columns,
+            ilp_rows,
+            ilp_status,
+            ilp_fallback,
+            ilp_gap,
+            greedy_objective,
+            objective,
+            lost_assigned,
+            infeasible_base,
+            search_nodes,
+            assigned,
+            idle_vehicles,
+            rebalancing_moves,
+            rv_s,
+            rtv_s,
+            ilp_s,
+            rebalance_s,
+            rv_candidates,
+            rv_checks,
+            shipped_kmeans,
+            shipped_round_robin,
+            unserviceable,
+            virtual_targets,
+            trips_digest,
+            assignment_digest,
+        } = stats;
+        let LoopFacts {
+            new_requests,
+            rebalancing_vehicles,
+            occupancy,
+            epoch_s,
+        } = facts;
+        EpochRecord {
+            time_s: t.as_secs_f64(),
+            new_requests,
+            pool,
+            rv_edges,
+            rr_edges,
+            trips_by_size: crate::engine::join(&trips_by_size),
+            ilp_columns,
+            ilp_rows,
+            ilp_status,
+            ilp_fallback,
+            ilp_gap,
+            greedy_objective,
+            objective,
+            assigned,
+            idle_vehicles,
+            rebalancing_vehicles,
+            rebalancing_moves,
+            occupancy,
+            search_nodes,
+            lost_assigned,
+            infeasible_base,
+            rtv_truncated,
+            unserviceable,
+            rv_s,
+            rtv_s,
+            ilp_s,
+            rebalance_s,
+            epoch_s,
+            rv_checks,
+            rv_candidates,
+            shipped_kmeans,
+            shipped_round_robin,
+            virtual_targets,
+            trips_digest: format!("{trips_digest:016x}"),
+            assignment_digest: format!("{assignment_digest:016x}"),
+        }
+    }
 }
 
 /// `summary.json`.
@@ -180,6 +284,18 @@ pub struct Summary {
     /// The same for the round-robin split.
     #[serde(default)]
     pub shipped_round_robin: u64,
+    /// Vehicle-epochs whose RTV search hit its time budget (0 unless `rtv_budget_ms` is set).
+    #[serde(default)]
+    pub rtv_truncated: u64,
+    /// Request-epochs with no feasible vehicle.
+    #[serde(default)]
+    pub unserviceable: u64,
+    /// Vehicle-epochs whose passengers-only route missed a deadline (should be 0).
+    #[serde(default)]
+    pub infeasible_base: u64,
+    /// Earlier assignments that no trip could keep (should be 0).
+    #[serde(default)]
+    pub lost_assigned: u64,
     /// Total dispatch wall time of RV, RTV, ILP, rebalancing phases, s.
     #[serde(default)]
     pub phase_s: [f64; 4],
@@ -187,6 +303,67 @@ pub struct Summary {
     pub wall_s: f64,
     /// Whether the run finished (false if interrupted).
     pub complete: bool,
+}
+
+impl Summary {
+    /// The run's figures from its records: counts, means over the served requests, epoch-time
+    /// figures over the epochs before `window_end` (the drain after it, with an emptying pool,
+    /// is left out), and the run totals of the epoch counters. Distances, the audit, the wall
+    /// time and the scenario fields are the caller's.
+    pub fn from_records(
+        records: &[RequestRecord],
+        epochs: &[EpochRecord],
+        window_end: Seconds,
+    ) -> Self {
+        let served: Vec<&RequestRecord> = records
+            .iter()
+            .filter(|r| r.status == Status::Served)
+            .collect();
+        let col = |f: fn(&RequestRecord) -> Option<f64>| {
+            served.iter().filter_map(|r| f(r)).collect::<Vec<_>>()
+        };
+        let window_end = window_end.as_secs_f64();
+        let times: Vec<f64> = epochs
+            .iter()
+            .filter(|e| e.time_s < window_end)
+            .map(|e| e.epoch_s)
+            .collect();
+        let total = |f: fn(&EpochRecord) -> u64| epochs.iter().map(f).sum::<u64>();
+        let seconds = |f: fn(&EpochRecord) -> f64| epochs.iter().map(f).sum::<f64>();
+        Summary {
+            n_requests: records.len(),
+            n_served: served.len(),
+            n_rejected: records.len() - served.len(),
+            service_rate: if records.is_empty() {
+                f64::NAN
+            } else {
+                served.len() as f64 / records.len() as f64
+            },
+            mean_wait_s: mean(&col(|r| r.wait_s)),
+            mean_in_vehicle_delay_s: mean(&col(|r| r.in_vehicle_delay_s)),
+            mean_total_delay_s: mean(&col(|r| r.total_delay_s)),
+            n_epochs: epochs.len(),
+            mean_epoch_s: mean(&times),
+            p95_epoch_s: percentile(&times, 0.95),
+            max_epoch_s: times.iter().copied().fold(f64::NAN, f64::max),
+            ilp_fallbacks: epochs.iter().filter(|e| e.ilp_fallback).count(),
+            search_nodes: total(|e| e.search_nodes),
+            rv_checks: total(|e| e.rv_checks as u64),
+            shipped_kmeans: total(|e| e.shipped_kmeans as u64),
+            shipped_round_robin: total(|e| e.shipped_round_robin as u64),
+            rtv_truncated: total(|e| e.rtv_truncated as u64),
+            unserviceable: total(|e| e.unserviceable as u64),
+            infeasible_base: total(|e| e.infeasible_base as u64),
+            lost_assigned: total(|e| e.lost_assigned as u64),
+            phase_s: [
+                seconds(|e| e.rv_s),
+                seconds(|e| e.rtv_s),
+                seconds(|e| e.ilp_s),
+                seconds(|e| e.rebalance_s),
+            ],
+            ..Default::default()
+        }
+    }
 }
 
 /// Mean of a slice (NaN when empty).

@@ -7,7 +7,7 @@ use std::sync::atomic::AtomicBool;
 
 fn run(s: &Scenario) -> ridepool_sim::SimResult {
     let inputs = load::load(s).expect("inputs");
-    ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {})
+    ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run")
 }
 
 fn check(res: &ridepool_sim::SimResult) {

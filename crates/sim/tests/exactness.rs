@@ -3,14 +3,15 @@
 //! while searching fewer planner nodes and making fewer single-request checks.
 
 use ridepool_dispatch::config::RebalancerKind;
-use ridepool_sim::config::Techniques;
+use ridepool_sim::config::TechniqueOverrides;
 use ridepool_sim::{load, output, Method, Scenario};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
 fn run(s: &Scenario) -> (ridepool_sim::SimResult, Vec<u8>) {
     let inputs = load::load(s).expect("inputs");
-    let res = ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {});
+    let res =
+        ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run");
     assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
     let dir = tempfile::tempdir().expect("tmp");
     output::write(dir.path(), &res).expect("write");
@@ -25,7 +26,7 @@ fn compare(base: &Scenario) {
     };
     let fast = Scenario {
         method: Method::Speedup,
-        techniques: Techniques {
+        techniques: TechniqueOverrides {
             rebalancer: Some(RebalancerKind::Pnas),
             ..Default::default()
         },

@@ -52,13 +52,14 @@ fn faults_fall_back_and_the_run_stays_clean() {
     };
     let inputs = load::load(&s).expect("inputs");
     let d = Dispatcher::with_parts(
-        s.dispatch_config(),
+        s.dispatch_config().expect("config"),
         Box::new(Flaky {
             calls: AtomicUsize::new(0),
         }),
         Box::new(PnasRebalancer),
     );
-    let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {});
+    let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {})
+        .expect("run");
     let sm = &res.summary;
     assert!(sm.complete);
     assert_eq!(sm.audit_violations, 0, "{:?}", res.audit_messages);
@@ -94,7 +95,8 @@ fn interruption_marks_the_run_incomplete() {
         if epochs == 5 {
             stop.store(true, Ordering::SeqCst);
         }
-    });
+    })
+    .expect("run");
     assert!(!res.summary.complete);
     assert_eq!(res.epochs.len(), 5);
 }

@@ -1,11 +1,12 @@
 //! Exhaustive depth-first search over stop orders with a cost bound.
 //!
 //! Stops are tried in index order and a new best must be strictly cheaper, so the route found
-//! is the first cheapest order in that enumeration. The proactive look-ahead removes only
+//! is the first cheapest order in that enumeration. The look-ahead removes only
 //! subtrees that contain no feasible complete order (its tests are lower bounds by the
 //! triangle inequality of shortest paths), so both strategies return the same order.
 
 use super::{Spec, MAX_STOPS};
+use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::{NodeId, Seconds, TravelTimeOracle};
 
@@ -13,7 +14,7 @@ struct Dfs<'a> {
     oracle: &'a dyn TravelTimeOracle,
     specs: &'a [Spec],
     cap: u8,
-    proactive: bool,
+    look_ahead: bool,
     best: i64,
     best_order: [u8; MAX_STOPS],
     cur: [u8; MAX_STOPS],
@@ -55,7 +56,7 @@ impl Dfs<'_> {
                 continue;
             }
             let next = visited | bit;
-            if self.proactive && !self.lookahead(s.node, t, next) {
+            if self.look_ahead && !self.lookahead(s.node, t, next) {
                 continue;
             }
             self.cur[depth] = i as u8;
@@ -87,14 +88,14 @@ pub(crate) fn search(
     oracle: &dyn TravelTimeOracle,
     v: &VehicleState,
     specs: &[Spec],
-    proactive: bool,
+    pruning: Pruning,
     nodes: &mut u64,
 ) -> Option<Vec<u8>> {
     let mut d = Dfs {
         oracle,
         specs,
         cap: v.capacity,
-        proactive,
+        look_ahead: pruning == Pruning::LookAhead,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -102,7 +103,7 @@ pub(crate) fn search(
         nodes: 0,
     };
     // The look-ahead also applies to the start state.
-    let start_ok = !proactive || d.lookahead(v.node, v.time, 0);
+    let start_ok = !d.look_ahead || d.lookahead(v.node, v.time, 0);
     if start_ok {
         d.go(0, v.node, v.time, v.onboard.len() as u8, 0, 0);
     }

@@ -5,6 +5,7 @@
 //! positions (pickup before drop-off). Ties go to the earliest positions. Deterministic.
 
 use super::{exhaustive, Spec};
+use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::TravelTimeOracle;
 
@@ -48,7 +49,7 @@ pub(crate) fn search(
 ) -> Option<Vec<u8>> {
     let n_on = v.onboard.len();
     let mut order: Vec<u8> = if n_on <= exhaustive_max {
-        exhaustive::search(oracle, v, &specs[..n_on], false, nodes)?
+        exhaustive::search(oracle, v, &specs[..n_on], Pruning::AtArrival, nodes)?
     } else {
         let mut o: Vec<u8> = (0..n_on as u8).collect();
         o.sort_by_key(|&i| (specs[i as usize].deadline, i));

@@ -6,7 +6,8 @@
 //!
 //! Up to [`PlannerConfig::exhaustive_max_stops`] stops the search is exhaustive
 //! ([`exhaustive`]: depth-first with cost bound); the deadline checks are a strategy
-//! ([`Pruning`]): PNAS-style at arrival, or the paper's proactive look-ahead, which prunes only
+//! ([`Pruning`]): PNAS-style at arrival, or the paper's look-ahead ("proactive constraint
+//! checks"), which prunes only
 //! branches without any feasible completion and so returns the same route. Beyond that the
 //! [`insertion`] heuristic inserts requests one by one.
 
@@ -122,12 +123,17 @@ pub(crate) fn materialise(
 pub struct Planner<'a> {
     oracle: &'a dyn TravelTimeOracle,
     cfg: PlannerConfig,
+    pruning: Pruning,
 }
 
 impl<'a> Planner<'a> {
-    /// A planner with the given options.
-    pub fn new(oracle: &'a dyn TravelTimeOracle, cfg: PlannerConfig) -> Self {
-        Planner { oracle, cfg }
+    /// A planner with the given options and deadline-check strategy.
+    pub fn new(oracle: &'a dyn TravelTimeOracle, cfg: PlannerConfig, pruning: Pruning) -> Self {
+        Planner {
+            oracle,
+            cfg,
+            pruning,
+        }
     }
 
     /// The oracle.
@@ -143,8 +149,7 @@ impl<'a> Planner<'a> {
             return None;
         }
         if specs.len() <= self.cfg.exhaustive_max_stops {
-            let proactive = self.cfg.pruning == Pruning::Proactive;
-            let order = exhaustive::search(self.oracle, v, &specs, proactive, nodes)?;
+            let order = exhaustive::search(self.oracle, v, &specs, self.pruning, nodes)?;
             Some(materialise(self.oracle, v, &specs, &order))
         } else {
             let order =

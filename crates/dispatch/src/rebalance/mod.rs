@@ -12,7 +12,12 @@ pub mod one_to_one;
 pub mod pnas;
 pub mod proactive;
 
-use crate::snapshot::{Snapshot, VehicleId};
+use crate::config::{DispatchConfig, RebalancerKind};
+use crate::snapshot::{PoolIdx, Snapshot, VehicleId};
+use crate::DispatchError;
+use one_to_one::OneToOneRebalancer;
+use proactive::ProactiveRebalancer;
+use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
 use ridepool_network::{NodeId, TravelTimeOracle};
 use serde::{Deserialize, Serialize};
@@ -32,11 +37,10 @@ pub struct Move {
 pub struct RebalanceInput<'a> {
     /// The epoch's snapshot.
     pub snapshot: &'a Snapshot,
-    /// Vehicles with no passengers and no trip after this epoch's assignment (vehicle indices,
-    /// ascending).
-    pub idle: &'a [u32],
-    /// Requests left unassigned by this epoch's assignment (pool indices, ascending).
-    pub unassigned: &'a [u32],
+    /// Vehicles with no passengers and no trip after this epoch's assignment, ascending.
+    pub idle: &'a [VehicleId],
+    /// Requests left unassigned by this epoch's assignment, ascending.
+    pub unassigned: &'a [PoolIdx],
     /// Travel times.
     pub oracle: &'a dyn TravelTimeOracle,
 }
@@ -69,4 +73,28 @@ impl Rebalancer for NoRebalancing {
     fn name(&self) -> &'static str {
         "none"
     }
+}
+
+/// The rebalancer a configuration names — the one place rebalancers are built. Proactive
+/// rebalancing wraps the one-to-one policy and needs the history model; without one this is
+/// an error, never a silent downgrade.
+pub fn build(
+    cfg: &DispatchConfig,
+    history: Option<&HistoryModel>,
+) -> Result<Box<dyn Rebalancer>, DispatchError> {
+    let one_to_one = || OneToOneRebalancer::new(cfg.tuning.one_to_one.clone(), cfg.seed);
+    Ok(match cfg.techniques.rebalancer {
+        RebalancerKind::None => Box::new(NoRebalancing),
+        RebalancerKind::Pnas => Box::new(pnas::PnasRebalancer),
+        RebalancerKind::OneToOne => Box::new(one_to_one()),
+        RebalancerKind::Proactive => {
+            let model = history.ok_or(DispatchError::MissingHistory)?;
+            Box::new(ProactiveRebalancer::new(
+                model.clone(),
+                cfg.tuning.proactive.clone(),
+                cfg.limits.max_wait,
+                one_to_one(),
+            ))
+        }
+    })
 }

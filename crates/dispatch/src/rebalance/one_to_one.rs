@@ -8,6 +8,7 @@
 
 use super::{Move, RebalanceInput, Rebalancer, Rebalancing};
 use crate::config::OneToOneConfig;
+use crate::snapshot::VehicleId;
 use rand::seq::index::sample;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -32,26 +33,26 @@ impl OneToOneRebalancer {
         inp.unassigned
             .iter()
             .map(|&r| {
-                let q = &inp.snapshot.requests[r as usize];
+                let q = inp.snapshot.request(r);
                 (q.origin, Some(q.id))
             })
             .collect()
     }
 
     /// Vehicles eligible to be sent: idle and not already rebalancing.
-    pub fn eligible(inp: &RebalanceInput<'_>) -> Vec<u32> {
+    pub fn eligible(inp: &RebalanceInput<'_>) -> Vec<VehicleId> {
         inp.idle
             .iter()
             .copied()
-            .filter(|&v| !inp.snapshot.vehicles[v as usize].rebalancing)
+            .filter(|&v| !inp.snapshot.vehicle(v).rebalancing)
             .collect()
     }
 
-    /// Solves the capped one-to-one problem for `vehicles` (indices) and `targets`.
+    /// Solves the capped one-to-one problem for `vehicles` and `targets`.
     pub fn solve(
         &self,
         inp: &RebalanceInput<'_>,
-        vehicles: &[u32],
+        vehicles: &[VehicleId],
         targets: &[(NodeId, Option<RequestId>)],
     ) -> Vec<Move> {
         if vehicles.is_empty() || targets.is_empty() {
@@ -77,7 +78,7 @@ impl OneToOneRebalancer {
         let (nr, nc) = (vi.len(), ti.len());
         let mut cost = vec![0.0; nr * nc];
         for (a, &v) in vi.iter().enumerate() {
-            let veh = &snap.vehicles[vehicles[v] as usize];
+            let veh = snap.vehicle(vehicles[v]);
             for (b, &t) in ti.iter().enumerate() {
                 cost[a * nc + b] =
                     (veh.time - snap.now + inp.oracle.tt(veh.node, targets[t].0)).as_secs_f64();
@@ -92,12 +93,12 @@ impl OneToOneRebalancer {
             .map(|(&a, &b)| {
                 let (node, request) = targets[ti[b]];
                 Move {
-                    vehicle: snap.vehicles[vehicles[vi[a]] as usize].id,
+                    vehicle: vehicles[vi[a]],
                     target: node,
                     request,
                 }
             })
-            .filter(|m| snap.vehicles[m.vehicle.idx()].node != m.target)
+            .filter(|m| snap.vehicle(m.vehicle).node != m.target)
             .collect();
         moves.sort_by_key(|m| m.vehicle);
         moves

@@ -8,6 +8,7 @@
 //! go to lower vehicle and request ids.
 
 use super::{Move, RebalanceInput, Rebalancer, Rebalancing};
+use crate::snapshot::{PoolIdx, VehicleId};
 use ridepool_network::Seconds;
 
 /// The PNAS formulation.
@@ -24,22 +25,22 @@ impl Rebalancer for PnasRebalancer {
         if inp.idle.is_empty() || inp.unassigned.is_empty() {
             return Rebalancing::default();
         }
-        let mut best: Vec<(Seconds, u32, u32)> = inp
+        let mut best: Vec<(Seconds, VehicleId, PoolIdx)> = inp
             .idle
             .iter()
             .map(|&v| {
-                let veh = &snap.vehicles[v as usize];
+                let veh = snap.vehicle(v);
                 let (t, r) = inp
                     .unassigned
                     .iter()
                     .map(|&r| {
                         (
-                            veh.time + inp.oracle.tt(veh.node, snap.requests[r as usize].origin),
+                            veh.time + inp.oracle.tt(veh.node, snap.request(r).origin),
                             r,
                         )
                     })
                     .min()
-                    .unwrap_or((Seconds::INFINITY, 0));
+                    .unwrap_or((Seconds::INFINITY, PoolIdx(0)));
                 (t, v, r)
             })
             .collect();
@@ -50,14 +51,14 @@ impl Rebalancer for PnasRebalancer {
         let moves = best
             .into_iter()
             .map(|(_, v, r)| {
-                let req = &snap.requests[r as usize];
+                let req = snap.request(r);
                 Move {
-                    vehicle: snap.vehicles[v as usize].id,
+                    vehicle: v,
                     target: req.origin,
                     request: Some(req.id),
                 }
             })
-            .filter(|m| snap.vehicles[m.vehicle.idx()].node != m.target)
+            .filter(|m| snap.vehicle(m.vehicle).node != m.target)
             .collect();
         Rebalancing {
             moves,

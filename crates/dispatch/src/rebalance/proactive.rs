@@ -49,7 +49,7 @@ impl ProactiveRebalancer {
             .idle
             .iter()
             .map(|&v| {
-                let veh = &snap.vehicles[v as usize];
+                let veh = snap.vehicle(v);
                 veh.rebalance_target
                     .filter(|_| veh.rebalancing)
                     .unwrap_or(veh.node)

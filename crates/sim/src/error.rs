@@ -1,0 +1,32 @@
+//! The simulation crate's errors.
+
+use crate::config::ScenarioError;
+use std::path::PathBuf;
+
+/// The simulation crate's errors.
+#[derive(Debug, thiserror::Error)]
+pub enum SimError {
+    /// Bad scenario.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Network problem.
+    #[error(transparent)]
+    Network(#[from] ridepool_network::NetworkError),
+    /// Demand problem.
+    #[error(transparent)]
+    Demand(#[from] ridepool_demand::DemandError),
+    /// Malformed input file.
+    #[error(transparent)]
+    Input(#[from] ridepool_network::input::InputError),
+    /// The dispatcher cannot be built as configured.
+    #[error(transparent)]
+    Dispatch(#[from] ridepool_dispatch::DispatchError),
+    /// Writing outputs failed.
+    #[error("{}: {problem}", path.display())]
+    Output {
+        /// File or directory.
+        path: PathBuf,
+        /// What failed.
+        problem: String,
+    },
+}
