@@ -7,7 +7,7 @@ fuzz_target!(|data: &[u8]| {
     if let Ok(text) = std::str::from_utf8(data) {
         if let Ok(s) = Scenario::from_toml(text) {
             let _ = s.validate();
-            let _ = s.dispatch_config().validate();
+            let _ = s.dispatch_config();
         }
     }
 });

@@ -124,6 +124,18 @@ impl<'a> Auditor<'a> {
         }
     }
 
+    /// The request's facts, or a flag if the id is not one of the run's.
+    fn known(&mut self, request: RequestId, what: &str) -> Option<AuditRequest> {
+        let r = self.requests.get(request.idx()).copied();
+        if r.is_none() {
+            self.flag(
+                Violation::Inconsistent,
+                format!("{what} of unknown {request}"),
+            );
+        }
+        r
+    }
+
     /// A move starts where the vehicle is, not before it got there, is a real edge taken at
     /// its exact time, and reports the load the auditor counts.
     fn check_move(
@@ -184,11 +196,8 @@ impl<'a> Auditor<'a> {
         time: Seconds,
     ) {
         let v = vehicle.idx();
-        let Some(r) = self.requests.get(request.idx()).copied() else {
-            return self.flag(
-                Violation::Inconsistent,
-                format!("pickup of unknown {request}"),
-            );
+        let Some(r) = self.known(request, "pickup") else {
+            return;
         };
         if self.pos[v].0 != node || node != r.origin {
             self.flag(
@@ -240,11 +249,8 @@ impl<'a> Auditor<'a> {
         time: Seconds,
     ) {
         let v = vehicle.idx();
-        let Some(r) = self.requests.get(request.idx()).copied() else {
-            return self.flag(
-                Violation::Inconsistent,
-                format!("drop-off of unknown {request}"),
-            );
+        let Some(r) = self.known(request, "drop-off") else {
+            return;
         };
         if self.pos[v].0 != node || node != r.destination {
             self.flag(
@@ -275,11 +281,8 @@ impl<'a> Auditor<'a> {
 
     /// A rejection comes after the pickup deadline, for a request never picked up, once.
     fn check_reject(&mut self, request: RequestId, time: Seconds) {
-        let Some(r) = self.requests.get(request.idx()).copied() else {
-            return self.flag(
-                Violation::Inconsistent,
-                format!("rejection of unknown {request}"),
-            );
+        let Some(r) = self.known(request, "rejection") else {
+            return;
         };
         let o = &mut self.outcome[request.idx()];
         if o.picked.is_some() || o.rejected.is_some() {

@@ -19,7 +19,7 @@
 use crate::audit::{AuditRequest, Auditor};
 use crate::events::{Event, Purpose};
 use crate::fleet::{PassengerInfo, Vehicle};
-use crate::metrics::{EpochRecord, LoopFacts, RequestRecord, Status, Summary};
+use crate::metrics::{join, EpochRecord, LoopFacts, RequestRecord, Status, Summary};
 use ridepool_demand::{Request, RequestId, TimeWindow};
 use ridepool_dispatch::config::ServiceLimits;
 use ridepool_dispatch::{Dispatcher, EpochPlan, Passenger, PoolRequest, Snapshot, VehicleId};
@@ -536,14 +536,6 @@ impl<'a> EpochLoop<'a> {
             total_delay_s: total.map(Seconds::as_secs_f64),
         }
     }
-}
-
-/// `a;b;c`.
-pub(crate) fn join<T: ToString>(xs: &[T]) -> String {
-    xs.iter()
-        .map(ToString::to_string)
-        .collect::<Vec<_>>()
-        .join(";")
 }
 
 #[cfg(test)]

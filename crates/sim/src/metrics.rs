@@ -184,7 +184,7 @@ impl EpochRecord {
             pool,
             rv_edges,
             rr_edges,
-            trips_by_size: crate::engine::join(&trips_by_size),
+            trips_by_size: join(&trips_by_size),
             ilp_columns,
             ilp_rows,
             ilp_status,
@@ -364,6 +364,14 @@ impl Summary {
             ..Default::default()
         }
     }
+}
+
+/// `a;b;c`: the list columns of `epochs.csv`.
+pub(crate) fn join<T: ToString>(xs: &[T]) -> String {
+    xs.iter()
+        .map(ToString::to_string)
+        .collect::<Vec<_>>()
+        .join(";")
 }
 
 /// Mean of a slice (NaN when empty).
