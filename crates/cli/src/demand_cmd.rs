@@ -115,8 +115,10 @@ fn load_network(spec: &str) -> Result<RoadNetwork> {
         path: spec.to_string(),
         hour: None,
         profile: Default::default(),
+        strict: false,
     }
     .load(true)
+    .map(|(net, _)| net)
 }
 
 /// Runs a demand subcommand.

@@ -101,8 +101,9 @@ pub fn run(args: ExperimentArgs, threads: usize) -> Result<()> {
             }
             overall.inc(1);
             overall.set_message(format!(
-                "last: {name}: service {:.3}, epoch {:.3} s",
-                s.service_rate, s.mean_epoch_s
+                "last: {name}: service {:.3}, epoch {} s",
+                s.service_rate,
+                ridepool_experiment::report::opt(s.mean_epoch_s, 3)
             ));
         }
         Note::Skipped(_, _) => overall.inc(1),

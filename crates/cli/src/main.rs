@@ -37,6 +37,24 @@ enum Command {
     Report(experiment_cmd::ReportArgs),
 }
 
+/// Prints each plausibility warning as one `warning:` line; with `strict`, they are an error.
+pub(crate) fn report_warnings(
+    warnings: &[ridepool_network::Warning],
+    strict: bool,
+) -> anyhow::Result<()> {
+    if strict && !warnings.is_empty() {
+        anyhow::bail!(
+            "{} plausibility warning(s) and --strict: {}",
+            warnings.len(),
+            warnings[0]
+        );
+    }
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,

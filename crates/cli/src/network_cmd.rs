@@ -3,7 +3,10 @@
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use ridepool_network::import::{DayProfile, LoadOptions};
-use ridepool_network::{export, import, oracle, stats, RoadNetwork};
+use ridepool_network::snap::Snapper;
+use ridepool_network::{
+    export, import, oracle, stats, LatLon, NodeId, RoadNetwork, TravelTimeOracle, Warning,
+};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -19,6 +22,23 @@ pub enum NetworkCmd {
         #[arg(long)]
         matrix: bool,
         /// Print the statistics as JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// The shortest travel time, length and node path between two nodes or two points.
+    Route {
+        #[command(flatten)]
+        net: NetworkArgs,
+        /// Start: a node id of the network, or `LAT,LON` (snapped to the nearest node).
+        #[arg(long, allow_hyphen_values = true)]
+        from: String,
+        /// End: a node id, or `LAT,LON`.
+        #[arg(long, allow_hyphen_values = true)]
+        to: String,
+        /// Snapping limit for `LAT,LON` ends, metres.
+        #[arg(long, default_value_t = 250.0)]
+        max_snap_m: f64,
+        /// Print as JSON.
         #[arg(long)]
         json: bool,
     },
@@ -45,20 +65,29 @@ pub struct NetworkArgs {
     /// PNAS format: day profile (weekday, saturday, sunday).
     #[arg(long, default_value = "weekday")]
     pub profile: DayProfile,
+    /// Treat plausibility warnings (speeds, lengths, directedness, coordinates) as errors.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 impl NetworkArgs {
-    /// Loads and cleans the network, printing the cleaning report to stderr.
-    pub fn load(&self, quiet: bool) -> Result<RoadNetwork> {
+    /// Loads and cleans the network, printing the cleaning report (unless `quiet`) and the
+    /// plausibility warnings to stderr; with `--strict` a warning is an error.
+    pub fn load(&self, quiet: bool) -> Result<(RoadNetwork, Vec<Warning>)> {
         let opts = LoadOptions {
             profile: self.profile,
             hour: self.hour,
         };
-        let (net, report) = import::load(&self.path, &opts)?;
+        let (net, report, warnings) = import::load_checked(&self.path, &opts)?;
+        if self.strict && !warnings.is_empty() {
+            // One error line, nothing else.
+            crate::report_warnings(&warnings, true)?;
+        }
         if !quiet {
             eprintln!("{report}");
         }
-        Ok(net)
+        crate::report_warnings(&warnings, false)?;
+        Ok((net, warnings))
     }
 }
 
@@ -66,6 +95,13 @@ impl NetworkArgs {
 pub fn run(cmd: NetworkCmd) -> Result<()> {
     match cmd {
         NetworkCmd::Info { net, matrix, json } => info(&net, matrix, json),
+        NetworkCmd::Route {
+            net,
+            from,
+            to,
+            max_snap_m,
+            json,
+        } => route(&net, &from, &to, max_snap_m, json),
         NetworkCmd::ImportOsm { input, out } => {
             let spec = input.to_string_lossy().into_owned();
             let source = import::detect(&spec)?;
@@ -91,7 +127,7 @@ pub fn run(cmd: NetworkCmd) -> Result<()> {
 
 fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
     let t0 = Instant::now();
-    let net = args.load(json)?;
+    let (net, warnings) = args.load(json)?;
     let load_s = t0.elapsed().as_secs_f64();
     let s = stats::stats(&net);
     let mut matrix_s = None;
@@ -105,6 +141,11 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
     if json {
         let mut v = serde_json::to_value(&s)?;
         v["load_s"] = load_s.into();
+        v["warnings"] = warnings
+            .iter()
+            .map(|w| w.to_string())
+            .collect::<Vec<_>>()
+            .into();
         if let Some(m) = matrix_s {
             v["matrix_build_s"] = m.into();
         }
@@ -144,6 +185,14 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
             ),
         ),
         ("load time (s)", format!("{load_s:.3}")),
+        (
+            "plausibility warnings",
+            if warnings.is_empty() {
+                "none".to_string()
+            } else {
+                warnings.len().to_string()
+            },
+        ),
     ];
     let w = rows.iter().map(|r| r.0.len()).max().unwrap_or(0);
     for (k, v) in rows {
@@ -156,5 +205,93 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
             rayon::current_num_threads()
         );
     }
+    Ok(())
+}
+
+/// One end of `network route`: a node id or a snapped `LAT,LON`.
+fn resolve_end(net: &RoadNetwork, spec: &str, flag: &str, max_snap_m: f64) -> Result<NodeId> {
+    if let Some((a, b)) = spec.split_once(',') {
+        let (lat, lon): (f64, f64) = match (a.trim().parse(), b.trim().parse()) {
+            (Ok(lat), Ok(lon)) => (lat, lon),
+            _ => anyhow::bail!("--{flag} `{spec}`: expected a node id or LAT,LON in degrees"),
+        };
+        let p = LatLon { lat, lon };
+        anyhow::ensure!(
+            p.is_valid(),
+            "--{flag} `{spec}`: latitude must be in -90..90 and longitude in -180..180"
+        );
+        let snapper = Snapper::new(net, max_snap_m);
+        return snapper.snap(p).map(|s| s.node).map_err(|_| {
+            anyhow::anyhow!(
+                "--{flag} `{spec}`: no node within {max_snap_m} m (give --max-snap-m, or check \
+                 the order: LAT,LON)"
+            )
+        });
+    }
+    let id: i64 = spec
+        .trim()
+        .parse()
+        .map_err(|_| anyhow::anyhow!("--{flag} `{spec}`: expected a node id or LAT,LON"))?;
+    net.node_by_external(id).ok_or_else(|| {
+        anyhow::anyhow!("--{flag}: node {id} is not in the network (after cleaning)")
+    })
+}
+
+fn route(args: &NetworkArgs, from: &str, to: &str, max_snap_m: f64, json: bool) -> Result<()> {
+    let (net, _) = args.load(true)?;
+    let a = resolve_end(&net, from, "from", max_snap_m)?;
+    let b = resolve_end(&net, to, "to", max_snap_m)?;
+    let net = Arc::new(net);
+    let o = oracle::DijkstraOracle::new(net.clone());
+    let path = o.path(a, b);
+    let time = o.tt(a, b);
+    let length_m: f64 = path
+        .windows(2)
+        .filter_map(|w| net.edge_length_m(w[0], w[1]))
+        .sum();
+    let ids: Vec<i64> = path.iter().map(|&n| net.external_id(n)).collect();
+    if json {
+        let v = serde_json::json!({
+            "from": net.external_id(a),
+            "to": net.external_id(b),
+            "time_s": time.as_secs_f64(),
+            "length_m": length_m,
+            "nodes": ids,
+        });
+        println!("{}", serde_json::to_string_pretty(&v)?);
+        return Ok(());
+    }
+    let c = |n: NodeId| net.coord(n);
+    println!(
+        "from      node {} ({:.6}, {:.6})",
+        net.external_id(a),
+        c(a).lat,
+        c(a).lon
+    );
+    println!(
+        "to        node {} ({:.6}, {:.6})",
+        net.external_id(b),
+        c(b).lat,
+        c(b).lon
+    );
+    println!(
+        "time      {:.3} s ({:.1} min)",
+        time.as_secs_f64(),
+        time.as_secs_f64() / 60.0
+    );
+    println!(
+        "length    {:.0} m{}",
+        length_m,
+        if net.has_lengths() {
+            ""
+        } else {
+            " (great-circle estimates per edge)"
+        }
+    );
+    println!("edges     {}", path.len().saturating_sub(1));
+    println!(
+        "nodes     {}",
+        ids.iter().map(i64::to_string).collect::<Vec<_>>().join(" ")
+    );
     Ok(())
 }

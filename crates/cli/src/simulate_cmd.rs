@@ -70,12 +70,20 @@ pub struct SimulateArgs {
     /// Seed for fleet placement, synthetic demand and sampling.
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Column names of a coordinate trip file in another layout:
+    /// `time=COL,plon=COL,plat=COL,dlon=COL,dlat=COL[,date=COL][,id=COL]`.
+    #[arg(long)]
+    pub columns: Option<String>,
     /// Keep each request of the trip file with this probability.
     #[arg(long)]
     pub sample: Option<f64>,
     /// Turn the per-epoch auditor off.
     #[arg(long)]
     pub no_audit: bool,
+    /// Treat plausibility warnings (network units and directedness, coordinates, trips that
+    /// mostly fail to snap) as errors.
+    #[arg(long)]
+    pub strict: bool,
     /// Output directory (summary.json, requests.csv, epochs.csv).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
@@ -129,8 +137,14 @@ impl SimulateArgs {
         if self.sample.is_some() {
             s.sample = self.sample;
         }
+        if let Some(c) = &self.columns {
+            s.columns = Some(ridepool_demand::trips::ColumnMap::parse(c)?);
+        }
         if self.no_audit {
             s.audit = false;
+        }
+        if self.strict {
+            s.strict = true;
         }
         s.validate()?;
         Ok(s)
@@ -150,19 +164,12 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
     let mut s = args.scenario()?;
     s.threads = threads;
     let inputs = load::load(&s)?;
-    eprintln!(
-        "network {}: {} nodes, {} edges | {} requests in {} | {} vehicles x {} seats | method {}",
-        s.network,
-        inputs.net.num_nodes(),
-        inputs.net.num_edges(),
-        inputs.demand.requests.len(),
-        inputs.window,
-        s.vehicles,
-        s.capacity,
-        s.method
-    );
+    print_header(&s, &inputs);
     if inputs.demand.report.total_dropped() > 0 {
         eprintln!("{}", inputs.demand.report);
+    }
+    for w in &inputs.warnings {
+        eprintln!("warning: {w}");
     }
     let stop = Arc::new(AtomicBool::new(false));
     {
@@ -213,6 +220,65 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// The effective settings that matter, before the run starts.
+fn print_header(s: &Scenario, inputs: &load::Loaded) {
+    let t = s.techniques();
+    let rows = [
+        (
+            "network",
+            format!(
+                "{} ({} nodes, {} edges)",
+                s.network,
+                inputs.net.num_nodes(),
+                inputs.net.num_edges()
+            ),
+        ),
+        (
+            "oracle",
+            format!(
+                "{} (built in {:.2} s)",
+                inputs.oracle.backend(),
+                inputs.oracle_build_s
+            ),
+        ),
+        (
+            "demand",
+            format!(
+                "{}: {} requests",
+                load::demand_source(s),
+                inputs.demand.requests.len()
+            ),
+        ),
+        (
+            "window",
+            format!("{} (epochs of {} s)", inputs.window, s.epoch_s),
+        ),
+        (
+            "fleet",
+            format!("{} vehicles x {} seats", s.vehicles, s.capacity),
+        ),
+        (
+            "max wait / delay",
+            format!("{} / {} s", s.max_wait_s, s.max_delay_s),
+        ),
+        (
+            "method",
+            format!(
+                "{} (pruning {}, cache {}, partition {}, rebalancer {})",
+                s.method,
+                t.pruning,
+                if t.cache { "on" } else { "off" },
+                t.partition,
+                t.rebalancer
+            ),
+        ),
+        ("seed", s.seed.to_string()),
+    ];
+    for (k, v) in rows {
+        eprintln!("{k:<17} {v}");
+    }
 }
 
 /// Prints the summary as a two-column table.

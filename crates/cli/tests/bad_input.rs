@@ -146,3 +146,10 @@ fn truncated_osm_extract_is_an_error_not_a_panic() {
         assert!(stderr.contains("OSM PBF"), "cut at {cut}: {stderr}");
     }
 }
+
+#[test]
+fn plausible_mistakes_corpus() {
+    // Units, directedness, coordinates, ids, windows: legal input that is almost certainly
+    // wrong. Each case fails (with --strict for the warnings) and names the likely cause.
+    check_corpus("mistakes");
+}

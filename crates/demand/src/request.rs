@@ -91,6 +91,10 @@ pub struct DemandReport {
     pub kept: u64,
     /// Rows dropped, by reason.
     pub dropped: BTreeMap<DropReason, u64>,
+    /// Earliest and latest request time among the rows read (before any window), when the
+    /// rows had times.
+    #[serde(default)]
+    pub time_span: Option<(Seconds, Seconds)>,
 }
 
 impl DemandReport {
@@ -105,6 +109,101 @@ impl DemandReport {
     /// Whether every row is accounted for.
     pub fn balanced(&self) -> bool {
         self.rows_read == self.kept + self.total_dropped()
+    }
+
+    /// Widens the time span to include `t`.
+    pub fn observe_time(&mut self, t: Seconds) {
+        self.time_span = Some(match self.time_span {
+            None => (t, t),
+            Some((a, b)) => (a.min(t), b.max(t)),
+        });
+    }
+
+    fn count(&self, why: DropReason) -> u64 {
+        self.dropped.get(&why).copied().unwrap_or(0)
+    }
+
+    /// Likely causes of large losses, one line each: most pickups or drop-offs beyond the
+    /// snapping distance (swapped or projected coordinates, another city), invalid
+    /// coordinates, node ids not in the network. Only shares above a quarter of the rows that
+    /// reached snapping are reported.
+    pub fn hints(&self, max_snap_m: f64) -> Vec<String> {
+        let considered = self
+            .rows_read
+            .saturating_sub(self.count(DropReason::OutsideWindow))
+            .saturating_sub(self.count(DropReason::SampledOut));
+        if considered == 0 {
+            return Vec::new();
+        }
+        let pct = |n: u64| 100.0 * n as f64 / considered as f64;
+        let mut out = Vec::new();
+        let far = self.count(DropReason::OriginTooFar);
+        if pct(far) > 25.0 {
+            out.push(format!(
+                "{:.0} % of pickups ({far} of {considered}) are farther than {max_snap_m} m from \
+                 the network: latitude and longitude swapped, projected coordinates, or trips of \
+                 another city?",
+                pct(far)
+            ));
+        }
+        let far = self.count(DropReason::DestinationTooFar);
+        if pct(far) > 25.0 {
+            out.push(format!(
+                "{:.0} % of drop-offs ({far} of {considered}) are farther than {max_snap_m} m \
+                 from the network (after the pickups that failed)",
+                pct(far)
+            ));
+        }
+        let bad =
+            self.count(DropReason::OriginInvalid) + self.count(DropReason::DestinationInvalid);
+        if pct(bad) > 25.0 {
+            out.push(format!(
+                "{:.0} % of rows ({bad} of {considered}) have an invalid coordinate (outside \
+                 ±90 / ±180 degrees, or 0,0): columns swapped, or projected coordinates?",
+                pct(bad)
+            ));
+        }
+        let missing = self.count(DropReason::NodeNotInNetwork);
+        if pct(missing) > 25.0 {
+            out.push(format!(
+                "{:.0} % of rows ({missing} of {considered}) name a node id that is not in the \
+                 network: ids must be the `id` column of nodes.csv (not row numbers), and nodes \
+                 outside the largest strongly connected component are dropped",
+                pct(missing)
+            ));
+        }
+        out
+    }
+
+    /// Why a demand has no request at all, for the error that refuses such a run.
+    pub fn explain_empty(&self, window: &str, max_snap_m: f64) -> String {
+        let mut why = format!("0 requests in the window {window}");
+        if self.rows_read > 0 {
+            why.push_str(&format!(": {} rows read", self.rows_read));
+            for (r, n) in &self.dropped {
+                why.push_str(&format!(", {n} {}", r.describe()));
+            }
+        }
+        let outside = self.count(DropReason::OutsideWindow);
+        if outside > 0 && outside == self.rows_read {
+            if let Some((a, b)) = self.time_span {
+                let hm = |t: Seconds| {
+                    let s = t.millis() / 1000;
+                    format!("{:02}:{:02}:{:02}", s / 3600, (s % 3600) / 60, s % 60)
+                };
+                why.push_str(&format!(
+                    "; the file's requests are between {} and {} (seconds since midnight): \
+                     give --window (or `window =`) to cover them",
+                    hm(a),
+                    hm(b)
+                ));
+            }
+        }
+        for h in self.hints(max_snap_m) {
+            why.push_str("; ");
+            why.push_str(&h);
+        }
+        why
     }
 }
 

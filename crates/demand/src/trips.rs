@@ -237,6 +237,7 @@ struct Importer<'a> {
 impl Importer<'_> {
     /// Window and sampling; `true` if the row goes on.
     fn admit(&mut self, t: Seconds) -> bool {
+        self.report.observe_time(t);
         if let Some(w) = self.opts.window {
             if !w.contains(t) {
                 self.report.drop_row(DropReason::OutsideWindow);
@@ -323,7 +324,7 @@ pub fn read_trips(
                 path,
                 1,
                 format!(
-                    "unrecognised trip header `{}` (expected the nyc2016, TLC or time_s,origin,destination layout, or give a column mapping)",
+                    "unrecognised trip header `{}` (expected the nyc2016, TLC or time_s,origin,destination layout; for another layout give --columns time=COL,plon=COL,plat=COL,dlon=COL,dlat=COL, or a [columns] table in the scenario)",
                     headers.join(",")
                 ),
             )

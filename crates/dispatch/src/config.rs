@@ -73,6 +73,16 @@ impl std::str::FromStr for Partition {
     }
 }
 
+impl fmt::Display for Partition {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Partition::None => "none",
+            Partition::Kmeans => "kmeans",
+            Partition::RoundRobin => "round-robin",
+        })
+    }
+}
+
 /// Which rebalancing policy to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -98,6 +108,17 @@ impl std::str::FromStr for RebalancerKind {
             "proactive" => Ok(RebalancerKind::Proactive),
             _ => Err(format!("`{s}`: use none, pnas, one-to-one or proactive")),
         }
+    }
+}
+
+impl fmt::Display for RebalancerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RebalancerKind::None => "none",
+            RebalancerKind::Pnas => "pnas",
+            RebalancerKind::OneToOne => "one-to-one",
+            RebalancerKind::Proactive => "proactive",
+        })
     }
 }
 

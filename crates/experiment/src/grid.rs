@@ -191,6 +191,9 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
                     .join(" ")
             ))
         })?;
+        let mut scenario = scenario;
+        // Paths in a grid file are relative to its folder, as in a scenario file.
+        scenario.resolve_relative_to(path.parent().unwrap_or(Path::new("")));
         scenario
             .validate()
             .map_err(|e| ferr(format!("cell {idx}: {e}")))?;

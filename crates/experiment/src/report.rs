@@ -17,6 +17,11 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
     std::fs::rename(&tmp, path).map_err(|e| ReportError::file(path, e))
 }
 
+/// `x` with `p` decimals, or `–` when there is no value (e.g. a mean over no served request).
+pub fn opt(x: Option<f64>, p: usize) -> String {
+    x.map_or_else(|| "–".to_string(), |v| format!("{v:.p$}"))
+}
+
 /// The summary as (metric, value) rows, shared by the Markdown report and the CLI table.
 pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
     vec![
@@ -35,21 +40,20 @@ pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
             format!("{} / {}", s.n_served, s.n_rejected),
         ),
         ("service rate", format!("{:.4}", s.service_rate)),
-        ("mean wait (s)", format!("{:.2}", s.mean_wait_s)),
+        ("mean wait (s)", opt(s.mean_wait_s, 2)),
         (
             "mean in-vehicle delay (s)",
-            format!("{:.2}", s.mean_in_vehicle_delay_s),
+            opt(s.mean_in_vehicle_delay_s, 2),
         ),
-        (
-            "mean total delay (s)",
-            format!("{:.2}", s.mean_total_delay_s),
-        ),
+        ("mean total delay (s)", opt(s.mean_total_delay_s, 2)),
         ("epochs", s.n_epochs.to_string()),
         (
             "epoch time mean / p95 / max (s)",
             format!(
-                "{:.4} / {:.4} / {:.4}",
-                s.mean_epoch_s, s.p95_epoch_s, s.max_epoch_s
+                "{} / {} / {}",
+                opt(s.mean_epoch_s, 4),
+                opt(s.p95_epoch_s, 4),
+                opt(s.max_epoch_s, 4)
             ),
         ),
         (
@@ -167,13 +171,13 @@ struct Row<'a> {
     n_requests: usize,
     n_served: usize,
     service_rate: f64,
-    mean_wait_s: f64,
-    mean_in_vehicle_delay_s: f64,
-    mean_total_delay_s: f64,
+    mean_wait_s: Option<f64>,
+    mean_in_vehicle_delay_s: Option<f64>,
+    mean_total_delay_s: Option<f64>,
     n_epochs: usize,
-    mean_epoch_s: f64,
-    p95_epoch_s: f64,
-    max_epoch_s: f64,
+    mean_epoch_s: Option<f64>,
+    p95_epoch_s: Option<f64>,
+    max_epoch_s: Option<f64>,
     vehicle_km: f64,
     empty_km: f64,
     rebalancing_km: f64,
@@ -236,6 +240,11 @@ impl<'a> Row<'a> {
             phase_s: [rv_s, rtv_s, ilp_s, rebalance_s],
             wall_s,
             complete: _,
+            warnings: _,
+            version: _,
+            oracle: _,
+            oracle_build_s: _,
+            scenario: _,
         } = &o.summary;
         Row {
             cell: &o.cell.name,
@@ -309,7 +318,7 @@ pub fn grid_report(
         let s = &o.summary;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {}/{} | {} | {:.4} | {:.2} | {:.2} | {:.4} / {:.4} | {} |",
+            "| {} | {} | {} | {} | {}/{} | {} | {:.4} | {} | {} | {} / {} | {} |",
             o.cell.name,
             s.method,
             s.vehicles,
@@ -318,10 +327,10 @@ pub fn grid_report(
             s.max_delay_s,
             s.n_requests,
             s.service_rate,
-            s.mean_wait_s,
-            s.mean_total_delay_s,
-            s.mean_epoch_s,
-            s.p95_epoch_s,
+            opt(s.mean_wait_s, 2),
+            opt(s.mean_total_delay_s, 2),
+            opt(s.mean_epoch_s, 4),
+            opt(s.p95_epoch_s, 4),
             s.audit_violations
         );
     }
@@ -378,25 +387,25 @@ pub fn grid_report(
         (
             "mean_wait",
             "Mean waiting time",
-            |s| s.mean_wait_s,
+            |s| s.mean_wait_s.unwrap_or(f64::NAN),
             "seconds",
         ),
         (
             "mean_total_delay",
             "Mean total delay",
-            |s| s.mean_total_delay_s,
+            |s| s.mean_total_delay_s.unwrap_or(f64::NAN),
             "seconds",
         ),
         (
             "epoch_time_mean",
             "Computation time per epoch (mean)",
-            |s| s.mean_epoch_s,
+            |s| s.mean_epoch_s.unwrap_or(f64::NAN),
             "seconds",
         ),
         (
             "epoch_time_p95",
             "Computation time per epoch (p95)",
-            |s| s.p95_epoch_s,
+            |s| s.p95_epoch_s.unwrap_or(f64::NAN),
             "seconds",
         ),
     ];
@@ -431,7 +440,10 @@ pub fn comparison_table(outcomes: &[CellOutcome], rows: &[RefRow]) -> String {
                 && s.max_wait_s == r.max_wait_s
                 && s.max_delay_s == r.max_delay_s
         });
-        let cell = |a: f64, b: f64, p: usize| format!("{a:.p$} / {b:.p$} ({:.3})", a / b);
+        let cell = |a: Option<f64>, b: f64, p: usize| match a {
+            Some(a) => format!("{a:.p$} / {b:.p$} ({:.3})", a / b),
+            None => format!("– / {b:.p$}"),
+        };
         match ours {
             Some(o) => {
                 let s = &o.summary;
@@ -444,7 +456,7 @@ pub fn comparison_table(outcomes: &[CellOutcome], rows: &[RefRow]) -> String {
                     r.max_delay_s,
                     r.method,
                     cell(s.mean_epoch_s, r.mean_comp_time_s, 3),
-                    cell(s.service_rate, r.service_rate, 3),
+                    cell(Some(s.service_rate), r.service_rate, 3),
                     cell(s.mean_wait_s, r.mean_wait_s, 1),
                     cell(s.mean_total_delay_s, r.mean_total_delay_s, 1)
                 );
@@ -481,8 +493,9 @@ pub fn speedup_table(outcomes: &[CellOutcome]) -> String {
                 .iter()
                 .find(|x| x.summary.method == m && key(&x.summary) == key(&o.summary))
             {
-                let (a, b) = (o.summary.mean_epoch_s, f.summary.mean_epoch_s);
-                reductions.push((o.summary.clone(), m, a, b));
+                if let (Some(a), Some(b)) = (o.summary.mean_epoch_s, f.summary.mean_epoch_s) {
+                    reductions.push((o.summary.clone(), m, a, b));
+                }
             }
         }
     }

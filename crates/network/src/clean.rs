@@ -203,7 +203,7 @@ pub fn build(raw: RawNetwork, name: &str) -> Result<(RoadNetwork, CleanReport)> 
     if kept.is_empty() {
         return Err(NetworkError::Degenerate {
             source_name: name.to_string(),
-            problem: "no edges left after cleaning (need at least one strongly connected pair)"
+            problem: "no edges left after cleaning (need at least one strongly connected pair; edges are directed: a two-way street needs one row per direction)"
                 .into(),
         });
     }

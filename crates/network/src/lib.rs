@@ -8,6 +8,8 @@
 //!   all cleaned by [`clean::build`] with a [`CleanReport`] of what was dropped and why;
 //! * [`oracle`]: the [`TravelTimeOracle`] trait with table, contraction-hierarchy and Dijkstra
 //!   backends;
+//! * [`plausibility`]: warnings for legal but implausible inputs (units, directedness,
+//!   coordinates);
 //! * [`snap`]: nearest-node snapping with a distance limit;
 //! * [`input`]: line- and field-aware CSV reading shared by all importers of the workspace.
 //!
@@ -28,6 +30,7 @@ mod graph;
 pub mod import;
 pub mod input;
 pub mod oracle;
+pub mod plausibility;
 mod scc;
 pub mod snap;
 pub mod stats;
@@ -37,4 +40,5 @@ pub use clean::CleanReport;
 pub use error::NetworkError;
 pub use graph::{Edge, RoadNetwork};
 pub use oracle::TravelTimeOracle;
+pub use plausibility::Warning;
 pub use types::{LatLon, NodeId, Seconds};

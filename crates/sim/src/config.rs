@@ -163,6 +163,10 @@ pub struct Scenario {
     pub requests: Option<PathBuf>,
     /// Synthetic demand when there is no trip file.
     pub demand: DemandSpec,
+    /// Trip files (and history files): the column names of a coordinate trip file in a
+    /// layout that is not recognised (`[columns]` with `time`, `pickup_lon`, `pickup_lat`,
+    /// `dropoff_lon`, `dropoff_lat`, optional `date`, `id`).
+    pub columns: Option<ridepool_demand::trips::ColumnMap>,
     /// Trip files: keep each request with this probability.
     pub sample: Option<f64>,
     /// Trip files: snapping limit, metres.
@@ -193,6 +197,9 @@ pub struct Scenario {
     pub threads: usize,
     /// Run the auditor after every epoch.
     pub audit: bool,
+    /// Treat plausibility warnings (network units, directedness, coordinates; trips that
+    /// mostly fail to snap) as errors.
+    pub strict: bool,
     /// Dispatcher knobs (`[dispatch]`; defined once, in the dispatch crate).
     pub dispatch: DispatchTuning,
 }
@@ -208,6 +215,7 @@ impl Default for Scenario {
                 per_hour: 1200.0,
                 min_distance_m: default_min_m(),
             },
+            columns: None,
             sample: None,
             max_snap_m: 250.0,
             window: "08:00-08:15".into(),
@@ -223,6 +231,7 @@ impl Default for Scenario {
             seed: 1,
             threads: 0,
             audit: true,
+            strict: false,
             dispatch: DispatchTuning::default(),
         }
     }
@@ -287,10 +296,86 @@ impl Scenario {
             path: path.into(),
             problem: e.to_string(),
         })?;
-        toml::from_str(&text).map_err(|e| ScenarioError::Toml {
+        let mut s: Scenario = toml::from_str(&text).map_err(|e| ScenarioError::Toml {
             path: Some(path.into()),
             source: TomlError::new(&text, &e),
-        })
+        })?;
+        s.resolve_relative_to(path.parent().unwrap_or(std::path::Path::new("")));
+        Ok(s)
+    }
+
+    /// Makes every relative path of the scenario relative to `dir` (the folder of the file it
+    /// was read from), as other tools' configuration files do. Absolute paths and `grid…`
+    /// specs are left alone.
+    pub fn resolve_relative_to(&mut self, dir: &std::path::Path) {
+        if dir.as_os_str().is_empty() {
+            return;
+        }
+        let fix = |p: &mut PathBuf| {
+            if p.is_relative() {
+                *p = dir.join(&*p);
+            }
+        };
+        if !(self.network == "grid" || self.network.starts_with("grid:")) {
+            let mut p = PathBuf::from(&self.network);
+            fix(&mut p);
+            self.network = p.to_string_lossy().into_owned();
+        }
+        if let Some(p) = self.requests.as_mut() {
+            fix(p);
+        }
+        if let Some(p) = self.initial_positions.as_mut() {
+            fix(p);
+        }
+        if let DemandSpec::Zones { zones, od, .. } = &mut self.demand {
+            fix(zones);
+            fix(od);
+        }
+        if let Some(h) = self.history.as_mut() {
+            h.files.iter_mut().for_each(fix);
+            if let Some(p) = h.minus.as_mut() {
+                fix(p);
+            }
+        }
+    }
+
+    /// Every input path of the scenario with its key.
+    pub fn input_paths(&self) -> Vec<(&'static str, PathBuf)> {
+        let mut out = Vec::new();
+        if !(self.network == "grid" || self.network.starts_with("grid:")) {
+            out.push(("network", PathBuf::from(&self.network)));
+        }
+        if let Some(p) = &self.requests {
+            out.push(("requests", p.clone()));
+        }
+        if let Some(p) = &self.initial_positions {
+            out.push(("initial_positions", p.clone()));
+        }
+        if let (None, DemandSpec::Zones { zones, od, .. }) = (&self.requests, &self.demand) {
+            out.push(("demand.zones", zones.clone()));
+            out.push(("demand.od", od.clone()));
+        }
+        if let Some(h) = &self.history {
+            out.extend(h.files.iter().map(|p| ("history.files", p.clone())));
+            if let Some(p) = &h.minus {
+                out.push(("history.minus", p.clone()));
+            }
+        }
+        out
+    }
+
+    /// Checks that every input path exists; the error names the key and the resolved path.
+    pub fn check_paths(&self) -> Result<(), ScenarioError> {
+        for (key, p) in self.input_paths() {
+            if !p.exists() {
+                let shown = std::path::absolute(&p).unwrap_or(p);
+                return Err(ScenarioError::Value {
+                    key: key.into(),
+                    problem: format!("{}: no such file or directory", shown.display()),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// Parses TOML text.

@@ -21,6 +21,20 @@ pub enum SimError {
     /// The dispatcher cannot be built as configured.
     #[error(transparent)]
     Dispatch(#[from] ridepool_dispatch::DispatchError),
+    /// Nothing to simulate: the demand has no request in the window.
+    #[error("{why}")]
+    NoRequests {
+        /// What the import saw and the likely cause.
+        why: String,
+    },
+    /// `strict = true` and the inputs drew plausibility warnings.
+    #[error("{count} plausibility warning(s) and strict mode: {first}")]
+    Strict {
+        /// How many.
+        count: usize,
+        /// The first.
+        first: String,
+    },
     /// Writing outputs failed.
     #[error("{}: {problem}", path.display())]
     Output {

@@ -100,5 +100,10 @@ pub fn simulate_with(
     r.summary.max_wait_s = s.max_wait_s;
     r.summary.max_delay_s = s.max_delay_s;
     r.summary.seed = s.seed;
+    r.summary.warnings = inputs.warnings.clone();
+    r.summary.version = env!("CARGO_PKG_VERSION").to_string();
+    r.summary.oracle = inputs.oracle.backend().to_string();
+    r.summary.oracle_build_s = inputs.oracle_build_s;
+    r.summary.scenario = Some(s.clone());
     Ok(r)
 }

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use ridepool_demand::cluster::{k_for_walking_range, NodeClusters};
 use ridepool_demand::history::{synth_history, HistoryModel};
 use ridepool_demand::synth::{parse_weekday, synthesize, OdTable, SynthOptions};
-use ridepool_demand::trips::{read_trips, ImportOptions};
+use ridepool_demand::trips::{read_trips, ImportOptions, TripFormat};
 use ridepool_demand::uniform::{self, UniformDemand};
 use ridepool_demand::zones::ZoneMap;
 use ridepool_demand::Request;
@@ -19,7 +19,7 @@ use ridepool_network::input::{CsvFile, InputError};
 use ridepool_network::oracle::{self, Backend};
 use ridepool_network::snap::Snapper;
 use ridepool_network::Seconds;
-use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimeOracle};
+use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimeOracle, Warning};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -39,6 +39,10 @@ pub struct Loaded {
     pub network_report: CleanReport,
     /// The historical demand model (proactive rebalancing only).
     pub history: Option<HistoryModel>,
+    /// Plausibility warnings of the inputs (network checks, snapping losses), one line each.
+    pub warnings: Vec<String>,
+    /// Wall time of building the oracle, s.
+    pub oracle_build_s: f64,
 }
 
 impl Loaded {
@@ -53,25 +57,52 @@ impl Loaded {
     }
 }
 
-/// Loads the network only (shared by `load` and tools that need just the network).
-pub fn load_network(s: &Scenario) -> Result<(Arc<RoadNetwork>, CleanReport), SimError> {
+/// Loads the network only (shared by `load` and tools that need just the network), with its
+/// plausibility warnings.
+pub fn load_network(
+    s: &Scenario,
+) -> Result<(Arc<RoadNetwork>, CleanReport, Vec<Warning>), SimError> {
     let opts = LoadOptions {
         profile: s.network_profile,
         hour: s.network_hour,
     };
-    let (net, rep) = import::load(&s.network, &opts)?;
-    Ok((Arc::new(net), rep))
+    let (net, rep, warnings) = import::load_checked(&s.network, &opts)?;
+    Ok((Arc::new(net), rep, warnings))
 }
 
 /// Loads every input of a scenario (validating it first).
 pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
     s.validate()?;
+    s.check_paths()?;
     let window = TimeWindow::parse(&s.window).map_err(|e| ScenarioError::Value {
         key: "window".into(),
         problem: e.to_string(),
     })?;
-    let (net, network_report) = load_network(s)?;
+    let (net, network_report, net_warnings) = load_network(s)?;
+    let mut warnings: Vec<String> = net_warnings.iter().map(Warning::to_string).collect();
     let demand = load_demand(s, &net, window)?;
+    if demand.requests.is_empty() {
+        return Err(SimError::NoRequests {
+            why: format!(
+                "{}: {}",
+                demand_source(s),
+                demand.report.explain_empty(&s.window, s.max_snap_m)
+            ),
+        });
+    }
+    warnings.extend(
+        demand
+            .report
+            .hints(s.max_snap_m)
+            .into_iter()
+            .map(|h| format!("{}: {h}", demand_source(s))),
+    );
+    if s.strict && !warnings.is_empty() {
+        return Err(SimError::Strict {
+            count: warnings.len(),
+            first: warnings[0].clone(),
+        });
+    }
     let fleet = match &s.initial_positions {
         Some(p) => read_positions(p, &net, s.vehicles)?,
         None => {
@@ -81,7 +112,9 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
                 .collect()
         }
     };
+    let t_oracle = std::time::Instant::now();
     let oracle = oracle::build(net.clone(), Backend::Auto);
+    let oracle_build_s = t_oracle.elapsed().as_secs_f64();
     let history = match (s.techniques().rebalancer, &s.history) {
         (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window)?),
         _ => None,
@@ -94,7 +127,18 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
         window,
         network_report,
         history,
+        warnings,
+        oracle_build_s,
     })
+}
+
+/// Where the scenario's requests come from, for messages.
+pub fn demand_source(s: &Scenario) -> String {
+    match (&s.requests, &s.demand) {
+        (Some(p), _) => p.display().to_string(),
+        (None, DemandSpec::Uniform { .. }) => "uniform demand".into(),
+        (None, DemandSpec::Zones { od, .. }) => format!("zone demand ({})", od.display()),
+    }
 }
 
 /// Builds the history model: the days, the node clusters, `P(n | cluster, interval)`.
@@ -119,6 +163,7 @@ pub fn load_history(
         (None, _) => {
             let snapper = Snapper::new(net, s.max_snap_m);
             let opts = ImportOptions {
+                format: s.columns.clone().map(TripFormat::Mapped),
                 max_snap_m: s.max_snap_m,
                 ..Default::default()
             };
@@ -167,6 +212,7 @@ pub fn load_demand(
         (Some(path), _) => {
             let snapper = Snapper::new(net, s.max_snap_m);
             let opts = ImportOptions {
+                format: s.columns.clone().map(TripFormat::Mapped),
                 window: Some(window),
                 sample: s.sample,
                 seed: s.seeds().trip_sampling,

@@ -241,21 +241,21 @@ pub struct Summary {
     pub n_rejected: usize,
     /// Served / all.
     pub service_rate: f64,
-    /// Mean wait of served requests.
-    pub mean_wait_s: f64,
+    /// Mean wait of served requests (`null` when none was served; likewise below).
+    pub mean_wait_s: Option<f64>,
     /// Mean in-vehicle delay of served requests.
-    pub mean_in_vehicle_delay_s: f64,
+    pub mean_in_vehicle_delay_s: Option<f64>,
     /// Mean total delay of served requests.
-    pub mean_total_delay_s: f64,
+    pub mean_total_delay_s: Option<f64>,
     /// Epochs run.
     pub n_epochs: usize,
     /// Mean dispatch wall time per epoch, over the epochs of the request window (the drain
     /// epochs after it are in `epochs.csv` but not in these three figures).
-    pub mean_epoch_s: f64,
+    pub mean_epoch_s: Option<f64>,
     /// 95th percentile (request window).
-    pub p95_epoch_s: f64,
+    pub p95_epoch_s: Option<f64>,
     /// Maximum (request window).
-    pub max_epoch_s: f64,
+    pub max_epoch_s: Option<f64>,
     /// Distance driven.
     pub vehicle_km: f64,
     /// Distance driven with nobody on board.
@@ -303,6 +303,21 @@ pub struct Summary {
     pub wall_s: f64,
     /// Whether the run finished (false if interrupted).
     pub complete: bool,
+    /// Plausibility warnings of the inputs.
+    #[serde(default)]
+    pub warnings: Vec<String>,
+    /// The ridepool version that ran.
+    #[serde(default)]
+    pub version: String,
+    /// The travel-time oracle used (`matrix`, `ch`, …) and its build time, s.
+    #[serde(default)]
+    pub oracle: String,
+    /// Build time of the oracle, s.
+    #[serde(default)]
+    pub oracle_build_s: f64,
+    /// The effective scenario (file, flags and defaults combined).
+    #[serde(default)]
+    pub scenario: Option<crate::Scenario>,
 }
 
 impl Summary {
@@ -334,8 +349,10 @@ impl Summary {
             n_requests: records.len(),
             n_served: served.len(),
             n_rejected: records.len() - served.len(),
+            // A run refuses to start without requests (`SimError::NoRequests`); 0 here only
+            // for an empty record list handed in directly.
             service_rate: if records.is_empty() {
-                f64::NAN
+                0.0
             } else {
                 served.len() as f64 / records.len() as f64
             },
@@ -345,7 +362,7 @@ impl Summary {
             n_epochs: epochs.len(),
             mean_epoch_s: mean(&times),
             p95_epoch_s: percentile(&times, 0.95),
-            max_epoch_s: times.iter().copied().fold(f64::NAN, f64::max),
+            max_epoch_s: times.iter().copied().reduce(f64::max),
             ilp_fallbacks: epochs.iter().filter(|e| e.ilp_fallback).count(),
             search_nodes: total(|e| e.search_nodes),
             rv_checks: total(|e| e.rv_checks as u64),
@@ -374,22 +391,22 @@ pub(crate) fn join<T: ToString>(xs: &[T]) -> String {
         .join(";")
 }
 
-/// Mean of a slice (NaN when empty).
-pub fn mean(xs: &[f64]) -> f64 {
+/// Mean of a slice (`None` when empty).
+pub fn mean(xs: &[f64]) -> Option<f64> {
     if xs.is_empty() {
-        f64::NAN
+        None
     } else {
-        xs.iter().sum::<f64>() / xs.len() as f64
+        Some(xs.iter().sum::<f64>() / xs.len() as f64)
     }
 }
 
-/// Nearest-rank percentile `q` in `[0, 1]` (NaN when empty).
-pub fn percentile(xs: &[f64], q: f64) -> f64 {
+/// Nearest-rank percentile `q` in `[0, 1]` (`None` when empty).
+pub fn percentile(xs: &[f64], q: f64) -> Option<f64> {
     if xs.is_empty() {
-        return f64::NAN;
+        return None;
     }
     let mut v = xs.to_vec();
     v.sort_by(f64::total_cmp);
     let k = ((q * v.len() as f64).ceil() as usize).clamp(1, v.len());
-    v[k - 1]
+    Some(v[k - 1])
 }

@@ -51,8 +51,8 @@ fn default_scenario_is_clean() {
         "the run drains after the window"
     );
     let mean = in_window.iter().sum::<f64>() / in_window.len() as f64;
-    assert!((res.summary.mean_epoch_s - mean).abs() < 1e-12);
-    let max = in_window.iter().copied().fold(f64::NAN, f64::max);
+    assert!((res.summary.mean_epoch_s.expect("epochs") - mean).abs() < 1e-12);
+    let max = in_window.iter().copied().reduce(f64::max);
     assert_eq!(res.summary.max_epoch_s, max);
 }
 

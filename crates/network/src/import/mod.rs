@@ -128,6 +128,18 @@ pub fn load(spec: &str, opts: &LoadOptions) -> Result<(RoadNetwork, CleanReport)
     clean::build(raw, spec)
 }
 
+/// [`load`] plus the [`crate::plausibility`] checks of the result.
+pub fn load_checked(
+    spec: &str,
+    opts: &LoadOptions,
+) -> Result<(RoadNetwork, CleanReport, Vec<crate::plausibility::Warning>)> {
+    let source = detect(spec)?;
+    let raw = read_raw(&source, opts)?;
+    let (net, report) = clean::build(raw, spec)?;
+    let warnings = crate::plausibility::check(&net, &report, &source, spec);
+    Ok((net, report, warnings))
+}
+
 /// Maps input node ids to dense indices, rejecting duplicates.
 #[derive(Default)]
 pub(crate) struct IdMap(HashMap<i64, u32>);
