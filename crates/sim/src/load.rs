@@ -217,7 +217,6 @@ pub fn load_demand(
                 sample: s.sample,
                 seed: s.seeds().trip_sampling,
                 max_snap_m: s.max_snap_m,
-                ..Default::default()
             };
             read_trips(path, net, &snapper, &opts)?
         }
