@@ -3,6 +3,7 @@
 use crate::network_cmd::NetworkArgs;
 use anyhow::Result;
 use clap::{Args, Subcommand};
+use ridepool_demand::gravity::GravitySpec;
 use ridepool_demand::synth::{parse_weekday, synthesize, OdTable, SynthOptions};
 use ridepool_demand::trips::{read_trips, ColumnMap, ImportOptions, TripFormat};
 use ridepool_demand::zones::ZoneMap;
@@ -27,15 +28,31 @@ pub enum DemandCmd {
         #[command(flatten)]
         import: ImportArgs,
     },
-    /// Synthesize a day of requests from zone-level 15-minute OD counts and write it as
-    /// `time_s,origin,destination`.
+    /// Synthesize a day of requests and write it as `time_s,origin,destination`: from NYC-style
+    /// 15-minute OD counts (`--zones` + `--od` with a `dow` column), or for any city from a
+    /// gravity model over weighted points (`--points`) or zones (`--zones`), optionally with an
+    /// OD matrix `origin,destination,count` (`--od`) instead of the gravity masses.
     Synthesize {
         /// Zone polygons (GeoJSON FeatureCollection with property `zone_id`).
+        #[arg(long, conflicts_with = "points")]
+        zones: Option<PathBuf>,
+        /// Weighted points `id,lat,lon,weight` (population, jobs, …): gravity model.
         #[arg(long)]
-        zones: PathBuf,
-        /// OD counts `dow,t_15min,puzone,dozone,n_trips`.
+        points: Option<PathBuf>,
+        /// OD counts: `dow,t_15min,puzone,dozone,n_trips` (NYC style), or an OD matrix
+        /// `origin,destination,count` (daily counts, spread by the profile).
         #[arg(long)]
-        od: PathBuf,
+        od: Option<PathBuf>,
+        /// Gravity model with zone polygons: the numeric property holding each zone's weight
+        /// (default: the number of network nodes in the zone).
+        #[arg(long)]
+        weight_property: Option<String>,
+        /// Gravity model: deterrence β per minute of travel time.
+        #[arg(long, default_value_t = 0.1)]
+        beta: f64,
+        /// Gravity model: hourly profile CSV `hour,share` (default: a typical weekday).
+        #[arg(long)]
+        profile: Option<PathBuf>,
         /// Network (same forms as `network info`).
         #[arg(long)]
         network: String,
@@ -138,7 +155,11 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
         }
         DemandCmd::Synthesize {
             zones,
+            points,
             od,
+            weight_property,
+            beta,
+            profile,
             network,
             weekday,
             window,
@@ -147,6 +168,57 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
             seed,
             out,
         } => {
+            let nyc_style = match &od {
+                Some(p) => std::fs::read_to_string(p)
+                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
+                    .lines()
+                    .next()
+                    .is_some_and(|h| h.trim_start().starts_with("dow")),
+                None => false,
+            };
+            if !nyc_style {
+                let Some(total) = total else {
+                    anyhow::bail!(
+                        "the gravity model needs --total (expected requests in the window)"
+                    );
+                };
+                let spec = GravitySpec {
+                    points,
+                    zones,
+                    weight_property,
+                    od,
+                    beta_per_min: beta,
+                    profile,
+                    total,
+                    day_window: None,
+                };
+                spec.validate().map_err(anyhow::Error::msg)?;
+                let net = load_network(&network)?;
+                let (demand, rep) = spec.synthesize(&net, window, seed)?;
+                println!(
+                    "zones: {} ({} unusable: {:?}); zone pairs with demand: {}; OD rows on unusable zones: {}",
+                    rep.zones,
+                    rep.unusable_zones.len(),
+                    rep.unusable_zones,
+                    rep.pairs,
+                    rep.unusable_od_rows
+                );
+                println!(
+                    "expected {:.1} requests in {window}; drawn {}",
+                    rep.expected, rep.generated
+                );
+                println!("{}", demand.report);
+                write::write_node_csv(&out, &demand.requests, &net)?;
+                println!(
+                    "wrote {} requests to {}",
+                    demand.requests.len(),
+                    out.display()
+                );
+                return Ok(());
+            }
+            let (Some(zones), Some(od)) = (zones, od) else {
+                anyhow::bail!("15-minute OD counts need --zones (GeoJSON) and --od");
+            };
             let dow = parse_weekday(&weekday)?;
             let net = load_network(&network)?;
             let zones = ZoneMap::read(&zones, &net)?;

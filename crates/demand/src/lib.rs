@@ -14,6 +14,7 @@
 
 pub mod cluster;
 pub mod error;
+pub mod gravity;
 pub mod history;
 pub mod request;
 pub mod synth;

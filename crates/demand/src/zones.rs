@@ -16,6 +16,8 @@ pub struct ZoneMap {
     /// Zone index of each node, `None` if in no zone.
     pub node_zone: Vec<Option<u32>>,
     index: BTreeMap<i64, usize>,
+    /// Each zone's feature properties (for weights).
+    properties: Vec<serde_json::Map<String, serde_json::Value>>,
 }
 
 impl ZoneMap {
@@ -34,6 +36,7 @@ impl ZoneMap {
             return Err(zerr("expected a FeatureCollection".into()));
         };
         let mut polys: Vec<(i64, MultiPolygon<f64>, Rect<f64>)> = Vec::new();
+        let mut properties = Vec::new();
         for (i, f) in fc.features.iter().enumerate() {
             let where_ = format!("feature {i}");
             let id = match f.property("zone_id") {
@@ -70,6 +73,7 @@ impl ZoneMap {
                 return Err(zerr(format!("{where_}: duplicate zone_id {id}")));
             }
             polys.push((id, mp, rect));
+            properties.push(f.properties.clone().unwrap_or_default());
         }
         if polys.is_empty() {
             return Err(zerr("no zones".into()));
@@ -94,7 +98,30 @@ impl ZoneMap {
             nodes,
             node_zone,
             index,
+            properties,
         })
+    }
+
+    /// The numeric property `name` of every zone (an error names the first zone without it).
+    pub fn weights(&self, path: &Path, name: &str) -> Result<Vec<f64>> {
+        self.zone_ids
+            .iter()
+            .zip(&self.properties)
+            .map(|(id, p)| {
+                let v = match p.get(name) {
+                    Some(serde_json::Value::Number(n)) => n.as_f64(),
+                    Some(serde_json::Value::String(s)) => s.trim().parse().ok(),
+                    _ => None,
+                };
+                v.filter(|w| w.is_finite() && *w >= 0.0)
+                    .ok_or_else(|| DemandError::Zones {
+                        path: path.to_path_buf(),
+                        problem: format!(
+                            "zone {id}: property `{name}` missing or not a non-negative number"
+                        ),
+                    })
+            })
+            .collect()
     }
 
     /// Index of a zone id.

@@ -119,6 +119,9 @@ pub enum DemandSpec {
         #[serde(default = "default_min_m")]
         min_distance_m: f64,
     },
+    /// A gravity model over weighted points or zones (any city; no trips or OD counts
+    /// needed), spread over the day by an hourly profile: see `ridepool_demand::gravity`.
+    Gravity(ridepool_demand::gravity::GravitySpec),
     /// Poisson synthesis from zone-level OD counts.
     Zones {
         /// GeoJSON zones.
@@ -327,9 +330,20 @@ impl Scenario {
         if let Some(p) = self.initial_positions.as_mut() {
             fix(p);
         }
-        if let DemandSpec::Zones { zones, od, .. } = &mut self.demand {
-            fix(zones);
-            fix(od);
+        match &mut self.demand {
+            DemandSpec::Zones { zones, od, .. } => {
+                fix(zones);
+                fix(od);
+            }
+            DemandSpec::Gravity(g) => {
+                for p in [&mut g.points, &mut g.zones, &mut g.od, &mut g.profile]
+                    .into_iter()
+                    .flatten()
+                {
+                    fix(p);
+                }
+            }
+            DemandSpec::Uniform { .. } => {}
         }
         if let Some(h) = self.history.as_mut() {
             h.files.iter_mut().for_each(fix);
@@ -351,9 +365,24 @@ impl Scenario {
         if let Some(p) = &self.initial_positions {
             out.push(("initial_positions", p.clone()));
         }
-        if let (None, DemandSpec::Zones { zones, od, .. }) = (&self.requests, &self.demand) {
-            out.push(("demand.zones", zones.clone()));
-            out.push(("demand.od", od.clone()));
+        match (&self.requests, &self.demand) {
+            (None, DemandSpec::Zones { zones, od, .. }) => {
+                out.push(("demand.zones", zones.clone()));
+                out.push(("demand.od", od.clone()));
+            }
+            (None, DemandSpec::Gravity(g)) => {
+                for (k, p) in [
+                    ("demand.points", &g.points),
+                    ("demand.zones", &g.zones),
+                    ("demand.od", &g.od),
+                    ("demand.profile", &g.profile),
+                ] {
+                    if let Some(p) = p {
+                        out.push((k, p.clone()));
+                    }
+                }
+            }
+            _ => {}
         }
         if let Some(h) = &self.history {
             out.extend(h.files.iter().map(|p| ("history.files", p.clone())));
@@ -494,6 +523,18 @@ impl Scenario {
             key: "window".into(),
             problem: e.to_string(),
         })?;
+        if let DemandSpec::Gravity(g) = &self.demand {
+            g.validate().map_err(|p| ScenarioError::Value {
+                key: "demand".into(),
+                problem: p,
+            })?;
+            if let Some(w) = &g.day_window {
+                ridepool_demand::TimeWindow::parse(w).map_err(|e| ScenarioError::Value {
+                    key: "demand.day_window".into(),
+                    problem: e.to_string(),
+                })?;
+            }
+        }
         if let DemandSpec::Uniform { per_hour, .. } = self.demand {
             if !(per_hour.is_finite() && per_hour > 0.0) {
                 return err("demand.per_hour", format!("{per_hour} must be positive"));

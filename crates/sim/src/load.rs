@@ -138,6 +138,7 @@ pub fn demand_source(s: &Scenario) -> String {
         (Some(p), _) => p.display().to_string(),
         (None, DemandSpec::Uniform { .. }) => "uniform demand".into(),
         (None, DemandSpec::Zones { od, .. }) => format!("zone demand ({})", od.display()),
+        (None, DemandSpec::Gravity(_)) => "gravity demand".into(),
     }
 }
 
@@ -238,6 +239,10 @@ pub fn load_demand(
         (None, DemandSpec::Zones { .. }) => {
             let (od, zones, opts) = zone_model(s, net, window)?;
             cut(synthesize(&od, &zones, &opts)?.0, window)
+        }
+        (None, DemandSpec::Gravity(g)) => {
+            let day = day_window_of(g.day_window.as_deref(), window)?;
+            cut(g.synthesize(net, day, s.seeds().demand)?.0, window)
         }
     })
 }
