@@ -163,7 +163,7 @@ fn parse_on_off(s: &str) -> Result<bool, String> {
 pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
     let mut s = args.scenario()?;
     s.threads = threads;
-    let inputs = load::load(&s)?;
+    let inputs = load_with_spinner(&s)?;
     print_header(&s, &inputs);
     if inputs.demand.report.total_dropped() > 0 {
         eprintln!("{}", inputs.demand.report);
@@ -220,6 +220,36 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
         );
     }
     Ok(())
+}
+
+/// Loads the inputs behind a spinner that names the current stage; start-up that took more
+/// than 2 s is reported with its stages' times.
+fn load_with_spinner(s: &Scenario) -> Result<load::Loaded> {
+    let spin = ProgressBar::new_spinner();
+    spin.enable_steady_tick(std::time::Duration::from_millis(200));
+    let t0 = std::time::Instant::now();
+    let mut stages: Vec<(String, std::time::Instant)> = Vec::new();
+    let r = load::load_with(s, &mut |name| {
+        spin.set_message(name.to_string());
+        stages.push((name.to_string(), std::time::Instant::now()));
+    });
+    spin.finish_and_clear();
+    let total = t0.elapsed().as_secs_f64();
+    if total > 2.0 {
+        let end = std::time::Instant::now();
+        let ends = stages
+            .iter()
+            .skip(1)
+            .map(|x| x.1)
+            .chain(std::iter::once(end));
+        let parts: Vec<String> = stages
+            .iter()
+            .zip(ends)
+            .map(|((n, a), b)| format!("{n}: {:.1} s", (b - *a).as_secs_f64()))
+            .collect();
+        eprintln!("start-up {total:.1} s ({})", parts.join("; "));
+    }
+    Ok(r?)
 }
 
 /// The effective settings that matter, before the run starts.

@@ -72,14 +72,22 @@ pub fn load_network(
 
 /// Loads every input of a scenario (validating it first).
 pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
+    load_with(s, &mut |_| {})
+}
+
+/// [`load`], naming each start-up stage to `stage` before it begins (for progress output:
+/// large networks and clustering can take seconds).
+pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, SimError> {
     s.validate()?;
     s.check_paths()?;
+    stage(&format!("reading network {}", s.network));
     let window = TimeWindow::parse(&s.window).map_err(|e| ScenarioError::Value {
         key: "window".into(),
         problem: e.to_string(),
     })?;
     let (net, network_report, net_warnings) = load_network(s)?;
     let mut warnings: Vec<String> = net_warnings.iter().map(Warning::to_string).collect();
+    stage(&format!("reading demand ({})", demand_source(s)));
     let demand = load_demand(s, &net, window)?;
     if demand.requests.is_empty() {
         return Err(SimError::NoRequests {
@@ -112,11 +120,15 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
                 .collect()
         }
     };
+    stage(&format!(
+        "building the travel-time oracle ({} nodes)",
+        net.num_nodes()
+    ));
     let t_oracle = std::time::Instant::now();
     let oracle = oracle::build(net.clone(), Backend::Auto);
     let oracle_build_s = t_oracle.elapsed().as_secs_f64();
     let history = match (s.techniques().rebalancer, &s.history) {
-        (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window)?),
+        (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window, stage)?),
         _ => None,
     };
     Ok(Loaded {
@@ -148,7 +160,9 @@ pub fn load_history(
     h: &HistorySpec,
     net: &RoadNetwork,
     window: TimeWindow,
+    stage: &mut dyn FnMut(&str),
 ) -> Result<HistoryModel, SimError> {
+    stage("reading history days");
     let days: Vec<Vec<Request>> = match (h.synth, &s.demand) {
         (Some(n), DemandSpec::Zones { .. }) => {
             let (od, zones, opts) = zone_model(s, net, window)?;
@@ -195,6 +209,11 @@ pub fn load_history(
     } else {
         k_for_walking_range(net, p.alpha_m)?
     };
+    stage(&format!(
+        "clustering {} nodes into {k} clusters (walking range {} m)",
+        net.num_nodes(),
+        p.alpha_m
+    ));
     let clusters = NodeClusters::kmeans(net, k, s.seeds().history_clusters)?;
     Ok(HistoryModel::build(
         days.iter().map(Vec::as_slice),
