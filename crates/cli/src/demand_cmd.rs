@@ -168,12 +168,14 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
             seed,
             out,
         } => {
+            // An OD matrix starts `origin,`; anything else given as --od is read as 15-minute
+            // counts (whose reader names a wrong header).
             let nyc_style = match &od {
-                Some(p) => std::fs::read_to_string(p)
+                Some(p) => !std::fs::read_to_string(p)
                     .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
                     .lines()
                     .next()
-                    .is_some_and(|h| h.trim_start().starts_with("dow")),
+                    .is_some_and(|h| h.trim_start().starts_with("origin")),
                 None => false,
             };
             if !nyc_style {

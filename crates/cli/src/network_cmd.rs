@@ -21,6 +21,10 @@ pub enum NetworkCmd {
         /// Also build the all-pairs travel-time table and report how long it took.
         #[arg(long)]
         matrix: bool,
+        /// Also build this travel-time oracle (auto, matrix, ch, dijkstra) and report its
+        /// build time and memory.
+        #[arg(long)]
+        oracle: Option<oracle::Backend>,
         /// Print the statistics as JSON instead of a table.
         #[arg(long)]
         json: bool,
@@ -94,7 +98,12 @@ impl NetworkArgs {
 /// Runs a network subcommand.
 pub fn run(cmd: NetworkCmd) -> Result<()> {
     match cmd {
-        NetworkCmd::Info { net, matrix, json } => info(&net, matrix, json),
+        NetworkCmd::Info {
+            net,
+            matrix,
+            oracle,
+            json,
+        } => info(&net, matrix, oracle, json),
         NetworkCmd::Route {
             net,
             from,
@@ -125,7 +134,12 @@ pub fn run(cmd: NetworkCmd) -> Result<()> {
     }
 }
 
-fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
+fn info(
+    args: &NetworkArgs,
+    matrix: bool,
+    backend: Option<oracle::Backend>,
+    json: bool,
+) -> Result<()> {
     let t0 = Instant::now();
     let (net, warnings) = args.load(json)?;
     let load_s = t0.elapsed().as_secs_f64();
@@ -138,8 +152,25 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
         matrix_s = Some(t.elapsed().as_secs_f64());
         drop(m);
     }
+    let auto = oracle::resolve(
+        net.num_nodes(),
+        oracle::Backend::Auto,
+        oracle::DEFAULT_MEMORY_BUDGET,
+    )?;
+    let mut built = None;
+    if let Some(b) = backend {
+        let t = Instant::now();
+        let o = oracle::build_within(Arc::new(net.clone()), b, oracle::DEFAULT_MEMORY_BUDGET)?;
+        built = Some((o.backend(), t.elapsed().as_secs_f64(), o.memory_bytes()));
+    }
     if json {
         let mut v = serde_json::to_value(&s)?;
+        v["oracle_auto"] = auto.to_string().into();
+        if let Some((name, secs, bytes)) = built {
+            v["oracle"] = name.into();
+            v["oracle_build_s"] = secs.into();
+            v["oracle_bytes"] = bytes.into();
+        }
         v["load_s"] = load_s.into();
         v["warnings"] = warnings
             .iter()
@@ -186,6 +217,14 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
         ),
         ("load time (s)", format!("{load_s:.3}")),
         (
+            "oracle `auto` picks",
+            format!(
+                "{auto} (table: {:.2} GB; budget {:.1} GB)",
+                oracle::matrix_bytes(s.nodes) as f64 / 1e9,
+                oracle::DEFAULT_MEMORY_BUDGET as f64 / 1e9
+            ),
+        ),
+        (
             "plausibility warnings",
             if warnings.is_empty() {
                 "none".to_string()
@@ -203,6 +242,13 @@ fn info(args: &NetworkArgs, matrix: bool, json: bool) -> Result<()> {
             "{:<w$}  {m:.3} ({} threads)",
             "all-pairs table build (s)",
             rayon::current_num_threads()
+        );
+    }
+    if let Some((name, secs, bytes)) = built {
+        println!(
+            "{:<w$}  {name}: built in {secs:.3} s, {:.1} MB",
+            "oracle",
+            bytes as f64 / 1e6
         );
     }
     Ok(())

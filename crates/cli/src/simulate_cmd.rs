@@ -38,6 +38,13 @@ pub struct SimulateArgs {
     /// Δ, maximum total delay in seconds (wait included).
     #[arg(long)]
     pub max_delay: Option<f64>,
+    /// Travel-time oracle: auto, matrix, ch, dijkstra.
+    #[arg(long)]
+    pub oracle: Option<ridepool_network::oracle::Backend>,
+    /// Memory budget of the oracle in GB (default 4): `auto` picks the table only below it,
+    /// and an explicit `matrix` above it is an error.
+    #[arg(long)]
+    pub oracle_memory_gb: Option<f64>,
     /// Epoch length in seconds.
     #[arg(long)]
     pub epoch: Option<f64>,
@@ -109,7 +116,8 @@ impl SimulateArgs {
             ($($f:ident => $g:ident),*) => { $( if let Some(v) = self.$f { s.$g = v; } )* };
         }
         set!(vehicles => vehicles, capacity => capacity, max_wait => max_wait_s, max_delay => max_delay_s,
-             epoch => epoch_s, method => method, seed => seed);
+             epoch => epoch_s, method => method, seed => seed, oracle => oracle,
+             oracle_memory_gb => oracle_memory_gb);
         let t = &mut s.techniques;
         if self.rebalancer.is_some() {
             t.rebalancer = self.rebalancer;
@@ -268,9 +276,11 @@ fn print_header(s: &Scenario, inputs: &load::Loaded) {
         (
             "oracle",
             format!(
-                "{} (built in {:.2} s)",
+                "{} (built in {:.2} s, {:.1} MB; scenario: {})",
                 inputs.oracle.backend(),
-                inputs.oracle_build_s
+                inputs.oracle_build_s,
+                inputs.oracle.memory_bytes() as f64 / 1e6,
+                s.oracle
             ),
         ),
         (

@@ -244,6 +244,7 @@ impl<'a> Row<'a> {
             version: _,
             oracle: _,
             oracle_build_s: _,
+            oracle_bytes: _,
             scenario: _,
         } = &o.summary;
         Row {

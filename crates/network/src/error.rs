@@ -34,6 +34,22 @@ pub enum NetworkError {
         /// The reader's message.
         problem: String,
     },
+    /// The chosen travel-time oracle would not fit the memory budget.
+    #[error(
+        "an all-pairs travel-time table of {nodes} nodes needs {:.1} GB, more than the oracle \
+         memory budget of {:.1} GB: use --oracle ch (scenario key `oracle`), or raise \
+         `oracle_memory_gb` if the machine has the memory",
+        *needed_bytes as f64 / 1e9,
+        *budget_bytes as f64 / 1e9
+    )]
+    OracleMemory {
+        /// Nodes of the network.
+        nodes: usize,
+        /// Bytes the table needs.
+        needed_bytes: u64,
+        /// The budget.
+        budget_bytes: u64,
+    },
     /// After cleaning, nothing usable is left.
     #[error("{source_name}: {problem}")]
     Degenerate {

@@ -6,6 +6,7 @@ use ridepool_dispatch::config::{
     DispatchConfig, DispatchTuning, Partition, Pruning, RebalancerKind, ServiceLimits, Techniques,
 };
 use ridepool_network::import::DayProfile;
+use ridepool_network::oracle::Backend;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -162,6 +163,12 @@ pub struct Scenario {
     pub network_hour: Option<u8>,
     /// PNAS networks: day profile.
     pub network_profile: DayProfile,
+    /// Travel-time oracle: `auto` (the all-pairs table up to 20,000 nodes when it fits the
+    /// budget, else the contraction hierarchy), `matrix`, `ch`, `dijkstra`.
+    pub oracle: Backend,
+    /// Memory budget of the oracle, GB: `auto` never picks a table above it and an explicit
+    /// `matrix` above it is an error.
+    pub oracle_memory_gb: f64,
     /// Trip file (none = use `demand`).
     pub requests: Option<PathBuf>,
     /// Synthetic demand when there is no trip file.
@@ -213,6 +220,8 @@ impl Default for Scenario {
             network: "grid:20x20".into(),
             network_hour: None,
             network_profile: DayProfile::Weekday,
+            oracle: Backend::Auto,
+            oracle_memory_gb: 4.0,
             requests: None,
             demand: DemandSpec::Uniform {
                 per_hour: 1200.0,
@@ -487,6 +496,9 @@ impl Scenario {
         }
         if !(self.epoch_s.is_finite() && self.epoch_s >= 1.0) {
             return err("epoch_s", format!("{} must be at least 1 s", self.epoch_s));
+        }
+        if !(self.oracle_memory_gb.is_finite() && self.oracle_memory_gb > 0.0) {
+            return err("oracle_memory_gb", "must be positive".into());
         }
         if !(self.max_snap_m.is_finite() && self.max_snap_m > 0.0) {
             return err("max_snap_m", "must be positive".into());

@@ -16,7 +16,7 @@ use ridepool_demand::{Demand, TimeWindow};
 use ridepool_dispatch::config::RebalancerKind;
 use ridepool_network::import::{self, LoadOptions};
 use ridepool_network::input::{CsvFile, InputError};
-use ridepool_network::oracle::{self, Backend};
+use ridepool_network::oracle;
 use ridepool_network::snap::Snapper;
 use ridepool_network::Seconds;
 use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimeOracle, Warning};
@@ -125,7 +125,8 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
         net.num_nodes()
     ));
     let t_oracle = std::time::Instant::now();
-    let oracle = oracle::build(net.clone(), Backend::Auto);
+    let budget = (s.oracle_memory_gb * 1e9) as u64;
+    let oracle = oracle::build_within(net.clone(), s.oracle, budget)?;
     let oracle_build_s = t_oracle.elapsed().as_secs_f64();
     let history = match (s.techniques().rebalancer, &s.history) {
         (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window, stage)?),

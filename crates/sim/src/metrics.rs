@@ -315,6 +315,9 @@ pub struct Summary {
     /// Build time of the oracle, s.
     #[serde(default)]
     pub oracle_build_s: f64,
+    /// Memory held by the oracle, bytes.
+    #[serde(default)]
+    pub oracle_bytes: u64,
     /// The effective scenario (file, flags and defaults combined).
     #[serde(default)]
     pub scenario: Option<crate::Scenario>,

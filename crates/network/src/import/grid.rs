@@ -43,6 +43,18 @@ pub struct GridSpec {
     pub seed: u64,
     /// South-west corner.
     pub origin: LatLon,
+    /// Every `arterial`-th street and avenue (rows and columns 0, K, 2K, …) is a two-way
+    /// arterial at `arterial_speed_mps`, giving the road hierarchy real cities have (0 = a flat
+    /// grid, the worst case for hierarchy-based methods).
+    #[serde(default)]
+    pub arterial: u32,
+    /// Arterial speed, m/s.
+    #[serde(default = "default_arterial_speed")]
+    pub arterial_speed_mps: f64,
+}
+
+fn default_arterial_speed() -> f64 {
+    14.0
 }
 
 impl Default for GridSpec {
@@ -59,6 +71,8 @@ impl Default for GridSpec {
                 lat: 40.75,
                 lon: -73.99,
             },
+            arterial: 0,
+            arterial_speed_mps: default_arterial_speed(),
         }
     }
 }
@@ -104,6 +118,12 @@ impl GridSpec {
                 "block" => g.block_m = num(v)?,
                 "speed" => g.speed_mps = num(v)?,
                 "jitter" => g.jitter = num(v)?,
+                "arterial" => {
+                    g.arterial = v
+                        .parse()
+                        .map_err(|_| err(format!("arterial `{v}` is not a whole number")))?
+                }
+                "arterial_speed" => g.arterial_speed_mps = num(v)?,
                 "seed" => {
                     g.seed = v
                         .parse()
@@ -118,7 +138,7 @@ impl GridSpec {
                 }
                 _ => {
                     return Err(err(format!(
-                        "unknown key `{k}` (block, speed, oneway, jitter, seed)"
+                        "unknown key `{k}` (block, speed, oneway, jitter, seed, arterial, arterial_speed)"
                     )))
                 }
             }
@@ -137,6 +157,9 @@ impl GridSpec {
         }
         if self.block_m <= 0.0 || self.speed_mps <= 0.0 {
             return Err("block and speed must be positive".into());
+        }
+        if self.arterial_speed_mps <= 0.0 {
+            return Err("arterial_speed must be positive".into());
         }
         if !(0.0..=0.9).contains(&self.jitter) {
             return Err("jitter must be in [0, 0.9]".into());
@@ -163,27 +186,36 @@ pub fn generate(g: &GridSpec) -> RawNetwork {
             });
         }
     }
-    let base = g.block_m / g.speed_mps;
-    let mut push = |a: u32, b: u32, rng: &mut ChaCha8Rng| {
+    let is_arterial = |line: u32| g.arterial > 0 && line % g.arterial == 0;
+    let base = |line: u32| {
+        g.block_m
+            / if is_arterial(line) {
+                g.arterial_speed_mps
+            } else {
+                g.speed_mps
+            }
+    };
+    let mut push = |a: u32, b: u32, line: u32, rng: &mut ChaCha8Rng| {
         let f = 1.0 + g.jitter * (rng.random::<f64>() * 2.0 - 1.0);
         raw.edges.push(RawEdge {
             from: a,
             to: b,
-            time_s: base * f,
+            time_s: base(line) * f,
             length_m: Some(g.block_m),
         });
     };
-    let two_way = |border: bool| g.oneway == OneWay::TwoWay || border;
+    let two_way =
+        |border: bool, line: u32| g.oneway == OneWay::TwoWay || border || is_arterial(line);
     // East–west streets (one per row).
     for r in 0..g.rows {
         let border = r == 0 || r == g.rows - 1;
         for c in 0..g.cols - 1 {
             let (a, b) = (id(r, c), id(r, c + 1));
-            if two_way(border) || r % 2 == 0 {
-                push(a, b, &mut rng);
+            if two_way(border, r) || r % 2 == 0 {
+                push(a, b, r, &mut rng);
             }
-            if two_way(border) || r % 2 == 1 {
-                push(b, a, &mut rng);
+            if two_way(border, r) || r % 2 == 1 {
+                push(b, a, r, &mut rng);
             }
         }
     }
@@ -192,11 +224,11 @@ pub fn generate(g: &GridSpec) -> RawNetwork {
         let border = c == 0 || c == g.cols - 1;
         for r in 0..g.rows - 1 {
             let (a, b) = (id(r, c), id(r + 1, c));
-            if two_way(border) || c % 2 == 0 {
-                push(a, b, &mut rng);
+            if two_way(border, c) || c % 2 == 0 {
+                push(a, b, c, &mut rng);
             }
-            if two_way(border) || c % 2 == 1 {
-                push(b, a, &mut rng);
+            if two_way(border, c) || c % 2 == 1 {
+                push(b, a, c, &mut rng);
             }
         }
     }
@@ -232,6 +264,29 @@ mod tests {
             assert_eq!(rep.components, 1, "{r}x{c}");
             assert_eq!(net.num_nodes(), (r * c) as usize);
         }
+    }
+
+    #[test]
+    fn arterials_are_faster_two_way_lines() {
+        let flat = generate(&GridSpec::parse("grid:10x10,jitter=0").expect("flat"));
+        let art = generate(
+            &GridSpec::parse("grid:10x10,jitter=0,arterial=4,arterial_speed=15").expect("art"),
+        );
+        // Rows/columns 0, 4, 8 are arterials: two-way everywhere (border lines already were).
+        assert!(art.edges.len() > flat.edges.len());
+        let t = |r: &RawNetwork, a: u32, b: u32| {
+            r.edges
+                .iter()
+                .find(|e| (e.from, e.to) == (a, b))
+                .map(|e| e.time_s)
+        };
+        // Row 4 eastbound and westbound at 15 m/s; row 5 one-way at 8 m/s.
+        assert_eq!(t(&art, 41, 42), Some(10.0));
+        assert_eq!(t(&art, 42, 41), Some(10.0));
+        assert_eq!(t(&art, 51, 52).or(t(&art, 52, 51)), Some(18.75));
+        let (_, rep) = build(art, "grid").expect("builds");
+        assert_eq!(rep.components, 1);
+        assert!(GridSpec::parse("grid:5x5,arterial_speed=0").is_err());
     }
 
     #[test]

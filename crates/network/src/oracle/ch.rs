@@ -65,4 +65,10 @@ impl TravelTimeOracle for ChOracle {
     fn backend(&self) -> &'static str {
         "ch"
     }
+    fn memory_bytes(&self) -> u64 {
+        // fast_paths keeps ranks and two first-edge arrays (8 bytes per node each) and
+        // 40-byte edges (base, adjacent, weight, two replaced-edge ids) both ways.
+        let g = &self.graph;
+        (24 * g.get_num_nodes() + 40 * (g.get_num_out_edges() + g.get_num_in_edges())) as u64
+    }
 }

@@ -129,4 +129,7 @@ impl TravelTimeOracle for DijkstraOracle {
     fn backend(&self) -> &'static str {
         "dijkstra"
     }
+    fn memory_bytes(&self) -> u64 {
+        0
+    }
 }

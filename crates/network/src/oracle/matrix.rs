@@ -84,4 +84,7 @@ impl TravelTimeOracle for MatrixOracle {
     fn backend(&self) -> &'static str {
         "matrix"
     }
+    fn memory_bytes(&self) -> u64 {
+        4 * self.table.len() as u64
+    }
 }

@@ -15,6 +15,7 @@ pub use ch::ChOracle;
 pub use dijkstra::DijkstraOracle;
 pub use matrix::MatrixOracle;
 
+use crate::error::NetworkError;
 use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
 use serde::{Deserialize, Serialize};
@@ -34,6 +35,46 @@ pub trait TravelTimeOracle: Send + Sync {
     fn network(&self) -> &RoadNetwork;
     /// Short backend name, for reports.
     fn backend(&self) -> &'static str;
+    /// Memory held by the oracle's own structures, bytes (the network itself excluded).
+    fn memory_bytes(&self) -> u64;
+}
+
+/// Default memory budget of an oracle, bytes (4 GB): the table is chosen by `auto` only when
+/// it fits, and asking for a table that does not fit is an error rather than an OOM kill.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 4_000_000_000;
+
+/// Bytes of an all-pairs table over `n` nodes (`4 n²`).
+pub fn matrix_bytes(n: usize) -> u64 {
+    4 * (n as u64) * (n as u64)
+}
+
+/// The backend `backend` stands for on a network of `n` nodes under `budget` bytes: `auto` is
+/// the table up to [`MATRIX_MAX_NODES`] nodes when it fits the budget (measured on this
+/// project's 2-core machines: at 19,881 nodes the table's epochs are ~800× faster than point
+/// queries on the contraction hierarchy, at 1.6 GB), the contraction hierarchy otherwise. An
+/// explicit `matrix` that does not fit is [`NetworkError::OracleMemory`].
+pub fn resolve(n: usize, backend: Backend, budget: u64) -> Result<Backend, NetworkError> {
+    let fits = matrix_bytes(n) <= budget;
+    match backend {
+        Backend::Auto if n <= MATRIX_MAX_NODES && fits => Ok(Backend::Matrix),
+        Backend::Auto => Ok(Backend::Ch),
+        Backend::Matrix if !fits => Err(NetworkError::OracleMemory {
+            nodes: n,
+            needed_bytes: matrix_bytes(n),
+            budget_bytes: budget,
+        }),
+        b => Ok(b),
+    }
+}
+
+/// [`build`] after [`resolve`]: the oracle `backend` stands for, within `budget` bytes.
+pub fn build_within(
+    net: Arc<RoadNetwork>,
+    backend: Backend,
+    budget: u64,
+) -> Result<Arc<dyn TravelTimeOracle>, NetworkError> {
+    let b = resolve(net.num_nodes(), backend, budget)?;
+    Ok(build(net, b))
 }
 
 /// Which oracle to build.
@@ -49,6 +90,17 @@ pub enum Backend {
     Ch,
     /// Plain Dijkstra per query (slow; for checks).
     Dijkstra,
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Backend::Auto => "auto",
+            Backend::Matrix => "matrix",
+            Backend::Ch => "ch",
+            Backend::Dijkstra => "dijkstra",
+        })
+    }
 }
 
 impl std::str::FromStr for Backend {
@@ -83,4 +135,36 @@ pub fn build(net: Arc<RoadNetwork>, backend: Backend) -> Arc<dyn TravelTimeOracl
 /// Total travel time along a node path, summing edge times (`None` if a step is not an edge).
 pub fn path_time(net: &RoadNetwork, path: &[NodeId]) -> Option<Seconds> {
     path.windows(2).map(|w| net.edge_time(w[0], w[1])).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn auto_picks_the_table_only_when_small_and_within_budget() {
+        let gb = 1_000_000_000;
+        assert_eq!(
+            resolve(4_091, Backend::Auto, 4 * gb).ok(),
+            Some(Backend::Matrix)
+        );
+        assert_eq!(
+            resolve(20_164, Backend::Auto, 4 * gb).ok(),
+            Some(Backend::Ch)
+        );
+        assert_eq!(
+            resolve(15_000, Backend::Auto, gb / 2).ok(),
+            Some(Backend::Ch)
+        );
+        assert_eq!(
+            resolve(20_164, Backend::Matrix, 4 * gb).ok(),
+            Some(Backend::Matrix)
+        );
+        assert!(matches!(
+            resolve(20_164, Backend::Matrix, gb),
+            Err(NetworkError::OracleMemory { nodes: 20_164, .. })
+        ));
+        assert_eq!(resolve(10, Backend::Ch, 0).ok(), Some(Backend::Ch));
+        assert_eq!(matrix_bytes(4_091), 66_945_124);
+    }
 }
