@@ -73,7 +73,17 @@ pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
                 "not audited".into()
             },
         ),
-        ("wall time (s)", format!("{:.2}", s.wall_s)),
+        (
+            "wall time (s)",
+            format!(
+                "{:.2} (start-up {:.2} incl. oracle {:.2} {}, run {:.2})",
+                s.startup_s + s.wall_s,
+                s.startup_s,
+                s.oracle_build_s,
+                s.oracle,
+                s.wall_s
+            ),
+        ),
     ]
 }
 
@@ -197,6 +207,7 @@ struct Row<'a> {
     ilp_s: f64,
     rebalance_s: f64,
     wall_s: f64,
+    startup_s: f64,
 }
 
 impl<'a> Row<'a> {
@@ -239,6 +250,7 @@ impl<'a> Row<'a> {
             lost_assigned,
             phase_s: [rv_s, rtv_s, ilp_s, rebalance_s],
             wall_s,
+            startup_s,
             complete: _,
             warnings: _,
             version: _,
@@ -285,6 +297,7 @@ impl<'a> Row<'a> {
             ilp_s: *ilp_s,
             rebalance_s: *rebalance_s,
             wall_s: *wall_s,
+            startup_s: *startup_s,
         }
     }
 }

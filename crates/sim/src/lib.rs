@@ -105,6 +105,7 @@ pub fn simulate_with(
     r.summary.oracle = inputs.oracle.backend().to_string();
     r.summary.oracle_build_s = inputs.oracle_build_s;
     r.summary.oracle_bytes = inputs.oracle.memory_bytes();
+    r.summary.startup_s = inputs.startup_s;
     r.summary.scenario = Some(s.clone());
     Ok(r)
 }

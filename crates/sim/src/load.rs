@@ -43,6 +43,8 @@ pub struct Loaded {
     pub warnings: Vec<String>,
     /// Wall time of building the oracle, s.
     pub oracle_build_s: f64,
+    /// Wall time of the whole start-up (network, demand, oracle, history), s.
+    pub startup_s: f64,
 }
 
 impl Loaded {
@@ -78,6 +80,7 @@ pub fn load(s: &Scenario) -> Result<Loaded, SimError> {
 /// [`load`], naming each start-up stage to `stage` before it begins (for progress output:
 /// large networks and clustering can take seconds).
 pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, SimError> {
+    let t_start = std::time::Instant::now();
     s.validate()?;
     s.check_paths()?;
     stage(&format!("reading network {}", s.network));
@@ -142,6 +145,7 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
         history,
         warnings,
         oracle_build_s,
+        startup_s: t_start.elapsed().as_secs_f64(),
     })
 }
 

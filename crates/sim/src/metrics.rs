@@ -299,8 +299,11 @@ pub struct Summary {
     /// Total dispatch wall time of RV, RTV, ILP, rebalancing phases, s.
     #[serde(default)]
     pub phase_s: [f64; 4],
-    /// Wall time of the whole run, s.
+    /// Wall time of the epoch loop, s.
     pub wall_s: f64,
+    /// Wall time of the start-up before it (network, demand, oracle, history), s.
+    #[serde(default)]
+    pub startup_s: f64,
     /// Whether the run finished (false if interrupted).
     pub complete: bool,
     /// Plausibility warnings of the inputs.
