@@ -69,8 +69,9 @@ pub fn candidates(
                 .iter()
                 .filter(|v| v.capacity > 0)
                 .filter_map(|v| {
-                    let t = v.time + oracle.tt(v.node, r.origin);
-                    (t <= r.pickup_deadline).then_some((t, v.id))
+                    // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
+                    let tt = oracle.tt_within(v.node, r.origin, r.pickup_deadline - v.time)?;
+                    Some((v.time + tt, v.id))
                 })
                 .collect();
             if cap > 0 && c.len() > cap {
@@ -115,8 +116,12 @@ fn rr_row(
         if !live[b] {
             continue;
         }
-        let ab = snap.now + oracle.tt(ra.origin, rb.origin) <= rb.pickup_deadline;
-        let ba = snap.now + oracle.tt(rb.origin, ra.origin) <= ra.pickup_deadline;
+        let ab = oracle
+            .tt_within(ra.origin, rb.origin, rb.pickup_deadline - snap.now)
+            .is_some();
+        let ba = oracle
+            .tt_within(rb.origin, ra.origin, ra.pickup_deadline - snap.now)
+            .is_some();
         if !ab && !ba {
             continue;
         }

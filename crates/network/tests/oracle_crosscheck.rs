@@ -48,6 +48,7 @@ fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId)
 
 fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     let reference = oracle::DijkstraOracle::new(net.clone());
+    let bound = oracle::bound::ChordBound::new(&net);
     for backend in [Backend::Matrix, Backend::Ch] {
         let o = oracle::build(net.clone(), backend);
         assert_eq!(
@@ -66,6 +67,21 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
             );
             assert_eq!(o.tt(a, b), want, "{} tt({a},{b})", o.backend());
             check_path(&net, o.as_ref(), a, b);
+            // Bounded queries: exact below, at and above the true time.
+            for limit in [want - Seconds::from_millis(1), want, want + Seconds::new(5)] {
+                let got = o.tt_within(a, b, limit);
+                assert_eq!(
+                    got,
+                    (want <= limit).then_some(want),
+                    "{} tt_within",
+                    o.backend()
+                );
+            }
+            assert!(
+                bound.lower(a, b) <= want,
+                "chord bound {} > {want}",
+                bound.lower(a, b)
+            );
         }
     }
     for &(a, b) in pairs {

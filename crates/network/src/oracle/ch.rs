@@ -1,6 +1,7 @@
 //! Contraction-hierarchy oracle (the `fast_paths` crate) for networks too large for a table.
 //! Query calculators are pooled so that queries from many threads do not contend.
 
+use super::bound::ChordBound;
 use super::TravelTimeOracle;
 use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
@@ -10,6 +11,7 @@ use std::sync::{Arc, Mutex};
 /// A contraction hierarchy over the network's millisecond edge times.
 pub struct ChOracle {
     net: Arc<RoadNetwork>,
+    bound: ChordBound,
     graph: FastGraph,
     pool: Mutex<Vec<PathCalculator>>,
 }
@@ -24,6 +26,7 @@ impl ChOracle {
         input.freeze();
         let graph = fast_paths::prepare(&input);
         ChOracle {
+            bound: ChordBound::new(&net),
             net,
             graph,
             pool: Mutex::new(Vec::new()),
@@ -64,6 +67,13 @@ impl TravelTimeOracle for ChOracle {
     }
     fn backend(&self) -> &'static str {
         "ch"
+    }
+    fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
+        if self.bound.lower(a, b) > limit {
+            return None;
+        }
+        let t = self.tt(a, b);
+        (t <= limit).then_some(t)
     }
     fn memory_bytes(&self) -> u64 {
         // fast_paths keeps ranks and two first-edge arrays (8 bytes per node each) and

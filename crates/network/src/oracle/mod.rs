@@ -7,6 +7,7 @@
 //! * [`DijkstraOracle`]: no preprocessing, one search per query; the reference the others
 //!   are tested against.
 
+pub mod bound;
 mod ch;
 pub mod dijkstra;
 mod matrix;
@@ -37,6 +38,13 @@ pub trait TravelTimeOracle: Send + Sync {
     fn backend(&self) -> &'static str;
     /// Memory held by the oracle's own structures, bytes (the network itself excluded).
     fn memory_bytes(&self) -> u64;
+    /// `tt(a, b)` when it is at most `limit`, else `None`: exact either way. The candidate
+    /// and request–request scans ask only this, so a backend with costly point queries can
+    /// answer far pairs from a lower bound ([`bound::ChordBound`]) without a query.
+    fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
+        let t = self.tt(a, b);
+        (t <= limit).then_some(t)
+    }
 }
 
 /// Default memory budget of an oracle, bytes (4 GB): the table is chosen by `auto` only when
