@@ -171,11 +171,7 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
             // An OD matrix starts `origin,`; anything else given as --od is read as 15-minute
             // counts (whose reader names a wrong header).
             let nyc_style = match &od {
-                Some(p) => !std::fs::read_to_string(p)
-                    .map_err(|e| anyhow::anyhow!("{}: {e}", p.display()))?
-                    .lines()
-                    .next()
-                    .is_some_and(|h| h.trim_start().starts_with("origin")),
+                Some(p) => !first_line(p)?.trim_start().starts_with("origin"),
                 None => false,
             };
             if !nyc_style {
@@ -209,14 +205,7 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
                     "expected {:.1} requests in {window}; drawn {}",
                     rep.expected, rep.generated
                 );
-                println!("{}", demand.report);
-                write::write_node_csv(&out, &demand.requests, &net)?;
-                println!(
-                    "wrote {} requests to {}",
-                    demand.requests.len(),
-                    out.display()
-                );
-                return Ok(());
+                return write_demand(&out, &demand, &net);
             }
             let (Some(zones), Some(od)) = (zones, od) else {
                 anyhow::bail!("15-minute OD counts need --zones (GeoJSON) and --od");
@@ -246,16 +235,32 @@ pub fn run(cmd: DemandCmd) -> Result<()> {
                 "scale {:.6}; expected {:.1} requests in {window}; expected {:.1} lost to {} OD rows on unusable zones",
                 rep.scale, rep.expected, rep.expected_lost, rep.unusable_rows
             );
-            println!("{}", demand.report);
-            write::write_node_csv(&out, &demand.requests, &net)?;
-            println!(
-                "wrote {} requests to {}",
-                demand.requests.len(),
-                out.display()
-            );
-            Ok(())
+            write_demand(&out, &demand, &net)
         }
     }
+}
+
+/// The header line of a file (read no further).
+fn first_line(path: &std::path::Path) -> Result<String> {
+    use std::io::BufRead;
+    let f = std::fs::File::open(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let mut line = String::new();
+    std::io::BufReader::new(f)
+        .read_line(&mut line)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(line)
+}
+
+/// Prints the demand's accounting and writes it as `time_s,origin,destination`.
+fn write_demand(out: &std::path::Path, demand: &Demand, net: &RoadNetwork) -> Result<()> {
+    println!("{}", demand.report);
+    write::write_node_csv(out, &demand.requests, net)?;
+    println!(
+        "wrote {} requests to {}",
+        demand.requests.len(),
+        out.display()
+    );
+    Ok(())
 }
 
 fn print_info(d: &Demand, net: Arc<RoadNetwork>) {

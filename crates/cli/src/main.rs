@@ -37,22 +37,11 @@ enum Command {
     Report(experiment_cmd::ReportArgs),
 }
 
-/// Prints each plausibility warning as one `warning:` line; with `strict`, they are an error.
-pub(crate) fn report_warnings(
-    warnings: &[ridepool_network::Warning],
-    strict: bool,
-) -> anyhow::Result<()> {
-    if strict && !warnings.is_empty() {
-        anyhow::bail!(
-            "{} plausibility warning(s) and --strict: {}",
-            warnings.len(),
-            warnings[0]
-        );
-    }
+/// Prints each plausibility warning as one `warning:` line.
+pub(crate) fn print_warnings<W: std::fmt::Display>(warnings: &[W]) {
     for w in warnings {
         eprintln!("warning: {w}");
     }
-    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -85,12 +85,16 @@ impl NetworkArgs {
         let (net, report, warnings) = import::load_checked(&self.path, &opts)?;
         if self.strict && !warnings.is_empty() {
             // One error line, nothing else.
-            crate::report_warnings(&warnings, true)?;
+            anyhow::bail!(
+                "{} plausibility warning(s) and --strict: {}",
+                warnings.len(),
+                warnings[0]
+            );
         }
         if !quiet {
             eprintln!("{report}");
         }
-        crate::report_warnings(&warnings, false)?;
+        crate::print_warnings(&warnings);
         Ok((net, warnings))
     }
 }

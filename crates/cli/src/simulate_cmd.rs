@@ -176,9 +176,7 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
     if inputs.demand.report.total_dropped() > 0 {
         eprintln!("{}", inputs.demand.report);
     }
-    for w in &inputs.warnings {
-        eprintln!("warning: {w}");
-    }
+    crate::print_warnings(&inputs.warnings);
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
@@ -235,29 +233,22 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
 fn load_with_spinner(s: &Scenario) -> Result<load::Loaded> {
     let spin = ProgressBar::new_spinner();
     spin.enable_steady_tick(std::time::Duration::from_millis(200));
-    let t0 = std::time::Instant::now();
     let mut stages: Vec<(String, std::time::Instant)> = Vec::new();
-    let r = load::load_with(s, &mut |name| {
+    let loaded = load::load_with(s, &mut |name| {
         spin.set_message(name.to_string());
         stages.push((name.to_string(), std::time::Instant::now()));
     });
     spin.finish_and_clear();
-    let total = t0.elapsed().as_secs_f64();
-    if total > 2.0 {
-        let end = std::time::Instant::now();
-        let ends = stages
-            .iter()
-            .skip(1)
-            .map(|x| x.1)
-            .chain(std::iter::once(end));
+    let loaded = loaded?;
+    if loaded.startup_s > 2.0 {
+        stages.push((String::new(), std::time::Instant::now()));
         let parts: Vec<String> = stages
-            .iter()
-            .zip(ends)
-            .map(|((n, a), b)| format!("{n}: {:.1} s", (b - *a).as_secs_f64()))
+            .windows(2)
+            .map(|w| format!("{}: {:.1} s", w[0].0, (w[1].1 - w[0].1).as_secs_f64()))
             .collect();
-        eprintln!("start-up {total:.1} s ({})", parts.join("; "));
+        eprintln!("start-up {:.1} s ({})", loaded.startup_s, parts.join("; "));
     }
-    Ok(r?)
+    Ok(loaded)
 }
 
 /// The effective settings that matter, before the run starts.

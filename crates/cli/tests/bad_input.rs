@@ -5,27 +5,14 @@
 //! `expect.txt` (text the error line must contain) and the input files. No file named `out*`
 //! may be left behind (no partial output that looks complete).
 
+mod common;
+use common::run;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 fn corpus(kind: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../../tests/corpus")
         .join(kind)
-}
-
-/// Runs `ridepool <args…>` in `dir`; returns (exit code, stdout, stderr).
-fn run(dir: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ridepool"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run ridepool");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
 }
 
 fn check_case(dir: &Path) -> Result<(), String> {

@@ -2,21 +2,9 @@
 //! a scenario file with relative paths run from another working directory; plausibility
 //! warnings that are reported and recorded (and refused with `--strict`).
 
+mod common;
+use common::run as ridepool;
 use std::path::Path;
-use std::process::Command;
-
-fn ridepool(cwd: &Path, args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ridepool"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("run ridepool");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
 
 /// A two-way 12×12 grid of 150 m blocks in Helsinki, written as `nodes.csv` / `edges.csv`;
 /// `time_scale` multiplies every travel time (1/60: a user who wrote minutes).

@@ -24,7 +24,8 @@
 //! drives everything: same inputs and seed, same requests.
 
 use crate::error::{DemandError, Result};
-use crate::request::{Demand, DemandReport, DropReason, Request, RequestId};
+use crate::request::{Demand, DemandReport, DropReason};
+use crate::synth::draw_request;
 use crate::window::TimeWindow;
 use crate::zones::ZoneMap;
 use rand::distr::weighted::WeightedIndex;
@@ -349,30 +350,18 @@ pub fn synthesize(
         for _ in 0..count {
             let ((i, j), _) = pairs[pick.sample(&mut rng)];
             let t = Seconds::from_millis(rng.random_range(lo.millis()..hi.millis()));
-            let (oi, di) = (&zones.nodes[i], &zones.nodes[j]);
-            let o = oi[rng.random_range(0..oi.len())];
-            let mut d = di[rng.random_range(0..di.len())];
-            let mut tries = 0;
-            while d == o && tries < 16 {
-                d = di[rng.random_range(0..di.len())];
-                tries += 1;
-            }
             dreport.rows_read += 1;
             dreport.observe_time(t);
-            if d == o {
-                dreport.drop_row(DropReason::SameNode);
-                continue;
+            match draw_request(
+                &mut rng,
+                &zones.nodes[i],
+                &zones.nodes[j],
+                t,
+                dreport.rows_read,
+            ) {
+                Some(r) => out.push(r),
+                None => dreport.drop_row(DropReason::SameNode),
             }
-            out.push(Request {
-                id: RequestId(0),
-                source_id: dreport.rows_read,
-                time: t,
-                origin: o,
-                destination: d,
-                origin_coord: None,
-                destination_coord: None,
-                date: None,
-            });
         }
     }
     dreport.kept = out.len() as u64;
@@ -452,7 +441,13 @@ impl GravitySpec {
             (None, Some(z)) => {
                 WeightedZones::from_polygons(z, net, self.weight_property.as_deref())?
             }
-            (None, None) => unreachable_zones()?,
+            // `validate` above refuses a spec with neither.
+            (None, None) => {
+                return Err(DemandError::option(
+                    "gravity demand",
+                    "give points or zones",
+                ))
+            }
         };
         let od = self.od.as_deref().map(read_od_matrix).transpose()?;
         let profile = match &self.profile {
@@ -472,14 +467,6 @@ impl GravitySpec {
             },
         )
     }
-}
-
-/// `validate` already refuses a spec without points or zones.
-fn unreachable_zones() -> Result<WeightedZones> {
-    Err(DemandError::option(
-        "gravity demand",
-        "give points or zones",
-    ))
 }
 
 #[cfg(test)]

@@ -136,43 +136,48 @@ impl DemandReport {
             return Vec::new();
         }
         let pct = |n: u64| 100.0 * n as f64 / considered as f64;
-        let mut out = Vec::new();
-        let far = self.count(DropReason::OriginTooFar);
-        if pct(far) > 25.0 {
-            out.push(format!(
-                "{:.0} % of pickups ({far} of {considered}) are farther than {max_snap_m} m from \
-                 the network: latitude and longitude swapped, projected coordinates, or trips of \
-                 another city?",
-                pct(far)
-            ));
-        }
-        let far = self.count(DropReason::DestinationTooFar);
-        if pct(far) > 25.0 {
-            out.push(format!(
-                "{:.0} % of drop-offs ({far} of {considered}) are farther than {max_snap_m} m \
-                 from the network (after the pickups that failed)",
-                pct(far)
-            ));
-        }
-        let bad =
-            self.count(DropReason::OriginInvalid) + self.count(DropReason::DestinationInvalid);
-        if pct(bad) > 25.0 {
-            out.push(format!(
-                "{:.0} % of rows ({bad} of {considered}) have an invalid coordinate (outside \
-                 ±90 / ±180 degrees, or 0,0): columns swapped, or projected coordinates?",
-                pct(bad)
-            ));
-        }
-        let missing = self.count(DropReason::NodeNotInNetwork);
-        if pct(missing) > 25.0 {
-            out.push(format!(
-                "{:.0} % of rows ({missing} of {considered}) name a node id that is not in the \
-                 network: ids must be the `id` column of nodes.csv (not row numbers), and nodes \
-                 outside the largest strongly connected component are dropped",
-                pct(missing)
-            ));
-        }
-        out
+        let c = |why| self.count(why);
+        // (rows lost, what they are, the likely cause)
+        let rules = [
+            (
+                c(DropReason::OriginTooFar),
+                "pickups",
+                format!(
+                    "are farther than {max_snap_m} m from the network: latitude and longitude \
+                     swapped, projected coordinates, or trips of another city?"
+                ),
+            ),
+            (
+                c(DropReason::DestinationTooFar),
+                "drop-offs",
+                format!(
+                    "are farther than {max_snap_m} m from the network (after the pickups that \
+                     failed)"
+                ),
+            ),
+            (
+                c(DropReason::OriginInvalid) + c(DropReason::DestinationInvalid),
+                "rows",
+                "have an invalid coordinate (outside ±90 / ±180 degrees, or 0,0): columns \
+                 swapped, or projected coordinates?"
+                    .to_string(),
+            ),
+            (
+                c(DropReason::NodeNotInNetwork),
+                "rows",
+                "name a node id that is not in the network: ids must be the `id` column of \
+                 nodes.csv (not row numbers), and nodes outside the largest strongly connected \
+                 component are dropped"
+                    .to_string(),
+            ),
+        ];
+        rules
+            .into_iter()
+            .filter(|(n, _, _)| pct(*n) > 25.0)
+            .map(|(n, what, cause)| {
+                format!("{:.0} % of {what} ({n} of {considered}) {cause}", pct(n))
+            })
+            .collect()
     }
 
     /// Why a demand has no request at all, for the error that refuses such a run.

@@ -19,7 +19,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Poisson};
 use ridepool_network::input::CsvFile;
-use ridepool_network::Seconds;
+use ridepool_network::{NodeId, Seconds};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -111,6 +111,35 @@ pub struct SynthReport {
     pub unusable_rows: u64,
 }
 
+/// One synthesized request at `t` between two zones: origin and destination uniform among
+/// their nodes, a destination equal to the origin redrawn up to 16 times (`None` if it still
+/// is). Shared by every zone-based synthesis so that they draw alike.
+pub(crate) fn draw_request(
+    rng: &mut ChaCha8Rng,
+    origins: &[NodeId],
+    destinations: &[NodeId],
+    t: Seconds,
+    source_id: u64,
+) -> Option<Request> {
+    let o = origins[rng.random_range(0..origins.len())];
+    let mut d = destinations[rng.random_range(0..destinations.len())];
+    let mut tries = 0;
+    while d == o && tries < 16 {
+        d = destinations[rng.random_range(0..destinations.len())];
+        tries += 1;
+    }
+    (d != o).then_some(Request {
+        id: RequestId(0),
+        source_id,
+        time: t,
+        origin: o,
+        destination: d,
+        origin_coord: None,
+        destination_coord: None,
+        date: None,
+    })
+}
+
 /// Draws one day of requests.
 pub fn synthesize(
     od: &OdTable,
@@ -187,29 +216,16 @@ pub fn synthesize(
         for _ in 0..k {
             report.rows_read += 1;
             let t = a + Seconds::from_millis(rng.random_range(0..span));
-            let on = &zones.nodes[p];
-            let dn = &zones.nodes[d];
-            let o = on[rng.random_range(0..on.len())];
-            let mut dest = dn[rng.random_range(0..dn.len())];
-            let mut tries = 0;
-            while dest == o && tries < 16 {
-                dest = dn[rng.random_range(0..dn.len())];
-                tries += 1;
+            match draw_request(
+                &mut rng,
+                &zones.nodes[p],
+                &zones.nodes[d],
+                t,
+                report.rows_read,
+            ) {
+                Some(r) => out.push(r),
+                None => report.drop_row(DropReason::SameNode),
             }
-            if dest == o {
-                report.drop_row(DropReason::SameNode);
-                continue;
-            }
-            out.push(Request {
-                id: RequestId(0),
-                source_id: report.rows_read,
-                time: t,
-                origin: o,
-                destination: dest,
-                origin_coord: None,
-                destination_coord: None,
-                date: None,
-            });
         }
     }
     rep.generated = report.rows_read;

@@ -15,6 +15,14 @@ use ridepool_network::Seconds;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+/// Parses a kebab-case variant name the way the TOML does (one spelling for flags and files);
+/// the error lists the choices.
+fn from_kebab<T: serde::de::DeserializeOwned>(s: &str, choices: &str) -> Result<T, String> {
+    use serde::de::IntoDeserializer;
+    let de: serde::de::value::StrDeserializer<'_, serde::de::value::Error> = s.into_deserializer();
+    T::deserialize(de).map_err(|_| format!("`{s}`: use {choices}"))
+}
+
 /// How the route planner checks deadlines while enumerating stop orders.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -31,11 +39,7 @@ pub enum Pruning {
 impl std::str::FromStr for Pruning {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "at-arrival" => Ok(Pruning::AtArrival),
-            "look-ahead" => Ok(Pruning::LookAhead),
-            _ => Err(format!("`{s}`: use at-arrival or look-ahead")),
-        }
+        from_kebab(s, "at-arrival or look-ahead")
     }
 }
 
@@ -64,12 +68,7 @@ pub enum Partition {
 impl std::str::FromStr for Partition {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "none" => Ok(Partition::None),
-            "kmeans" => Ok(Partition::Kmeans),
-            "round-robin" => Ok(Partition::RoundRobin),
-            _ => Err(format!("`{s}`: use none, kmeans or round-robin")),
-        }
+        from_kebab(s, "none, kmeans or round-robin")
     }
 }
 
@@ -101,13 +100,7 @@ pub enum RebalancerKind {
 impl std::str::FromStr for RebalancerKind {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "none" => Ok(RebalancerKind::None),
-            "pnas" => Ok(RebalancerKind::Pnas),
-            "one-to-one" => Ok(RebalancerKind::OneToOne),
-            "proactive" => Ok(RebalancerKind::Proactive),
-            _ => Err(format!("`{s}`: use none, pnas, one-to-one or proactive")),
-        }
+        from_kebab(s, "none, pnas, one-to-one or proactive")
     }
 }
 
@@ -400,4 +393,31 @@ pub struct DispatchConfig {
     /// Seed of the rebalancing samples and the request k-means (the scenario's dispatch
     /// stream).
     pub seed: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn flags_parse_like_the_toml_and_name_the_choices() {
+        for p in [Pruning::AtArrival, Pruning::LookAhead] {
+            assert_eq!(p.to_string().parse::<Pruning>(), Ok(p));
+        }
+        for p in [Partition::None, Partition::Kmeans, Partition::RoundRobin] {
+            assert_eq!(p.to_string().parse::<Partition>(), Ok(p));
+        }
+        for r in [
+            RebalancerKind::None,
+            RebalancerKind::Pnas,
+            RebalancerKind::OneToOne,
+            RebalancerKind::Proactive,
+        ] {
+            assert_eq!(r.to_string().parse::<RebalancerKind>(), Ok(r));
+        }
+        assert_eq!(
+            "proactive".parse::<Pruning>(),
+            Err("`proactive`: use at-arrival or look-ahead".to_string())
+        );
+    }
 }

@@ -18,7 +18,7 @@
 use crate::clean::CleanReport;
 use crate::graph::RoadNetwork;
 use crate::import::Source;
-use crate::types::LatLon;
+use crate::stats::{bbox, sorted_speeds};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -75,22 +75,7 @@ pub fn check(net: &RoadNetwork, report: &CleanReport, source: &Source, spec: &st
     let positioned = straight.iter().any(|&d| d > 0.0);
 
     // Coordinates.
-    let (mut lo, mut hi) = (
-        LatLon {
-            lat: f64::INFINITY,
-            lon: f64::INFINITY,
-        },
-        LatLon {
-            lat: f64::NEG_INFINITY,
-            lon: f64::NEG_INFINITY,
-        },
-    );
-    for c in coords {
-        lo.lat = lo.lat.min(c.lat);
-        lo.lon = lo.lon.min(c.lon);
-        hi.lat = hi.lat.max(c.lat);
-        hi.lon = hi.lon.max(c.lon);
-    }
+    let (lo, hi) = bbox(net);
     if coords.len() > 1 {
         let diag = lo.haversine_m(hi);
         if diag == 0.0 {
@@ -169,12 +154,10 @@ pub fn check(net: &RoadNetwork, report: &CleanReport, source: &Source, spec: &st
     }
 
     // Speeds: length (input, or straight-line) over time.
-    let mut speeds: Vec<f64> = net
-        .edges()
-        .map(|(_, _, t, len)| len / t.as_secs_f64())
-        .filter(|s| s.is_finite() && *s > 0.0)
+    let speeds: Vec<f64> = sorted_speeds(net)
+        .into_iter()
+        .filter(|&v| v > 0.0)
         .collect();
-    speeds.sort_by(f64::total_cmp);
     // Speeds are only meaningful when coordinates and lengths are.
     if positioned && out.is_empty() && !speeds.is_empty() {
         let (p5, med, p95) = (

@@ -30,10 +30,8 @@ pub struct NetworkStats {
     pub lengths_from_input: bool,
 }
 
-/// Computes the statistics.
-pub fn stats(net: &RoadNetwork) -> NetworkStats {
-    let (fo, head, w) = net.csr();
-    let (_, components) = tarjan(fo, head);
+/// South-west and north-east corners of the nodes' bounding box.
+pub fn bbox(net: &RoadNetwork) -> (LatLon, LatLon) {
     let mut lo = LatLon {
         lat: f64::INFINITY,
         lon: f64::INFINITY,
@@ -48,14 +46,29 @@ pub fn stats(net: &RoadNetwork) -> NetworkStats {
         hi.lat = hi.lat.max(c.lat);
         hi.lon = hi.lon.max(c.lon);
     }
-    let mut times: Vec<u32> = w.to_vec();
-    times.sort_unstable();
+    (lo, hi)
+}
+
+/// Every edge's speed (length / time, m/s; lengths from the input or great-circle), finite
+/// ones only, ascending.
+pub fn sorted_speeds(net: &RoadNetwork) -> Vec<f64> {
     let mut speeds: Vec<f64> = net
         .edges()
         .map(|(_, _, t, len)| len / t.as_secs_f64())
         .filter(|s| s.is_finite())
         .collect();
     speeds.sort_by(f64::total_cmp);
+    speeds
+}
+
+/// Computes the statistics.
+pub fn stats(net: &RoadNetwork) -> NetworkStats {
+    let (fo, head, w) = net.csr();
+    let (_, components) = tarjan(fo, head);
+    let (lo, hi) = bbox(net);
+    let mut times: Vec<u32> = w.to_vec();
+    times.sort_unstable();
+    let speeds = sorted_speeds(net);
     let ms = |x: u32| Seconds::from_millis(x as i64);
     NetworkStats {
         nodes: net.num_nodes(),

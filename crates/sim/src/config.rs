@@ -5,7 +5,7 @@ use crate::seeds::Seeds;
 use ridepool_dispatch::config::{
     DispatchConfig, DispatchTuning, Partition, Pruning, RebalancerKind, ServiceLimits, Techniques,
 };
-use ridepool_network::import::DayProfile;
+use ridepool_network::import::{self, DayProfile};
 use ridepool_network::oracle::Backend;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -34,6 +34,31 @@ impl std::str::FromStr for Method {
             _ => Err(format!(
                 "unknown method `{s}` (original, speedup, proactive)"
             )),
+        }
+    }
+}
+
+impl Method {
+    /// The techniques the method stands for.
+    pub fn preset(self) -> Techniques {
+        let speedup = Techniques {
+            pruning: Pruning::LookAhead,
+            cache: true,
+            partition: Partition::Kmeans,
+            rebalancer: RebalancerKind::OneToOne,
+        };
+        match self {
+            Method::Original => Techniques {
+                pruning: Pruning::AtArrival,
+                cache: false,
+                partition: Partition::None,
+                rebalancer: RebalancerKind::Pnas,
+            },
+            Method::Speedup => speedup,
+            Method::Proactive => Techniques {
+                rebalancer: RebalancerKind::Proactive,
+                ..speedup
+            },
         }
     }
 }
@@ -144,6 +169,25 @@ pub enum DemandSpec {
         #[serde(default)]
         day_window: Option<String>,
     },
+}
+
+impl DemandSpec {
+    /// The window a synthesized day is drawn over (`demand.day_window`), parsed; `None` when
+    /// not set (the simulated window is used) or for uniform demand.
+    pub fn day_window(&self) -> Result<Option<ridepool_demand::TimeWindow>, ScenarioError> {
+        let w = match self {
+            DemandSpec::Zones { day_window, .. } => day_window.as_deref(),
+            DemandSpec::Gravity(g) => g.day_window.as_deref(),
+            DemandSpec::Uniform { .. } => None,
+        };
+        w.map(|w| {
+            ridepool_demand::TimeWindow::parse(w).map_err(|e| ScenarioError::Value {
+                key: "demand.day_window".into(),
+                problem: e.to_string(),
+            })
+        })
+        .transpose()
+    }
 }
 
 fn default_min_m() -> f64 {
@@ -328,77 +372,70 @@ impl Scenario {
                 *p = dir.join(&*p);
             }
         };
-        if !(self.network == "grid" || self.network.starts_with("grid:")) {
+        if !import::is_grid_spec(&self.network) {
             let mut p = PathBuf::from(&self.network);
             fix(&mut p);
             self.network = p.to_string_lossy().into_owned();
         }
-        if let Some(p) = self.requests.as_mut() {
+        for (_, p) in self.path_fields() {
             fix(p);
         }
+    }
+
+    /// Every file path of the scenario but the network's, with its key: the one list that
+    /// resolving and checking paths both walk.
+    fn path_fields(&mut self) -> Vec<(&'static str, &mut PathBuf)> {
+        let mut out: Vec<(&'static str, &mut PathBuf)> = Vec::new();
+        if let Some(p) = self.requests.as_mut() {
+            out.push(("requests", p));
+        }
         if let Some(p) = self.initial_positions.as_mut() {
-            fix(p);
+            out.push(("initial_positions", p));
         }
         match &mut self.demand {
             DemandSpec::Zones { zones, od, .. } => {
-                fix(zones);
-                fix(od);
+                out.push(("demand.zones", zones));
+                out.push(("demand.od", od));
             }
             DemandSpec::Gravity(g) => {
-                for p in [&mut g.points, &mut g.zones, &mut g.od, &mut g.profile]
-                    .into_iter()
-                    .flatten()
-                {
-                    fix(p);
-                }
+                let keyed = [
+                    ("demand.points", &mut g.points),
+                    ("demand.zones", &mut g.zones),
+                    ("demand.od", &mut g.od),
+                    ("demand.profile", &mut g.profile),
+                ];
+                out.extend(
+                    keyed
+                        .into_iter()
+                        .filter_map(|(k, p)| p.as_mut().map(|p| (k, p))),
+                );
             }
             DemandSpec::Uniform { .. } => {}
         }
         if let Some(h) = self.history.as_mut() {
-            h.files.iter_mut().for_each(fix);
+            out.extend(h.files.iter_mut().map(|p| ("history.files", p)));
             if let Some(p) = h.minus.as_mut() {
-                fix(p);
+                out.push(("history.minus", p));
             }
         }
+        out
     }
 
-    /// Every input path of the scenario with its key.
+    /// Every input path the scenario reads, with its key (demand files only when there is no
+    /// trip file).
     pub fn input_paths(&self) -> Vec<(&'static str, PathBuf)> {
         let mut out = Vec::new();
-        if !(self.network == "grid" || self.network.starts_with("grid:")) {
+        if !import::is_grid_spec(&self.network) {
             out.push(("network", PathBuf::from(&self.network)));
         }
-        if let Some(p) = &self.requests {
-            out.push(("requests", p.clone()));
-        }
-        if let Some(p) = &self.initial_positions {
-            out.push(("initial_positions", p.clone()));
-        }
-        match (&self.requests, &self.demand) {
-            (None, DemandSpec::Zones { zones, od, .. }) => {
-                out.push(("demand.zones", zones.clone()));
-                out.push(("demand.od", od.clone()));
-            }
-            (None, DemandSpec::Gravity(g)) => {
-                for (k, p) in [
-                    ("demand.points", &g.points),
-                    ("demand.zones", &g.zones),
-                    ("demand.od", &g.od),
-                    ("demand.profile", &g.profile),
-                ] {
-                    if let Some(p) = p {
-                        out.push((k, p.clone()));
-                    }
-                }
-            }
-            _ => {}
-        }
-        if let Some(h) = &self.history {
-            out.extend(h.files.iter().map(|p| ("history.files", p.clone())));
-            if let Some(p) = &h.minus {
-                out.push(("history.minus", p.clone()));
-            }
-        }
+        let uses_demand = self.requests.is_none();
+        let mut copy = self.clone();
+        out.extend(
+            copy.path_fields()
+                .into_iter()
+                .filter(|(k, _)| uses_demand || !k.starts_with("demand."))
+                .map(|(k, p)| (k, p.clone())),
+        );
         out
     }
 
@@ -426,26 +463,7 @@ impl Scenario {
 
     /// The method's techniques with the overrides applied.
     pub fn techniques(&self) -> Techniques {
-        let preset = match self.method {
-            Method::Original => Techniques {
-                pruning: Pruning::AtArrival,
-                cache: false,
-                partition: Partition::None,
-                rebalancer: RebalancerKind::Pnas,
-            },
-            Method::Speedup => Techniques {
-                pruning: Pruning::LookAhead,
-                cache: true,
-                partition: Partition::Kmeans,
-                rebalancer: RebalancerKind::OneToOne,
-            },
-            Method::Proactive => Techniques {
-                pruning: Pruning::LookAhead,
-                cache: true,
-                partition: Partition::Kmeans,
-                rebalancer: RebalancerKind::Proactive,
-            },
-        };
+        let preset = self.method.preset();
         let o = &self.techniques;
         Techniques {
             pruning: o.pruning.unwrap_or(preset.pruning),
@@ -540,27 +558,12 @@ impl Scenario {
                 key: "demand".into(),
                 problem: p,
             })?;
-            if let Some(w) = &g.day_window {
-                ridepool_demand::TimeWindow::parse(w).map_err(|e| ScenarioError::Value {
-                    key: "demand.day_window".into(),
-                    problem: e.to_string(),
-                })?;
-            }
         }
+        self.demand.day_window()?;
         if let DemandSpec::Uniform { per_hour, .. } = self.demand {
             if !(per_hour.is_finite() && per_hour > 0.0) {
                 return err("demand.per_hour", format!("{per_hour} must be positive"));
             }
-        }
-        if let DemandSpec::Zones {
-            day_window: Some(w),
-            ..
-        } = &self.demand
-        {
-            ridepool_demand::TimeWindow::parse(w).map_err(|e| ScenarioError::Value {
-                key: "demand.day_window".into(),
-                problem: e.to_string(),
-            })?;
         }
         self.dispatch.validate().map_err(|e| ScenarioError::Value {
             key: format!("dispatch.{}", e.key),

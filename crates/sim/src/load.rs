@@ -90,13 +90,13 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
     })?;
     let (net, network_report, net_warnings) = load_network(s)?;
     let mut warnings: Vec<String> = net_warnings.iter().map(Warning::to_string).collect();
-    stage(&format!("reading demand ({})", demand_source(s)));
+    let source = demand_source(s);
+    stage(&format!("reading demand ({source})"));
     let demand = load_demand(s, &net, window)?;
     if demand.requests.is_empty() {
         return Err(SimError::NoRequests {
             why: format!(
-                "{}: {}",
-                demand_source(s),
+                "{source}: {}",
                 demand.report.explain_empty(&s.window, s.max_snap_m)
             ),
         });
@@ -106,7 +106,7 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
             .report
             .hints(s.max_snap_m)
             .into_iter()
-            .map(|h| format!("{}: {h}", demand_source(s))),
+            .map(|h| format!("{source}: {h}")),
     );
     if s.strict && !warnings.is_empty() {
         return Err(SimError::Strict {
@@ -265,7 +265,7 @@ pub fn load_demand(
             cut(synthesize(&od, &zones, &opts)?.0, window)
         }
         (None, DemandSpec::Gravity(g)) => {
-            let day = day_window_of(g.day_window.as_deref(), window)?;
+            let day = s.demand.day_window()?.unwrap_or(window);
             cut(g.synthesize(net, day, s.seeds().demand)?.0, window)
         }
     })
@@ -284,7 +284,7 @@ fn zone_model(
         weekday,
         total,
         scale,
-        day_window,
+        ..
     } = &s.demand
     else {
         return Err(ScenarioError::Value {
@@ -296,7 +296,7 @@ fn zone_model(
     let dow = parse_weekday(weekday)?;
     let zones = ZoneMap::read(zones, net)?;
     let od = OdTable::read(od, dow)?;
-    let day = day_window_of(day_window.as_deref(), window)?;
+    let day = s.demand.day_window()?.unwrap_or(window);
     Ok((
         od,
         zones,
@@ -307,19 +307,6 @@ fn zone_model(
             seed: s.seeds().demand,
         },
     ))
-}
-
-fn day_window_of(w: Option<&str>, window: TimeWindow) -> Result<TimeWindow, SimError> {
-    match w {
-        None => Ok(window),
-        Some(w) => TimeWindow::parse(w).map_err(|e| {
-            ScenarioError::Value {
-                key: "demand.day_window".into(),
-                problem: e.to_string(),
-            }
-            .into()
-        }),
-    }
 }
 
 /// The requests of `d` inside `window`, renumbered; rows outside are counted as dropped.

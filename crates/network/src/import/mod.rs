@@ -74,9 +74,14 @@ pub enum Source {
     Grid(grid::GridSpec),
 }
 
+/// Whether `spec` names a synthetic grid (`grid` or `grid:…`) rather than a path.
+pub fn is_grid_spec(spec: &str) -> bool {
+    spec == "grid" || spec.starts_with("grid:")
+}
+
 /// Recognises the format of `spec` (a path or a `grid…` spec).
 pub fn detect(spec: &str) -> Result<Source> {
-    if spec == "grid" || spec.starts_with("grid:") {
+    if is_grid_spec(spec) {
         return Ok(Source::Grid(grid::GridSpec::parse(spec)?));
     }
     let path = Path::new(spec);

@@ -62,16 +62,23 @@ pub fn matrix_bytes(n: usize) -> u64 {
 /// queries on the contraction hierarchy, at 1.6 GB), the contraction hierarchy otherwise. An
 /// explicit `matrix` that does not fit is [`NetworkError::OracleMemory`].
 pub fn resolve(n: usize, backend: Backend, budget: u64) -> Result<Backend, NetworkError> {
-    let fits = matrix_bytes(n) <= budget;
     match backend {
-        Backend::Auto if n <= MATRIX_MAX_NODES && fits => Ok(Backend::Matrix),
-        Backend::Auto => Ok(Backend::Ch),
-        Backend::Matrix if !fits => Err(NetworkError::OracleMemory {
+        Backend::Auto => Ok(auto_backend(n, budget)),
+        Backend::Matrix if matrix_bytes(n) > budget => Err(NetworkError::OracleMemory {
             nodes: n,
             needed_bytes: matrix_bytes(n),
             budget_bytes: budget,
         }),
         b => Ok(b),
+    }
+}
+
+/// What `auto` picks for `n` nodes under `budget` bytes (see [`resolve`]).
+fn auto_backend(n: usize, budget: u64) -> Backend {
+    if n <= MATRIX_MAX_NODES && matrix_bytes(n) <= budget {
+        Backend::Matrix
+    } else {
+        Backend::Ch
     }
 }
 
@@ -126,11 +133,12 @@ impl std::str::FromStr for Backend {
     }
 }
 
-/// Builds the oracle chosen by `backend` (using rayon's global pool where parallel).
+/// Builds the oracle chosen by `backend` (using rayon's global pool where parallel); `auto`
+/// follows [`resolve`]'s rule under [`DEFAULT_MEMORY_BUDGET`], and an explicit choice is
+/// built as asked.
 pub fn build(net: Arc<RoadNetwork>, backend: Backend) -> Arc<dyn TravelTimeOracle> {
     let backend = match backend {
-        Backend::Auto if net.num_nodes() <= MATRIX_MAX_NODES => Backend::Matrix,
-        Backend::Auto => Backend::Ch,
+        Backend::Auto => auto_backend(net.num_nodes(), DEFAULT_MEMORY_BUDGET),
         b => b,
     };
     match backend {
