@@ -49,16 +49,9 @@ fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId)
 fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     let reference = oracle::DijkstraOracle::new(net.clone());
     let bound = oracle::bound::ChordBound::new(&net);
-    for backend in [Backend::Matrix, Backend::Ch] {
+    for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
         let o = oracle::build(net.clone(), backend);
-        assert_eq!(
-            o.backend(),
-            if backend == Backend::Matrix {
-                "matrix"
-            } else {
-                "ch"
-            }
-        );
+        assert_eq!(o.backend(), backend.to_string());
         for &(a, b) in pairs {
             let want = reference.tt(a, b);
             assert!(

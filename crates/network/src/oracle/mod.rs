@@ -8,10 +8,12 @@
 //!   are tested against.
 
 pub mod bound;
+mod cch;
 mod ch;
 pub mod dijkstra;
 mod matrix;
 
+pub use cch::{CchOracle, DEFAULT_LABEL_CACHE_BYTES};
 pub use ch::ChOracle;
 pub use dijkstra::DijkstraOracle;
 pub use matrix::MatrixOracle;
@@ -101,8 +103,10 @@ pub enum Backend {
     Auto,
     /// All-pairs table.
     Matrix,
-    /// Contraction hierarchy.
+    /// Contraction hierarchy (`fast_paths`), point queries.
     Ch,
+    /// Customizable contraction hierarchy with elimination-tree labels (see [`CchOracle`]).
+    Cch,
     /// Plain Dijkstra per query (slow; for checks).
     Dijkstra,
 }
@@ -113,6 +117,7 @@ impl std::fmt::Display for Backend {
             Backend::Auto => "auto",
             Backend::Matrix => "matrix",
             Backend::Ch => "ch",
+            Backend::Cch => "cch",
             Backend::Dijkstra => "dijkstra",
         })
     }
@@ -125,9 +130,10 @@ impl std::str::FromStr for Backend {
             "auto" => Ok(Backend::Auto),
             "matrix" => Ok(Backend::Matrix),
             "ch" => Ok(Backend::Ch),
+            "cch" => Ok(Backend::Cch),
             "dijkstra" => Ok(Backend::Dijkstra),
             _ => Err(format!(
-                "unknown oracle backend `{s}` (auto, matrix, ch, dijkstra)"
+                "unknown oracle backend `{s}` (auto, matrix, cch, ch, dijkstra)"
             )),
         }
     }
@@ -144,6 +150,7 @@ pub fn build(net: Arc<RoadNetwork>, backend: Backend) -> Arc<dyn TravelTimeOracl
     match backend {
         Backend::Matrix => Arc::new(MatrixOracle::build(net)),
         Backend::Ch => Arc::new(ChOracle::build(net)),
+        Backend::Cch => Arc::new(CchOracle::build(net)),
         _ => Arc::new(DijkstraOracle::new(net)),
     }
 }
