@@ -21,7 +21,7 @@ pub enum NetworkCmd {
         /// Also build the all-pairs travel-time table and report how long it took.
         #[arg(long)]
         matrix: bool,
-        /// Also build this travel-time oracle (auto, matrix, ch, dijkstra) and report its
+        /// Also build this travel-time oracle (auto, matrix, cch, ch, dijkstra) and report its
         /// build time and memory.
         #[arg(long)]
         oracle: Option<oracle::Backend>,

@@ -38,7 +38,7 @@ pub struct SimulateArgs {
     /// Δ, maximum total delay in seconds (wait included).
     #[arg(long)]
     pub max_delay: Option<f64>,
-    /// Travel-time oracle: auto, matrix, ch, dijkstra.
+    /// Travel-time oracle: auto, matrix, cch, ch, dijkstra.
     #[arg(long)]
     pub oracle: Option<ridepool_network::oracle::Backend>,
     /// Memory budget of the oracle in GB (default 4): `auto` picks the table only below it,

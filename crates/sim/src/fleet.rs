@@ -142,7 +142,10 @@ impl Vehicle {
         }
     }
 
-    /// Replaces the plan with `route` (which starts at [`Vehicle::next_node`]).
+    /// Replaces the plan with `route` (which starts at [`Vehicle::next_node`]). A route whose
+    /// stops (nodes, kinds, requests and planned times) are the plan's own keeps the plan:
+    /// its legs are suffixes of shortest paths with the same times, so rebuilding them would
+    /// only repeat path queries (most vehicles keep their route from one epoch to the next).
     pub fn set_route(
         &mut self,
         oracle: &dyn TravelTimeOracle,
@@ -151,12 +154,33 @@ impl Vehicle {
         requests: &[RequestId],
         now: Seconds,
     ) {
+        if self.plan_already_is(route) {
+            self.assigned = requests.to_vec();
+            return;
+        }
         self.truncate_to_next_node();
         self.rebalancing = false;
         for s in &route.stops {
             self.extend_path(oracle, net, s.node, Some(*s), now);
         }
         self.assigned = requests.to_vec();
+    }
+
+    /// Whether the plan already drives `route`: not rebalancing, the edge in progress carries
+    /// no stop (so truncating would not move one), and the same non-empty stop sequence.
+    fn plan_already_is(&self, route: &Route) -> bool {
+        let front_plain = self
+            .plan
+            .front()
+            .is_some_and(|w| w.node != self.pos && w.stop.is_none());
+        !self.rebalancing
+            && front_plain
+            && !route.stops.is_empty()
+            && self
+                .plan
+                .iter()
+                .filter_map(|w| w.stop)
+                .eq(route.stops.iter().copied())
     }
 
     /// Sends the (idle) vehicle to `target`.

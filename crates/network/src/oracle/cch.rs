@@ -20,53 +20,88 @@
 //!
 //! a branch-free scan over two aligned arrays (the LCA's depth is a binary search on the
 //! ancestor arrays). This is exact: a shortest path has an up-down form in the hierarchy whose
-//! top is a common ancestor of both ends. Labels depend only on their node, so they are kept
-//! in a cache shared by all threads (sharded by node, bounded in bytes; a full shard is
-//! cleared), which changes only speed, never an answer. An epoch touches a few thousand
+//! top is a common ancestor of both ends. Labels depend only on their node, so they are
+//! computed once and shared: a cache sharded by node behind read-write locks, consulted only
+//! when a thread's own cache (no lock, no atomic on a hit) misses; both are bounded in bytes
+//! and cleared when full. Caching changes only speed, never an answer. An epoch touches a few thousand
 //! nodes — vehicles' positions and stops, the pool's origins and destinations — so its cost
 //! follows its work, not `n²`.
 //!
-//! **Paths** come from the same sweeps with predecessors: the up-down chain of hierarchy arcs
-//! is unpacked recursively, each arc into the original edge of equal weight or the lower
-//! triangle whose two arcs sum to it (the crate's customization takes the minimum over exactly
-//! these), so a path is a real edge sequence whose time equals the query.
+//! **Paths** come from the labels: the up-down chain of hierarchy arcs is recovered step by
+//! step (the arc into each chain node from a lower chain node that explains its distance),
+//! and each arc is unpacked into the original edge of equal weight or the lower triangle whose
+//! two arcs sum to it — the crate's customization takes the minimum over exactly these. The
+//! triangle of every arc and direction is found once at build time (one pass over all lower
+//! triangles, in parallel), so unpacking is linear in the path; a path is a real edge
+//! sequence whose time equals the query.
 
 use super::bound::ChordBound;
 use super::TravelTimeOracle;
 use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
 use cch::{Cch, Metric, INF_WEIGHT};
+use rayon::prelude::*;
+use std::cell::RefCell;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, RwLock};
+use thread_local::ThreadLocal;
 
 /// `elimination_tree_parent` of a root.
 const NO_PARENT: u32 = u32::MAX;
 
-/// Number of label-cache shards (a power of two).
+/// Default bytes of cached labels (the shared cache; each thread's own cache holds at most as
+/// many, mostly the same labels).
+pub const DEFAULT_LABEL_CACHE_BYTES: usize = 1 << 30;
+
+/// Number of shards of the shared label cache.
 const SHARDS: usize = 64;
 
-/// Default bytes of cached labels (all shards together).
-pub const DEFAULT_LABEL_CACHE_BYTES: usize = 512 << 20;
+/// An unset or absent arc id.
+const NO_ARC: u32 = u32::MAX;
 
-/// One node's elimination-tree label, indexed by depth (root at 0, the node itself last).
+/// `Middle` of an arc that is an original edge in that direction.
+const ORIGINAL: [u32; 2] = [NO_ARC - 1; 2];
+
+/// `LabelCache::slot` of a rank without a cached label.
+const NOT_CACHED: u32 = u32::MAX;
+
+/// One node's elimination-tree label: three arrays of its chain's length, indexed by depth
+/// (root at 0, the node itself last), stored back to back in `data`:
+/// * `anc`: the ancestor (CCH rank) at each depth;
+/// * `fwd`: upward distance from the node to that ancestor, ms ([`INF_WEIGHT`] if none);
+/// * `bwd`: upward distance in the reverse graph, i.e. from the ancestor down to the node.
 struct Label {
-    /// Ancestor (CCH rank) at each depth.
-    anc: Vec<u32>,
-    /// Upward distance from the node to the ancestor, ms ([`INF_WEIGHT`] if none).
-    fwd: Vec<u32>,
-    /// Upward distance in the reverse graph: from the ancestor down to the node, ms.
-    bwd: Vec<u32>,
+    data: Vec<u32>,
 }
 
 impl Label {
+    fn len(&self) -> usize {
+        self.data.len() / 3
+    }
+    fn anc(&self) -> &[u32] {
+        &self.data[..self.len()]
+    }
+    fn fwd(&self) -> &[u32] {
+        &self.data[self.len()..2 * self.len()]
+    }
+    fn bwd(&self) -> &[u32] {
+        &self.data[2 * self.len()..]
+    }
     fn bytes(&self) -> usize {
-        12 * self.anc.len() + std::mem::size_of::<Label>()
+        4 * self.data.len()
     }
 }
 
+/// One thread's labels: `slot[rank]` indexes `labels`. Aligned to two cache lines so that
+/// two threads' caches, which `ThreadLocal` stores side by side, never share one (false
+/// sharing of the borrow flags cost a quarter of all query time before).
 #[derive(Default)]
-struct Shard {
-    map: HashMap<u32, Arc<Label>>,
+#[repr(align(128))]
+struct LabelCache {
+    slot: Vec<u32>,
+    labels: Vec<Arc<Label>>,
+    ranks: Vec<u32>,
     bytes: usize,
 }
 
@@ -80,8 +115,19 @@ pub struct CchOracle {
     depth: Vec<u32>,
     /// Node of each rank (inverse of `cch.rank`).
     node_of: Vec<u32>,
-    shards: Vec<RwLock<Shard>>,
-    shard_budget: usize,
+    /// Tail (lower end) of each upward arc.
+    arc_tail: Vec<u32>,
+    /// Depth of the head of each upward arc.
+    head_depth: Vec<u32>,
+    /// Per arc, how it unpacks travelled up (`lo → hi`) and down (`hi → lo`): [`ORIGINAL`],
+    /// or the lower triangle's arcs `[(m, lo), (m, hi)]`.
+    up_mid: Vec<[u32; 2]>,
+    down_mid: Vec<[u32; 2]>,
+    local: ThreadLocal<RefCell<LabelCache>>,
+    shared: Vec<RwLock<HashMap<u32, Arc<Label>>>>,
+    cache_budget: usize,
+    /// Bytes of labels in the shared cache.
+    shared_bytes: AtomicUsize,
 }
 
 /// Which way an upward hierarchy arc `(lo, hi)` is travelled.
@@ -100,7 +146,7 @@ impl CchOracle {
         Self::build_with_cache(net, DEFAULT_LABEL_CACHE_BYTES)
     }
 
-    /// [`CchOracle::build`] with a label cache of at most `cache_bytes` (0 keeps none).
+    /// [`CchOracle::build`] with label caches of at most `cache_bytes` per thread.
     pub fn build_with_cache(net: Arc<RoadNetwork>, cache_bytes: usize) -> Self {
         let n = net.num_nodes();
         let (first_out, head, time_ms) = net.csr();
@@ -132,6 +178,14 @@ impl CchOracle {
         for (v, &r) in view.rank.iter().enumerate() {
             node_of[r as usize] = v as u32;
         }
+        let arc_tail: Vec<u32> = (0..n as u32)
+            .flat_map(|x| {
+                let deg = view.up_first_out[x as usize + 1] - view.up_first_out[x as usize];
+                std::iter::repeat_n(x, deg as usize)
+            })
+            .collect();
+        let head_depth = view.up_head.iter().map(|&y| depth[y as usize]).collect();
+        let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
         CchOracle {
             bound: ChordBound::new(&net),
             net,
@@ -139,8 +193,14 @@ impl CchOracle {
             metric,
             depth,
             node_of,
-            shards: (0..SHARDS).map(|_| RwLock::new(Shard::default())).collect(),
-            shard_budget: cache_bytes / SHARDS,
+            arc_tail,
+            head_depth,
+            up_mid,
+            down_mid,
+            local: ThreadLocal::new(),
+            shared: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
+            cache_budget: cache_bytes,
+            shared_bytes: AtomicUsize::new(0),
         }
     }
 
@@ -171,78 +231,116 @@ impl CchOracle {
         anc
     }
 
-    /// Upward distances from the bottom of `anc` to every ancestor along `weights`
-    /// (`forward` for the label's `fwd`, `backward` for `bwd`), with, when `pred` is given,
-    /// the depth and arc each was reached from.
-    fn sweep(
-        &self,
-        anc: &[u32],
-        weights: &[u32],
-        mut pred: Option<&mut Vec<(usize, usize)>>,
-    ) -> Vec<u32> {
+    /// Upward distances from the bottom of `anc` to every ancestor, along `forward` weights
+    /// (the label's `fwd`) and `backward` ones (`bwd`), in one pass over the chain's arcs. The
+    /// arcs' heads are read as depths (`head_depth`, stored per arc), so the inner loop
+    /// streams two arrays and updates a chain-sized one.
+    fn sweep(&self, anc: &[u32]) -> (Vec<u32>, Vec<u32>) {
         let view = self.cch.view();
-        let mut dist = vec![INF_WEIGHT; anc.len()];
-        if let Some(p) = pred.as_deref_mut() {
-            *p = vec![(usize::MAX, usize::MAX); anc.len()];
-        }
-        let Some(last) = dist.last_mut() else {
-            return dist;
+        let (fw, bw) = (&self.metric.forward, &self.metric.backward);
+        let mut fwd = vec![INF_WEIGHT; anc.len()];
+        let mut bwd = vec![INF_WEIGHT; anc.len()];
+        let Some(bottom) = anc.len().checked_sub(1) else {
+            return (fwd, bwd);
         };
-        *last = 0;
+        (fwd[bottom], bwd[bottom]) = (0, 0);
         for k in (0..anc.len()).rev() {
-            let dx = dist[k];
-            if dx >= INF_WEIGHT {
-                continue;
-            }
+            let (df, db) = (fwd[k], bwd[k]);
             let x = anc[k] as usize;
-            let (from, to) = (view.up_first_out[x] as usize, view.up_first_out[x + 1] as usize);
-            for a in from..to {
-                let y = view.up_head[a] as usize;
-                let d = self.depth[y] as usize;
-                let cand = dx.saturating_add(weights[a]);
-                if cand < dist[d] {
-                    dist[d] = cand;
-                    if let Some(p) = pred.as_deref_mut() {
-                        p[d] = (k, a);
-                    }
+            let arcs = view.up_first_out[x] as usize..view.up_first_out[x + 1] as usize;
+            let heads = &self.head_depth[arcs.clone()];
+            if df < INF_WEIGHT {
+                for (&d, &w) in heads.iter().zip(&fw[arcs.clone()]) {
+                    let slot = &mut fwd[d as usize];
+                    *slot = (*slot).min(df.saturating_add(w));
+                }
+            }
+            if db < INF_WEIGHT {
+                for (&d, &w) in heads.iter().zip(&bw[arcs]) {
+                    let slot = &mut bwd[d as usize];
+                    *slot = (*slot).min(db.saturating_add(w));
                 }
             }
         }
-        dist
+        (fwd, bwd)
+    }
+
+    /// The step below depth `k` on a shortest upward chain of a label's `dist` (`fwd` with
+    /// `forward`, `bwd` with `backward`): the depth of the lower chain node and the arc,
+    /// found among the arcs into the chain node at `k` from lower chain nodes.
+    fn pred(&self, anc: &[u32], dist: &[u32], k: usize, weights: &[u32]) -> (usize, usize) {
+        let view = self.cch.view();
+        let x = anc[k] as usize;
+        (view.down_first_out[x] as usize..view.down_first_out[x + 1] as usize)
+            .find_map(|d| {
+                let m = view.down_head[d];
+                let a = view.down_to_up[d] as usize;
+                let j = self.depth[m as usize] as usize;
+                let on_chain = j < anc.len() && anc[j] == m && dist[j] < INF_WEIGHT;
+                (on_chain && dist[j].saturating_add(weights[a]) == dist[k]).then_some((j, a))
+            })
+            .expect("every finite label entry above the bottom has a predecessor")
     }
 
     fn label(&self, r: u32) -> Label {
-        let anc = self.chain(r);
-        Label {
-            fwd: self.sweep(&anc, &self.metric.forward, None),
-            bwd: self.sweep(&anc, &self.metric.backward, None),
-            anc,
+        let mut data = self.chain(r);
+        let (fwd, bwd) = self.sweep(&data);
+        data.extend_from_slice(&fwd);
+        data.extend_from_slice(&bwd);
+        Label { data }
+    }
+
+    /// Index of rank `r`'s label in this thread's `cache`: from it, else from the shared
+    /// cache, else computed (and shared).
+    fn ensure(&self, cache: &mut LabelCache, r: u32) -> usize {
+        if cache.slot.is_empty() {
+            cache.slot = vec![NOT_CACHED; self.depth.len()];
         }
+        let i = cache.slot[r as usize];
+        if i != NOT_CACHED {
+            return i as usize;
+        }
+        let label = self.shared_label(r);
+        cache.bytes += label.bytes();
+        cache.slot[r as usize] = cache.labels.len() as u32;
+        cache.ranks.push(r);
+        cache.labels.push(label);
+        cache.labels.len() - 1
     }
 
-    fn shard(&self, r: u32) -> &RwLock<Shard> {
-        &self.shards[r as usize % SHARDS]
-    }
-
-    /// The label of rank `r`, from the cache or computed (and cached if there is room; a
-    /// full shard is cleared first). No lock is held while computing or after returning.
-    fn label_of(&self, r: u32) -> Arc<Label> {
-        if let Some(l) = self.shard(r).read().ok().and_then(|s| s.map.get(&r).cloned()) {
+    /// Rank `r`'s label from the shared cache, or computed and put there (a full shard is
+    /// emptied first). No lock is held while computing.
+    fn shared_label(&self, r: u32) -> Arc<Label> {
+        let shard = &self.shared[r as usize % SHARDS];
+        if let Some(l) = shard.read().ok().and_then(|m| m.get(&r).cloned()) {
             return l;
         }
         let label = Arc::new(self.label(r));
-        if self.shard_budget > 0 {
-            if let Ok(mut s) = self.shard(r).write() {
-                if s.bytes + label.bytes() > self.shard_budget {
-                    s.map.clear();
-                    s.bytes = 0;
-                }
-                if s.map.insert(r, label.clone()).is_none() {
-                    s.bytes += label.bytes();
-                }
+        if let Ok(mut m) = shard.write() {
+            let held: usize = m.values().map(|l| l.bytes()).sum::<usize>();
+            if held + label.bytes() > self.cache_budget / SHARDS {
+                m.clear();
+                self.shared_bytes.fetch_sub(held, Ordering::Relaxed);
+            }
+            if m.insert(r, label.clone()).is_none() {
+                self.shared_bytes
+                    .fetch_add(label.bytes(), Ordering::Relaxed);
             }
         }
         label
+    }
+
+    /// Empties this thread's `cache` when it holds more than the budget (before a query, so
+    /// that the query's own labels stay put).
+    fn trim(&self, cache: &mut LabelCache) {
+        if cache.bytes <= self.cache_budget {
+            return;
+        }
+        for r in cache.ranks.drain(..) {
+            cache.slot[r as usize] = NOT_CACHED;
+        }
+        cache.labels.clear();
+        cache.bytes = 0;
     }
 
     /// Number of depths shared by the chains `a` and `b` (both root first).
@@ -262,64 +360,126 @@ impl CchOracle {
 
     /// Shortest time between ranks, ms ([`INF_WEIGHT`] or more if unreachable).
     fn raw(&self, rs: u32, rt: u32) -> u32 {
-        let (ls, lt) = (self.label_of(rs), self.label_of(rt));
-        let m = Self::common_depths(&ls.anc, &lt.anc);
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.trim(&mut cache);
+        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
+        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
+        let m = Self::common_depths(ls.anc(), lt.anc());
         // INF_WEIGHT = 2³¹ − 1, so two of them still fit in a u32.
-        ls.fwd[..m]
+        ls.fwd()[..m]
             .iter()
-            .zip(&lt.bwd[..m])
+            .zip(&lt.bwd()[..m])
             .map(|(a, b)| a + b)
             .min()
             .unwrap_or(u32::MAX)
     }
 
-    /// Appends the nodes after `lo`/`hi` along hierarchy arc `arc = (lo, hi)` travelled
-    /// `dir`, unpacked into original edges.
-    fn unpack(&self, lo: u32, hi: u32, arc: usize, dir: Dir, out: &mut Vec<NodeId>) {
-        let view = self.cch.view();
-        let (f, b) = (&self.metric.forward, &self.metric.backward);
-        let (from, to, w) = match dir {
-            Dir::Up => (lo, hi, f[arc]),
-            Dir::Down => (hi, lo, b[arc]),
-        };
-        let (nf, nt) = (
-            NodeId(self.node_of[from as usize]),
-            NodeId(self.node_of[to as usize]),
-        );
-        if self.net.edge_time(nf, nt).map(|t| t.millis()) == Some(i64::from(w)) {
-            out.push(nt);
-            return;
-        }
-        // A lower triangle (m, lo, hi) with m below both whose two arcs sum to w.
-        for d in view.down_first_out[lo as usize] as usize..view.down_first_out[lo as usize + 1] as usize
-        {
-            let m = view.down_head[d];
-            let a_lo = view.down_to_up[d] as usize; // arc (m, lo)
-            let (mf, mt) = (
-                view.up_first_out[m as usize] as usize,
-                view.up_first_out[m as usize + 1] as usize,
-            );
-            let Some(a_hi) = (mf..mt).find(|&a| view.up_head[a] == hi) else {
-                continue;
+    /// Appends the nodes after the start of hierarchy arc `arc` travelled `dir`, unpacked
+    /// into original edges (an explicit stack: unpacking nests as deep as the hierarchy).
+    fn unpack(&self, arc: usize, dir: Dir, out: &mut Vec<NodeId>) {
+        let mut stack = vec![(arc, dir)];
+        while let Some((a, d)) = stack.pop() {
+            let mid = match d {
+                Dir::Up => self.up_mid[a],
+                Dir::Down => self.down_mid[a],
             };
-            match dir {
-                // lo → m → hi
-                Dir::Up if b[a_lo].saturating_add(f[a_hi]) == w => {
-                    self.unpack(m, lo, a_lo, Dir::Down, out);
-                    self.unpack(m, hi, a_hi, Dir::Up, out);
-                    return;
-                }
-                // hi → m → lo
-                Dir::Down if b[a_hi].saturating_add(f[a_lo]) == w => {
-                    self.unpack(m, hi, a_hi, Dir::Down, out);
-                    self.unpack(m, lo, a_lo, Dir::Up, out);
-                    return;
-                }
-                _ => {}
+            if mid == ORIGINAL {
+                let end = match d {
+                    Dir::Up => self.cch.view().up_head[a],
+                    Dir::Down => self.arc_tail[a],
+                };
+                out.push(NodeId(self.node_of[end as usize]));
+                continue;
+            }
+            assert!(mid[0] != NO_ARC, "a finite hierarchy arc has a triangle");
+            let (to_lo, to_hi) = (mid[0] as usize, mid[1] as usize);
+            // Pushed in reverse: lo → m → hi going up, hi → m → lo going down.
+            match d {
+                Dir::Up => stack.extend([(to_hi, Dir::Up), (to_lo, Dir::Down)]),
+                Dir::Down => stack.extend([(to_lo, Dir::Up), (to_hi, Dir::Down)]),
             }
         }
-        unreachable!("hierarchy arc ({lo}, {hi}) has neither an edge nor a triangle of its weight");
     }
+}
+
+/// How each upward arc unpacks, travelled up and down (see [`CchOracle::up_mid`]): the
+/// original edge when its time equals the arc's weight, else the first lower triangle (in the
+/// structure's arc order) whose two arcs sum to it. One pass over all lower triangles
+/// `(m, lo, y)`, parallel over `lo`, each `lo` writing only its own arcs.
+fn middles(
+    net: &RoadNetwork,
+    cch: &Cch,
+    metric: &Metric,
+    node_of: &[u32],
+) -> (Vec<[u32; 2]>, Vec<[u32; 2]>) {
+    let view = cch.view();
+    let (f, b) = (&metric.forward[..], &metric.backward[..]);
+    let n = view.rank.len();
+    let per_lo: Vec<Vec<([u32; 2], [u32; 2])>> = (0..n)
+        .into_par_iter()
+        .map_init(
+            || vec![NO_ARC; n],
+            |pos, lo| {
+                let (start, end) = (
+                    view.up_first_out[lo] as usize,
+                    view.up_first_out[lo + 1] as usize,
+                );
+                let nlo = NodeId(node_of[lo]);
+                let mut mids: Vec<([u32; 2], [u32; 2])> = (start..end)
+                    .map(|a| {
+                        let nhi = NodeId(node_of[view.up_head[a] as usize]);
+                        let is = |e: Option<Seconds>, w: u32| {
+                            e.map(|t| t.millis()) == Some(i64::from(w))
+                        };
+                        (
+                            if is(net.edge_time(nlo, nhi), f[a]) {
+                                ORIGINAL
+                            } else {
+                                [NO_ARC; 2]
+                            },
+                            if is(net.edge_time(nhi, nlo), b[a]) {
+                                ORIGINAL
+                            } else {
+                                [NO_ARC; 2]
+                            },
+                        )
+                    })
+                    .collect();
+                for a in start..end {
+                    pos[view.up_head[a] as usize] = a as u32;
+                }
+                for d in view.down_first_out[lo] as usize..view.down_first_out[lo + 1] as usize {
+                    let m = view.down_head[d] as usize;
+                    let a_ml = view.down_to_up[d];
+                    for a_my in view.up_first_out[m] as usize..view.up_first_out[m + 1] as usize {
+                        let y = view.up_head[a_my] as usize;
+                        if y <= lo || pos[y] == NO_ARC {
+                            continue;
+                        }
+                        let a_ly = pos[y] as usize;
+                        let (up, down) = &mut mids[a_ly - start];
+                        let pair = [a_ml, a_my as u32];
+                        let finite = |w: u32, x: u32| w < INF_WEIGHT && x < INF_WEIGHT;
+                        // lo → m → y
+                        let (w1, w2) = (b[a_ml as usize], f[a_my]);
+                        if up[0] == NO_ARC && finite(w1, w2) && w1 + w2 == f[a_ly] {
+                            *up = pair;
+                        }
+                        // y → m → lo
+                        let (w1, w2) = (b[a_my], f[a_ml as usize]);
+                        if down[0] == NO_ARC && finite(w1, w2) && w1 + w2 == b[a_ly] {
+                            *down = pair;
+                        }
+                    }
+                }
+                for a in start..end {
+                    pos[view.up_head[a] as usize] = NO_ARC;
+                }
+                mids
+            },
+        )
+        .collect();
+    per_lo.into_iter().flatten().unzip()
 }
 
 impl TravelTimeOracle for CchOracle {
@@ -340,35 +500,39 @@ impl TravelTimeOracle for CchOracle {
             return vec![a];
         }
         let (rs, rt) = (self.rank(a), self.rank(b));
-        let (sa, ta) = (self.chain(rs), self.chain(rt));
-        let (mut sp, mut tp) = (Vec::new(), Vec::new());
-        let fwd = self.sweep(&sa, &self.metric.forward, Some(&mut sp));
-        let bwd = self.sweep(&ta, &self.metric.backward, Some(&mut tp));
-        let m = Self::common_depths(&sa, &ta);
-        let Some((top, best)) = (0..m).map(|k| (k, fwd[k].saturating_add(bwd[k]))).min_by_key(|&(_, d)| d)
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.trim(&mut cache);
+        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
+        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
+        let m = Self::common_depths(ls.anc(), lt.anc());
+        // The top of the up-down path: the first depth of least total.
+        let Some((top, best)) = (0..m)
+            .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
+            .min_by_key(|&(_, d)| d)
         else {
             return Vec::new();
         };
         if best >= INF_WEIGHT {
             return Vec::new();
         }
-        // Arcs from the source up to the top (collected top first), then from the top down
-        // to the target; `pred[k]` is the depth below `k` and the arc it was reached by.
+        let (f, bw) = (&self.metric.forward, &self.metric.backward);
+        // Hierarchy arcs from the source up to the top (found top first), then from the top
+        // down to the target.
         let mut up = Vec::new();
         let mut k = top;
-        while k + 1 < sa.len() {
-            let (j, arc) = sp[k];
+        while k + 1 < ls.len() {
+            let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
             up.push((j, k, arc));
             k = j;
         }
         let mut out = vec![a];
-        for &(j, k, arc) in up.iter().rev() {
-            self.unpack(sa[j], sa[k], arc, Dir::Up, &mut out);
+        for &(_, _, arc) in up.iter().rev() {
+            self.unpack(arc, Dir::Up, &mut out);
         }
         let mut k = top;
-        while k + 1 < ta.len() {
-            let (j, arc) = tp[k];
-            self.unpack(ta[j], ta[k], arc, Dir::Down, &mut out);
+        while k + 1 < lt.len() {
+            let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
+            self.unpack(arc, Dir::Down, &mut out);
             k = j;
         }
         out
@@ -396,11 +560,10 @@ impl TravelTimeOracle for CchOracle {
             + 4 * (v.up_head.len() + v.down_head.len() + v.down_to_up.len());
         let metric = 4 * (self.metric.forward.len() + self.metric.backward.len());
         let own = 4 * (self.depth.len() + self.node_of.len());
-        let labels: usize = self
-            .shards
-            .iter()
-            .filter_map(|s| s.read().ok().map(|s| s.bytes))
-            .sum();
+        let own = own
+            + 4 * (self.arc_tail.len() + self.head_depth.len())
+            + 8 * (self.up_mid.len() + self.down_mid.len());
+        let labels = self.shared_bytes.load(Ordering::Relaxed);
         (structure + metric + own + labels) as u64
     }
 }
