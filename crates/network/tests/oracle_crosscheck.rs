@@ -131,3 +131,33 @@ fn manhattan_backends_equal_dijkstra() {
     let pairs: Vec<_> = (0..400).map(|_| (next(), next())).collect();
     cross_check(Arc::new(net), &pairs);
 }
+
+#[test]
+fn cch_equals_dijkstra_on_a_large_grid() {
+    // Past the table's default reach (22,500 nodes), one-way streets and jittered times;
+    // Dijkstra is the reference (no table, no fast_paths hierarchy: both are slow to build here).
+    let (net, _) = import::load(
+        "grid:150x150,block=150,speed=8,oneway=alternating,jitter=0.2,seed=5,arterial=10",
+        &Default::default(),
+    )
+    .expect("grid");
+    let net = Arc::new(net);
+    let reference = oracle::DijkstraOracle::new(net.clone());
+    let o = oracle::build(net.clone(), Backend::Cch);
+    let n = net.num_nodes() as u64;
+    let mut x = 99u64;
+    let mut next = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        NodeId(((x >> 33) % n) as u32)
+    };
+    for _ in 0..300 {
+        let (a, b) = (next(), next());
+        let want = reference.tt(a, b);
+        assert_eq!(o.tt(a, b), want, "tt({a},{b})");
+        check_path(&net, o.as_ref(), a, b);
+        assert_eq!(o.tt_within(a, b, want), Some(want));
+        assert_eq!(o.tt_within(a, b, want - Seconds::from_millis(1)), None);
+    }
+}
