@@ -49,8 +49,15 @@ fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId)
 fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     let reference = oracle::DijkstraOracle::new(net.clone());
     let bound = oracle::bound::ChordBound::new(&net);
+    let table = oracle::build(net.clone(), Backend::Matrix);
     for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
         let o = oracle::build(net.clone(), backend);
+        if backend == Backend::Cch {
+            // The canonical path (first shortest out-edge in CSR order), as the table's.
+            for &(a, b) in pairs {
+                assert_eq!(o.path(a, b), table.path(a, b), "cch path({a},{b})");
+            }
+        }
         assert_eq!(o.backend(), backend.to_string());
         for &(a, b) in pairs {
             let want = reference.tt(a, b);

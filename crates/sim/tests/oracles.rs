@@ -16,8 +16,8 @@ fn run(s: &Scenario, threads: usize) -> (SimResult, Vec<u8>) {
     pool.install(|| {
         let inputs = load::load(s).expect("inputs");
         assert_eq!(inputs.oracle.backend(), s.oracle.to_string());
-        let res = ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {})
-            .expect("run");
+        let res =
+            ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run");
         assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
         let dir = tempfile::tempdir().expect("tmp");
         output::write(dir.path(), &res).expect("write");
@@ -29,13 +29,21 @@ fn run(s: &Scenario, threads: usize) -> (SimResult, Vec<u8>) {
 fn assert_same_dispatch(a: &(SimResult, Vec<u8>), b: &(SimResult, Vec<u8>), what: &str) {
     assert_eq!(a.0.epochs.len(), b.0.epochs.len());
     for (x, y) in a.0.epochs.iter().zip(&b.0.epochs) {
-        assert_eq!(x.trips_digest, y.trips_digest, "{what}: trips at {}", x.time_s);
+        assert_eq!(
+            x.trips_digest, y.trips_digest,
+            "{what}: trips at {}",
+            x.time_s
+        );
         assert_eq!(
             x.assignment_digest, y.assignment_digest,
             "{what}: assignment at {}",
             x.time_s
         );
-        assert_eq!(x.objective.to_bits(), y.objective.to_bits(), "{what}: objective");
+        assert_eq!(
+            x.objective.to_bits(),
+            y.objective.to_bits(),
+            "{what}: objective"
+        );
     }
     assert_eq!(a.1, b.1, "{what}: requests.csv differs");
     assert!(a.0.summary.n_served > 0);
@@ -73,9 +81,11 @@ fn cch_equals_the_table_on_manhattan() {
     }
     let s = Scenario {
         network: data.join("manhattan").to_string_lossy().into_owned(),
-        requests: Some(data.join("nyc-2016-01/requests_10.csv")),
+        // Dense enough that equal-time paths occur (whole-second link times): with an
+        // arbitrary tie-break instead of the canonical path this run differed at line 530.
+        requests: Some(data.join("nyc-2016-01/requests_20.csv")),
         window: "07:30-08:00".into(),
-        vehicles: 150,
+        vehicles: 2000,
         max_wait_s: 300.0,
         max_delay_s: 600.0,
         method: Method::Speedup,

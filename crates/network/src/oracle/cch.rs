@@ -400,6 +400,97 @@ impl CchOracle {
             }
         }
     }
+
+    /// A shortest path from the hierarchy alone (up-down chain, unpacked).
+    fn hierarchy_path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
+        if a == b {
+            return vec![a];
+        }
+        let (rs, rt) = (self.rank(a), self.rank(b));
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.trim(&mut cache);
+        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
+        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
+        let m = Self::common_depths(ls.anc(), lt.anc());
+        // The top of the up-down path: the first depth of least total.
+        let Some((top, best)) = (0..m)
+            .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
+            .min_by_key(|&(_, d)| d)
+        else {
+            return Vec::new();
+        };
+        if best >= INF_WEIGHT {
+            return Vec::new();
+        }
+        let (f, bw) = (&self.metric.forward, &self.metric.backward);
+        // Hierarchy arcs from the source up to the top (found top first), then from the top
+        // down to the target.
+        let mut up = Vec::new();
+        let mut k = top;
+        while k + 1 < ls.len() {
+            let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
+            up.push((j, k, arc));
+            k = j;
+        }
+        let mut out = vec![a];
+        for &(_, _, arc) in up.iter().rev() {
+            self.unpack(arc, Dir::Up, &mut out);
+        }
+        let mut k = top;
+        while k + 1 < lt.len() {
+            let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
+            self.unpack(arc, Dir::Down, &mut out);
+            k = j;
+        }
+        out
+    }
+
+    /// The canonical shortest path, the one [`super::MatrixOracle`] returns: from each node,
+    /// the first out-edge in CSR order that starts a shortest path to `b`. The hierarchy's own
+    /// path guides the walk: an out-edge ahead of the guide's next node in CSR order is tested
+    /// (after the chord bound, with one query) and, if it also starts a shortest path, taken,
+    /// with a new guide from there. So ties between equal-time paths break the same way as with
+    /// the table, and a run gives the same bytes with either backend.
+    fn canonical_path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
+        let mut guide = self.hierarchy_path(a, b);
+        if guide.len() <= 1 {
+            return guide;
+        }
+        let mut left = self.tt(a, b);
+        let mut out = vec![a];
+        let (mut u, mut gi) = (a, 0);
+        while u != b {
+            let planned = guide[gi + 1];
+            let mut next = None;
+            for e in self.net.out_edges(u) {
+                if e.to == planned {
+                    next = Some((e, false));
+                    break;
+                }
+                let rest = left - e.time;
+                if rest < Seconds::ZERO || self.bound.lower(e.to, b) > rest {
+                    continue;
+                }
+                if self.tt(e.to, b) == rest {
+                    next = Some((e, true));
+                    break;
+                }
+            }
+            let Some((e, detour)) = next else {
+                unreachable!("the guide's next node is an out-neighbour");
+            };
+            left = left - e.time;
+            u = e.to;
+            out.push(u);
+            if detour {
+                guide = self.hierarchy_path(u, b);
+                gi = 0;
+            } else {
+                gi += 1;
+            }
+        }
+        out
+    }
 }
 
 /// How each upward arc unpacks, travelled up and down (see [`CchOracle::up_mid`]): the
@@ -496,46 +587,7 @@ impl TravelTimeOracle for CchOracle {
     }
 
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
-        if a == b {
-            return vec![a];
-        }
-        let (rs, rt) = (self.rank(a), self.rank(b));
-        let mut cache = self.local.get_or_default().borrow_mut();
-        self.trim(&mut cache);
-        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
-        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
-        let m = Self::common_depths(ls.anc(), lt.anc());
-        // The top of the up-down path: the first depth of least total.
-        let Some((top, best)) = (0..m)
-            .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
-            .min_by_key(|&(_, d)| d)
-        else {
-            return Vec::new();
-        };
-        if best >= INF_WEIGHT {
-            return Vec::new();
-        }
-        let (f, bw) = (&self.metric.forward, &self.metric.backward);
-        // Hierarchy arcs from the source up to the top (found top first), then from the top
-        // down to the target.
-        let mut up = Vec::new();
-        let mut k = top;
-        while k + 1 < ls.len() {
-            let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
-            up.push((j, k, arc));
-            k = j;
-        }
-        let mut out = vec![a];
-        for &(_, _, arc) in up.iter().rev() {
-            self.unpack(arc, Dir::Up, &mut out);
-        }
-        let mut k = top;
-        while k + 1 < lt.len() {
-            let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
-            self.unpack(arc, Dir::Down, &mut out);
-            k = j;
-        }
-        out
+        self.canonical_path(a, b)
     }
 
     fn network(&self) -> &RoadNetwork {

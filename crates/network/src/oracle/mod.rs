@@ -32,7 +32,11 @@ pub trait TravelTimeOracle: Send + Sync {
     /// Shortest travel time from `a` to `b` ([`Seconds::INFINITY`] if unreachable).
     fn tt(&self, a: NodeId, b: NodeId) -> Seconds;
     /// A shortest path from `a` to `b` as a node sequence starting with `a` and ending with
-    /// `b` (just `[a]` when `a == b`; empty if unreachable). Deterministic.
+    /// `b` (just `[a]` when `a == b`; empty if unreachable). Deterministic. The table and the
+    /// CCH return the *canonical* one — from each node, the first out-edge in CSR order that
+    /// starts a shortest path — so that ties between equal-time paths (common with whole-second
+    /// link times) break alike and a run is byte-identical with either; `ch` and `dijkstra`
+    /// return some shortest path.
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId>;
     /// The network answered for.
     fn network(&self) -> &RoadNetwork;
