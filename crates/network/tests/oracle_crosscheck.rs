@@ -53,9 +53,17 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
         let o = oracle::build(net.clone(), backend);
         if backend == Backend::Cch {
-            // The canonical path (first shortest out-edge in CSR order), as the table's.
+            // The canonical path (first shortest out-edge in CSR order), as the table's, both
+            // from the guided walk and (no label cache: labels are never at hand) from the
+            // pruned search.
+            let uncached = oracle::CchOracle::build_with_cache(net.clone(), 0);
             for &(a, b) in pairs {
                 assert_eq!(o.path(a, b), table.path(a, b), "cch path({a},{b})");
+                assert_eq!(
+                    uncached.path(a, b),
+                    table.path(a, b),
+                    "searched path({a},{b})"
+                );
             }
         }
         assert_eq!(o.backend(), backend.to_string());
@@ -159,11 +167,13 @@ fn cch_equals_dijkstra_on_a_large_grid() {
             .wrapping_add(1442695040888963407);
         NodeId(((x >> 33) % n) as u32)
     };
+    let uncached = oracle::CchOracle::build_with_cache(net.clone(), 0);
     for _ in 0..300 {
         let (a, b) = (next(), next());
         let want = reference.tt(a, b);
         assert_eq!(o.tt(a, b), want, "tt({a},{b})");
         check_path(&net, o.as_ref(), a, b);
+        assert_eq!(uncached.path(a, b), o.path(a, b), "searched path({a},{b})");
         assert_eq!(o.tt_within(a, b, want), Some(want));
         assert_eq!(o.tt_within(a, b, want - Seconds::from_millis(1)), None);
     }

@@ -208,7 +208,7 @@ pub struct Scenario {
     /// PNAS networks: day profile.
     pub network_profile: DayProfile,
     /// Travel-time oracle: `auto` (the all-pairs table up to 20,000 nodes when it fits the
-    /// budget, else the contraction hierarchy), `matrix`, `ch`, `dijkstra`.
+    /// budget, else the customizable contraction hierarchy), `matrix`, `cch`, `ch`, `dijkstra`.
     pub oracle: Backend,
     /// Memory budget of the oracle, GB: `auto` never picks a table above it and an explicit
     /// `matrix` above it is an error.

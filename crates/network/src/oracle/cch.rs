@@ -42,7 +42,8 @@ use crate::types::{NodeId, Seconds};
 use cch::{Cch, Metric, INF_WEIGHT};
 use rayon::prelude::*;
 use std::cell::RefCell;
-use std::collections::HashMap;
+use std::cmp::Reverse;
+use std::collections::{BinaryHeap, HashMap};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, RwLock};
 use thread_local::ThreadLocal;
@@ -105,6 +106,16 @@ struct LabelCache {
     bytes: usize,
 }
 
+/// One thread's scratch for [`CchOracle::canonical_by_search`]: distances to the target
+/// (dense, reset through `touched`) and the heap.
+#[derive(Default)]
+#[repr(align(128))]
+struct Ball {
+    dist: Vec<u32>,
+    touched: Vec<u32>,
+    heap: BinaryHeap<Reverse<(u32, u32)>>,
+}
+
 /// The hierarchy, its customized metric and the label cache.
 pub struct CchOracle {
     net: Arc<RoadNetwork>,
@@ -124,6 +135,7 @@ pub struct CchOracle {
     up_mid: Vec<[u32; 2]>,
     down_mid: Vec<[u32; 2]>,
     local: ThreadLocal<RefCell<LabelCache>>,
+    balls: ThreadLocal<RefCell<Ball>>,
     shared: Vec<RwLock<HashMap<u32, Arc<Label>>>>,
     cache_budget: usize,
     /// Bytes of labels in the shared cache.
@@ -198,6 +210,7 @@ impl CchOracle {
             up_mid,
             down_mid,
             local: ThreadLocal::new(),
+            balls: ThreadLocal::new(),
             shared: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
             cache_budget: cache_bytes,
             shared_bytes: AtomicUsize::new(0),
@@ -446,17 +459,21 @@ impl CchOracle {
     }
 
     /// The canonical shortest path, the one [`super::MatrixOracle`] returns: from each node,
-    /// the first out-edge in CSR order that starts a shortest path to `b`. The hierarchy's own
-    /// path guides the walk: an out-edge ahead of the guide's next node in CSR order is tested
-    /// (after the chord bound, with one query) and, if it also starts a shortest path, taken,
-    /// with a new guide from there. So ties between equal-time paths break the same way as with
-    /// the table, and a run gives the same bytes with either backend.
+    /// the first out-edge in CSR order that starts a shortest path to `b`, so that ties between
+    /// equal-time paths break as with the table and a run gives the same bytes with either.
+    ///
+    /// The hierarchy's own path guides the walk: an out-edge ahead of the guide's next node in
+    /// CSR order is tested (after the chord bound) with labels this thread already holds and,
+    /// if it also starts a shortest path, taken, with a new guide from there. When a test would
+    /// need a label not at hand (computing one costs ~1 ms on a 250,000-node grid), the path
+    /// comes from [`CchOracle::canonical_by_search`] instead; both give the same path.
     fn canonical_path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
         let mut guide = self.hierarchy_path(a, b);
         if guide.len() <= 1 {
             return guide;
         }
-        let mut left = self.tt(a, b);
+        let total = self.tt(a, b);
+        let mut left = total;
         let mut out = vec![a];
         let (mut u, mut gi) = (a, 0);
         while u != b {
@@ -471,9 +488,13 @@ impl CchOracle {
                 if rest < Seconds::ZERO || self.bound.lower(e.to, b) > rest {
                     continue;
                 }
-                if self.tt(e.to, b) == rest {
-                    next = Some((e, true));
-                    break;
+                match self.tt_if_cached(e.to, b) {
+                    Some(t) if t == rest => {
+                        next = Some((e, true));
+                        break;
+                    }
+                    Some(_) => {}
+                    None => return self.canonical_by_search(a, b, total),
                 }
             }
             let Some((e, detour)) = next else {
@@ -489,6 +510,92 @@ impl CchOracle {
                 gi += 1;
             }
         }
+        out
+    }
+
+    /// `tt(v, b)` if this thread holds both labels.
+    fn tt_if_cached(&self, v: NodeId, b: NodeId) -> Option<Seconds> {
+        if v == b {
+            return Some(Seconds::ZERO);
+        }
+        let cache = self.local.get_or_default().borrow();
+        let slot = |x: NodeId| match cache.slot.get(self.rank(x) as usize) {
+            Some(&i) if i != NOT_CACHED => Some(i as usize),
+            _ => None,
+        };
+        let (i, j) = (slot(v)?, slot(b)?);
+        let (lv, lb) = (&cache.labels[i], &cache.labels[j]);
+        let m = Self::common_depths(lv.anc(), lb.anc());
+        let d = lv.fwd()[..m]
+            .iter()
+            .zip(&lb.bwd()[..m])
+            .map(|(x, y)| x + y)
+            .min()
+            .unwrap_or(u32::MAX);
+        Some(if d >= INF_WEIGHT {
+            Seconds::INFINITY
+        } else {
+            Seconds::from_millis(i64::from(d))
+        })
+    }
+
+    /// The canonical path from `a` to `b` (`total` = `tt(a, b)`) by a search backwards from
+    /// `b` on the network itself, pruned with the chord bound towards `a`: a node `x` is
+    /// expanded only if `g(x) + lower(a, x) ≤ total + 3 ms`. Every node on a shortest `a → b`
+    /// path passes (the chord bound is consistent up to its 2 ms of rounding), so their
+    /// distances to `b` are exact, and a node the search missed or overestimated cannot pass
+    /// the walk's equality test. The walk then takes, from each node, the first out-edge
+    /// `(u, v)` with `w + g(v) = g(u)`. Costs one goal-directed search, no labels.
+    fn canonical_by_search(&self, a: NodeId, b: NodeId, total: Seconds) -> Vec<NodeId> {
+        let mut guard = self.balls.get_or_default().borrow_mut();
+        let ball = &mut *guard;
+        if ball.dist.is_empty() {
+            ball.dist = vec![u32::MAX; self.net.num_nodes()];
+        }
+        let (first_in, tail, in_ms) = self.net.reverse_csr();
+        let limit = total.millis() + 3;
+        ball.dist[b.idx()] = 0;
+        ball.touched.push(b.0);
+        ball.heap.push(Reverse((0, b.0)));
+        while let Some(Reverse((g, x))) = ball.heap.pop() {
+            if g > ball.dist[x as usize] {
+                continue;
+            }
+            if i64::from(g) > total.millis() {
+                break;
+            }
+            for i in first_in[x as usize] as usize..first_in[x as usize + 1] as usize {
+                let (y, gy) = (tail[i] as usize, g + in_ms[i]);
+                if gy >= ball.dist[y]
+                    || i64::from(gy) + self.bound.lower(a, NodeId(y as u32)).millis() > limit
+                {
+                    continue;
+                }
+                if ball.dist[y] == u32::MAX {
+                    ball.touched.push(y as u32);
+                }
+                ball.dist[y] = gy;
+                ball.heap.push(Reverse((gy, y as u32)));
+            }
+        }
+        let mut out = vec![a];
+        let mut u = a;
+        while u != b {
+            let gu = ball.dist[u.idx()];
+            let next = self.net.out_edges(u).find(|e| {
+                let gv = ball.dist[e.to.idx()];
+                gv != u32::MAX && i64::from(gv) + e.time.millis() == i64::from(gu)
+            });
+            let Some(e) = next else {
+                unreachable!("every node of a shortest path is within the search");
+            };
+            u = e.to;
+            out.push(u);
+        }
+        for x in ball.touched.drain(..) {
+            ball.dist[x as usize] = u32::MAX;
+        }
+        ball.heap.clear();
         out
     }
 }

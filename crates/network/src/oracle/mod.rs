@@ -3,7 +3,9 @@
 //! [`TravelTimeOracle`] answers `tt(a, b)` and the shortest path. Backends:
 //! * [`MatrixOracle`]: all-pairs table from parallel Dijkstra, O(1) queries; the default up to
 //!   [`MATRIX_MAX_NODES`] nodes (the table takes `4 n²` bytes: 67 MB for Manhattan);
-//! * [`ChOracle`]: contraction hierarchy (`fast_paths`) for larger networks;
+//! * [`CchOracle`]: customizable contraction hierarchy (the `cch` crate, nested dissection)
+//!   queried through elimination-tree labels; the default above the table's reach;
+//! * [`ChOracle`]: contraction hierarchy (`fast_paths`), point queries; kept for comparison;
 //! * [`DijkstraOracle`]: no preprocessing, one search per query; the reference the others
 //!   are tested against.
 
@@ -63,9 +65,11 @@ pub fn matrix_bytes(n: usize) -> u64 {
 }
 
 /// The backend `backend` stands for on a network of `n` nodes under `budget` bytes: `auto` is
-/// the table up to [`MATRIX_MAX_NODES`] nodes when it fits the budget (measured on this
-/// project's 2-core machines: at 19,881 nodes the table's epochs are ~800× faster than point
-/// queries on the contraction hierarchy, at 1.6 GB), the contraction hierarchy otherwise. An
+/// the table up to [`MATRIX_MAX_NODES`] nodes when it fits the budget, the CCH otherwise.
+/// Measured on this project's 2-core machines (docs/results.md): at 19,881 nodes the table
+/// takes 13 s and 1.6 GB to build and its epochs are ~3.8× faster than the CCH's (0.7 s,
+/// 24 MB plus labels), so the table pays off from about 300 epochs (2.5 simulated hours) on;
+/// above 20,000 nodes its build time and memory grow as `n²` and the CCH wins outright. An
 /// explicit `matrix` that does not fit is [`NetworkError::OracleMemory`].
 pub fn resolve(n: usize, backend: Backend, budget: u64) -> Result<Backend, NetworkError> {
     match backend {
@@ -84,7 +88,7 @@ fn auto_backend(n: usize, budget: u64) -> Backend {
     if n <= MATRIX_MAX_NODES && matrix_bytes(n) <= budget {
         Backend::Matrix
     } else {
-        Backend::Ch
+        Backend::Cch
     }
 }
 
@@ -102,7 +106,7 @@ pub fn build_within(
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backend {
-    /// Table up to [`MATRIX_MAX_NODES`] nodes, contraction hierarchy beyond.
+    /// Table up to [`MATRIX_MAX_NODES`] nodes within the memory budget, CCH beyond.
     #[default]
     Auto,
     /// All-pairs table.
@@ -177,11 +181,11 @@ mod tests {
         );
         assert_eq!(
             resolve(20_164, Backend::Auto, 4 * gb).ok(),
-            Some(Backend::Ch)
+            Some(Backend::Cch)
         );
         assert_eq!(
             resolve(15_000, Backend::Auto, gb / 2).ok(),
-            Some(Backend::Ch)
+            Some(Backend::Cch)
         );
         assert_eq!(
             resolve(20_164, Backend::Matrix, 4 * gb).ok(),
