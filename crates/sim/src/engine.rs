@@ -20,6 +20,7 @@ use crate::audit::{AuditRequest, Auditor};
 use crate::events::{Event, Purpose};
 use crate::fleet::{PassengerInfo, Vehicle};
 use crate::metrics::{join, EpochRecord, LoopFacts, RequestRecord, Status, Summary};
+use rayon::prelude::*;
 use ridepool_demand::{Request, RequestId, TimeWindow};
 use ridepool_dispatch::config::ServiceLimits;
 use ridepool_dispatch::{Dispatcher, EpochPlan, Passenger, PoolRequest, Snapshot, VehicleId};
@@ -376,11 +377,12 @@ impl<'a> EpochLoop<'a> {
     /// Requests assigned before and not now are waiting again.
     fn apply_plan(&mut self, snap: &Snapshot, plan: &EpochPlan) {
         let (oracle, net, t) = (self.inp.oracle, self.inp.net, self.t);
-        let mut has_plan = vec![false; self.fleet.len()];
+        // Which route (the last one given) and which move (the first applicable) each vehicle
+        // takes; then the paths, independent per vehicle, in parallel.
+        let mut route_of: Vec<Option<usize>> = vec![None; self.fleet.len()];
         let mut now_assigned = vec![false; self.inp.requests.len()];
-        for vp in &plan.plans {
-            self.fleet[vp.vehicle.idx()].set_route(oracle, net, &vp.route, &vp.requests, t);
-            has_plan[vp.vehicle.idx()] = true;
+        for (i, vp) in plan.plans.iter().enumerate() {
+            route_of[vp.vehicle.idx()] = Some(i);
             for r in &vp.requests {
                 self.state[r.idx()].phase = Phase::Assigned(vp.vehicle);
                 now_assigned[r.idx()] = true;
@@ -391,18 +393,25 @@ impl<'a> EpochLoop<'a> {
                 self.state[r.id.idx()].phase = Phase::Waiting;
             }
         }
+        let mut move_of: Vec<Option<NodeId>> = vec![None; self.fleet.len()];
         for m in &plan.moves {
-            let v = &mut self.fleet[m.vehicle.idx()];
-            if !has_plan[m.vehicle.idx()] && v.onboard.is_empty() {
-                v.set_rebalance(oracle, net, m.target, t);
-                has_plan[m.vehicle.idx()] = true;
+            let i = m.vehicle.idx();
+            if route_of[i].is_none() && move_of[i].is_none() && self.fleet[i].onboard.is_empty() {
+                move_of[i] = Some(m.target);
             }
         }
-        for (v, planned) in self.fleet.iter_mut().zip(has_plan) {
-            if !planned && !v.rebalancing {
-                v.stop_after_edge();
-            }
-        }
+        self.fleet
+            .par_iter_mut()
+            .zip(route_of.par_iter().zip(&move_of))
+            .for_each(|(v, (route, target))| match (route, target) {
+                (Some(i), _) => {
+                    let vp = &plan.plans[*i];
+                    v.set_route(oracle, net, &vp.route, &vp.requests, t);
+                }
+                (None, Some(target)) => v.set_rebalance(oracle, net, *target, t),
+                (None, None) if !v.rebalancing => v.stop_after_edge(),
+                (None, None) => {}
+            });
     }
 
     /// Step 6: every vehicle drives until `until`, emitting its events.
