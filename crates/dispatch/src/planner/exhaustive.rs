@@ -4,15 +4,27 @@
 //! is the first cheapest order in that enumeration. The look-ahead removes only
 //! subtrees that contain no feasible complete order (its tests are lower bounds by the
 //! triangle inequality of shortest paths), so both strategies return the same order.
+//!
+//! A search asks the same few legs (between the vehicle and the stops, `(n + 1) · n` of them)
+//! many times over; each is asked of the oracle once and kept in a small table, which changes
+//! no answer and turns most queries into a lookup in a few hundred bytes (a large saving where
+//! a query is not itself a lookup, e.g. the CCH's labels).
 
 use super::{Spec, MAX_STOPS};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::{NodeId, Seconds, TravelTimeOracle};
 
+/// `Dfs::legs` entry of a leg not yet asked.
+const UNKNOWN: i64 = -1;
+
 struct Dfs<'a> {
     oracle: &'a dyn TravelTimeOracle,
     specs: &'a [Spec],
+    /// The vehicle's node: leg origin index `specs.len()`.
+    start: NodeId,
+    /// Travel time in ms from origin `i` (a stop, or the start) to stop `j` at `i * n + j`.
+    legs: Vec<i64>,
     cap: u8,
     look_ahead: bool,
     best: i64,
@@ -23,7 +35,17 @@ struct Dfs<'a> {
 }
 
 impl Dfs<'_> {
-    fn go(&mut self, depth: usize, node: NodeId, time: Seconds, load: u8, visited: u32, cost: i64) {
+    /// Travel time from origin `from` (stop index, or `specs.len()` for the start) to stop `to`.
+    fn leg(&mut self, from: usize, to: usize) -> Seconds {
+        let k = from * self.specs.len() + to;
+        if self.legs[k] == UNKNOWN {
+            let a = self.specs.get(from).map_or(self.start, |s| s.node);
+            self.legs[k] = self.oracle.tt(a, self.specs[to].node).millis();
+        }
+        Seconds::from_millis(self.legs[k])
+    }
+
+    fn go(&mut self, depth: usize, at: usize, time: Seconds, load: u8, visited: u32, cost: i64) {
         let n = self.specs.len();
         if depth == n {
             if cost < self.best {
@@ -43,7 +65,7 @@ impl Dfs<'_> {
                 continue;
             }
             self.nodes += 1;
-            let t = time + self.oracle.tt(node, s.node);
+            let t = time + self.leg(at, i);
             if t > s.deadline {
                 continue;
             }
@@ -56,22 +78,23 @@ impl Dfs<'_> {
                 continue;
             }
             let next = visited | bit;
-            if self.look_ahead && !self.lookahead(s.node, t, next) {
+            if self.look_ahead && !self.lookahead(i, t, next) {
                 continue;
             }
             self.cur[depth] = i as u8;
             let l = if s.pickup { load + 1 } else { load - 1 };
-            self.go(depth + 1, s.node, t, l, next, c);
+            self.go(depth + 1, i, t, l, next, c);
         }
     }
 
     /// Every unvisited stop checked against a lower bound of its arrival time.
-    fn lookahead(&self, at: NodeId, t: Seconds, visited: u32) -> bool {
-        for (j, s) in self.specs.iter().enumerate() {
+    fn lookahead(&mut self, at: usize, t: Seconds, visited: u32) -> bool {
+        for j in 0..self.specs.len() {
             if visited & (1 << j) != 0 {
                 continue;
             }
-            let arrive = t + self.oracle.tt(at, s.node);
+            let s = self.specs[j];
+            let arrive = t + self.leg(at, j);
             if arrive > s.deadline {
                 return false;
             }
@@ -91,9 +114,12 @@ pub(crate) fn search(
     pruning: Pruning,
     nodes: &mut u64,
 ) -> Option<Vec<u8>> {
+    let n = specs.len();
     let mut d = Dfs {
         oracle,
         specs,
+        start: v.node,
+        legs: vec![UNKNOWN; (n + 1) * n],
         cap: v.capacity,
         look_ahead: pruning == Pruning::LookAhead,
         best: i64::MAX,
@@ -103,9 +129,9 @@ pub(crate) fn search(
         nodes: 0,
     };
     // The look-ahead also applies to the start state.
-    let start_ok = !d.look_ahead || d.lookahead(v.node, v.time, 0);
+    let start_ok = !d.look_ahead || d.lookahead(n, v.time, 0);
     if start_ok {
-        d.go(0, v.node, v.time, v.onboard.len() as u8, 0, 0);
+        d.go(0, n, v.time, v.onboard.len() as u8, 0, 0);
     }
     *nodes += d.nodes;
     d.found.then(|| d.best_order[..specs.len()].to_vec())
