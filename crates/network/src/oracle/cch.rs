@@ -500,7 +500,7 @@ impl CchOracle {
             let Some((e, detour)) = next else {
                 unreachable!("the guide's next node is an out-neighbour");
             };
-            left = left - e.time;
+            left -= e.time;
             u = e.to;
             out.push(u);
             if detour {

@@ -1,0 +1,63 @@
+//! Costs of the CCH backend's parts on one network: build, tree depth and arcs, label
+//! computation, cached queries and paths, from 2,000 fixed pseudo-random nodes.
+//!
+//! `cargo run --release -p ridepool-network --example cch_probe -- NETWORK`
+//! (figures quoted in docs/results.md).
+
+use ridepool_network::oracle::{CchOracle, TravelTimeOracle};
+use ridepool_network::{import, NodeId};
+use std::sync::Arc;
+use std::time::Instant;
+fn main() {
+    let spec = std::env::args().nth(1).expect("usage: cch_probe NETWORK");
+    let t0 = Instant::now();
+    let (net, _) = import::load(&spec, &Default::default()).expect("network");
+    let n = net.num_nodes();
+    println!("nodes {n} import {:.2}s", t0.elapsed().as_secs_f64());
+    let t0 = Instant::now();
+    let o = CchOracle::build(Arc::new(net));
+    println!(
+        "build {:.2}s depth {} arcs {} mem {} MB",
+        t0.elapsed().as_secs_f64(),
+        o.tree_depth(),
+        o.arc_count(),
+        o.memory_bytes() >> 20
+    );
+    let mut x = 1u64;
+    let mut next = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        NodeId(((x >> 33) % n as u64) as u32)
+    };
+    let nodes: Vec<NodeId> = (0..2000).map(|_| next()).collect();
+    let t0 = Instant::now();
+    let mut s = 0i64;
+    for w in nodes.chunks(2) {
+        s += o.tt(w[0], w[1]).millis();
+    }
+    println!(
+        "1000 first queries (2000 labels): {:.1} us each label",
+        t0.elapsed().as_secs_f64() * 1e6 / 2000.0
+    );
+    let t0 = Instant::now();
+    for &a in &nodes[..300] {
+        for &b in &nodes[..300] {
+            s += o.tt(a, b).millis();
+        }
+    }
+    println!(
+        "90000 cached queries: {:.1} ns each",
+        t0.elapsed().as_secs_f64() * 1e9 / 90000.0
+    );
+    let t0 = Instant::now();
+    let mut len = 0;
+    for w in nodes.chunks(2) {
+        len += o.path(w[0], w[1]).len();
+    }
+    println!(
+        "1000 paths (cached labels): {:.1} us each, mean {} nodes, {s}",
+        t0.elapsed().as_secs_f64() * 1e6 / 1000.0,
+        len / 1000
+    );
+}
