@@ -136,7 +136,8 @@ pub struct CchOracle {
     down_mid: Vec<[u32; 2]>,
     local: ThreadLocal<RefCell<LabelCache>>,
     balls: ThreadLocal<RefCell<Ball>>,
-    shared: Vec<RwLock<HashMap<u32, Arc<Label>>>>,
+    /// The shared cache's shards: labels by rank and the bytes they hold.
+    shared: Vec<RwLock<(HashMap<u32, Arc<Label>>, usize)>>,
     cache_budget: usize,
     /// Bytes of labels in the shared cache.
     shared_bytes: AtomicUsize,
@@ -211,7 +212,9 @@ impl CchOracle {
             down_mid,
             local: ThreadLocal::new(),
             balls: ThreadLocal::new(),
-            shared: (0..SHARDS).map(|_| RwLock::new(HashMap::new())).collect(),
+            shared: (0..SHARDS)
+                .map(|_| RwLock::new((HashMap::new(), 0)))
+                .collect(),
             cache_budget: cache_bytes,
             shared_bytes: AtomicUsize::new(0),
         }
@@ -325,17 +328,19 @@ impl CchOracle {
     /// emptied first). No lock is held while computing.
     fn shared_label(&self, r: u32) -> Arc<Label> {
         let shard = &self.shared[r as usize % SHARDS];
-        if let Some(l) = shard.read().ok().and_then(|m| m.get(&r).cloned()) {
+        if let Some(l) = shard.read().ok().and_then(|s| s.0.get(&r).cloned()) {
             return l;
         }
         let label = Arc::new(self.label(r));
-        if let Ok(mut m) = shard.write() {
-            let held: usize = m.values().map(|l| l.bytes()).sum::<usize>();
-            if held + label.bytes() > self.cache_budget / SHARDS {
-                m.clear();
-                self.shared_bytes.fetch_sub(held, Ordering::Relaxed);
+        if let Ok(mut guard) = shard.write() {
+            let (map, held) = &mut *guard;
+            if *held + label.bytes() > self.cache_budget / SHARDS {
+                map.clear();
+                self.shared_bytes.fetch_sub(*held, Ordering::Relaxed);
+                *held = 0;
             }
-            if m.insert(r, label.clone()).is_none() {
+            if map.insert(r, label.clone()).is_none() {
+                *held += label.bytes();
                 self.shared_bytes
                     .fetch_add(label.bytes(), Ordering::Relaxed);
             }
@@ -442,11 +447,11 @@ impl CchOracle {
         let mut k = top;
         while k + 1 < ls.len() {
             let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
-            up.push((j, k, arc));
+            up.push(arc);
             k = j;
         }
         let mut out = vec![a];
-        for &(_, _, arc) in up.iter().rev() {
+        for &arc in up.iter().rev() {
             self.unpack(arc, Dir::Up, &mut out);
         }
         let mut k = top;
