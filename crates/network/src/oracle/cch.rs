@@ -116,6 +116,9 @@ struct Ball {
     heap: BinaryHeap<Reverse<(u32, u32)>>,
 }
 
+/// One shard of the shared label cache: labels by rank and the bytes they hold.
+type SharedShard = (HashMap<u32, Arc<Label>>, usize);
+
 /// The hierarchy, its customized metric and the label cache.
 pub struct CchOracle {
     net: Arc<RoadNetwork>,
@@ -136,8 +139,8 @@ pub struct CchOracle {
     down_mid: Vec<[u32; 2]>,
     local: ThreadLocal<RefCell<LabelCache>>,
     balls: ThreadLocal<RefCell<Ball>>,
-    /// The shared cache's shards: labels by rank and the bytes they hold.
-    shared: Vec<RwLock<(HashMap<u32, Arc<Label>>, usize)>>,
+    /// The shared cache's shards.
+    shared: Vec<RwLock<SharedShard>>,
     cache_budget: usize,
     /// Bytes of labels in the shared cache.
     shared_bytes: AtomicUsize,
