@@ -37,7 +37,7 @@ pub enum NetworkError {
     /// The chosen travel-time oracle would not fit the memory budget.
     #[error(
         "an all-pairs travel-time table of {nodes} nodes needs {:.1} GB, more than the oracle \
-         memory budget of {:.1} GB: use --oracle ch (scenario key `oracle`), or raise \
+         memory budget of {:.1} GB: use --oracle cch (scenario key `oracle`), or raise \
          `oracle_memory_gb` if the machine has the memory",
         *needed_bytes as f64 / 1e9,
         *budget_bytes as f64 / 1e9

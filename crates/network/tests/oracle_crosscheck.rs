@@ -34,6 +34,19 @@ fn random_network(n: usize, edges: &[(usize, usize, u32)]) -> Option<RoadNetwork
     build(raw, "random").ok().map(|(net, _)| net)
 }
 
+/// `count` deterministic pseudo-random node pairs of `net` (an LCG seeded with `seed`).
+fn sample_pairs(net: &RoadNetwork, seed: u64, count: usize) -> Vec<(NodeId, NodeId)> {
+    let n = net.num_nodes() as u64;
+    let mut x = seed;
+    let mut next = || {
+        x = x
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        NodeId(((x >> 33) % n) as u32)
+    };
+    (0..count).map(|_| (next(), next())).collect()
+}
+
 fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId) {
     let p = o.path(a, b);
     assert_eq!(p.first(), Some(&a), "{}: path starts at a", o.backend());
@@ -134,16 +147,8 @@ fn manhattan_backends_equal_dijkstra() {
     }
     let (net, rep) = import::load(dir, &Default::default()).expect("manhattan");
     assert_eq!((rep.nodes, rep.edges, rep.components), (4091, 9452, 1));
-    let n = net.num_nodes() as u64;
-    // Deterministic pseudo-random pairs (LCG), spread over the city.
-    let mut x = 12345u64;
-    let mut next = || {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        NodeId(((x >> 33) % n) as u32)
-    };
-    let pairs: Vec<_> = (0..400).map(|_| (next(), next())).collect();
+    // Deterministic pseudo-random pairs, spread over the city.
+    let pairs = sample_pairs(&net, 12345, 400);
     cross_check(Arc::new(net), &pairs);
 }
 
@@ -159,17 +164,8 @@ fn cch_equals_dijkstra_on_a_large_grid() {
     let net = Arc::new(net);
     let reference = oracle::DijkstraOracle::new(net.clone());
     let o = oracle::build(net.clone(), Backend::Cch);
-    let n = net.num_nodes() as u64;
-    let mut x = 99u64;
-    let mut next = || {
-        x = x
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        NodeId(((x >> 33) % n) as u32)
-    };
     let uncached = oracle::CchOracle::build_with_cache(net.clone(), 0);
-    for _ in 0..300 {
-        let (a, b) = (next(), next());
+    for (a, b) in sample_pairs(&net, 99, 300) {
         let want = reference.tt(a, b);
         assert_eq!(o.tt(a, b), want, "tt({a},{b})");
         check_path(&net, o.as_ref(), a, b);

@@ -1,14 +1,10 @@
 //! End-to-end simulations with the auditor on: the embedded default scenario, a real-data
 //! window on Manhattan, and determinism across thread counts.
 
-use ridepool_sim::{load, output, Scenario};
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
+mod common;
 
-fn run(s: &Scenario) -> ridepool_sim::SimResult {
-    let inputs = load::load(s).expect("inputs");
-    ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run")
-}
+use common::simulate as run;
+use ridepool_sim::{load, output, Scenario};
 
 fn check(res: &ridepool_sim::SimResult) {
     let s = &res.summary;
@@ -102,19 +98,15 @@ fn same_seed_same_bytes_across_thread_counts() {
 
 #[test]
 fn manhattan_real_data_window_is_clean() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if !data.join("manhattan").is_dir() {
-        eprintln!("skipped: {} not present", data.display());
+    let Some(data) = common::shared_data() else {
         return;
-    }
+    };
     let s = Scenario {
-        network: data.join("manhattan").to_string_lossy().into_owned(),
-        requests: Some(data.join("nyc-2016-01/requests_10.csv")),
         window: "07:30-07:50".into(),
         vehicles: 150,
         max_wait_s: 120.0,
         max_delay_s: 240.0,
-        ..Default::default()
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
     };
     let res = run(&s);
     check(&res);

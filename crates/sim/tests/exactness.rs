@@ -2,22 +2,12 @@
 //! `requests.csv` and identical per-epoch trip sets, assignments and objectives to `original`,
 //! while searching fewer planner nodes and making fewer single-request checks.
 
+mod common;
+
+use common::run_to_bytes as run;
 use ridepool_dispatch::config::RebalancerKind;
 use ridepool_sim::config::TechniqueOverrides;
-use ridepool_sim::{load, output, Method, Scenario};
-use std::path::Path;
-use std::sync::atomic::AtomicBool;
-
-fn run(s: &Scenario) -> (ridepool_sim::SimResult, Vec<u8>) {
-    let inputs = load::load(s).expect("inputs");
-    let res =
-        ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run");
-    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
-    let dir = tempfile::tempdir().expect("tmp");
-    output::write(dir.path(), &res).expect("write");
-    let bytes = std::fs::read(dir.path().join("requests.csv")).expect("read");
-    (res, bytes)
-}
+use ridepool_sim::{Method, Scenario};
 
 fn compare(base: &Scenario) {
     let orig = Scenario {
@@ -34,24 +24,8 @@ fn compare(base: &Scenario) {
     };
     let (a, ab) = run(&orig);
     let (b, bb) = run(&fast);
-    assert_eq!(a.epochs.len(), b.epochs.len());
+    common::assert_same_epochs(&a, &b, "speedup vs original");
     for (x, y) in a.epochs.iter().zip(&b.epochs) {
-        assert_eq!(
-            x.trips_digest, y.trips_digest,
-            "trip sets differ at {}",
-            x.time_s
-        );
-        assert_eq!(
-            x.assignment_digest, y.assignment_digest,
-            "assignment differs at {}",
-            x.time_s
-        );
-        assert_eq!(
-            x.objective.to_bits(),
-            y.objective.to_bits(),
-            "objective differs at {}",
-            x.time_s
-        );
         assert_eq!(x.trips_by_size, y.trips_by_size);
         assert!(y.rv_checks <= x.rv_checks);
         assert!(y.shipped_kmeans > 0 || y.pool == 0 || y.rv_checks == 0);
@@ -84,18 +58,14 @@ fn speedup_equals_original_on_the_default_scenario() {
 
 #[test]
 fn speedup_equals_original_on_manhattan() {
-    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
-    if !data.join("manhattan").is_dir() {
-        eprintln!("skipped: {} not present", data.display());
+    let Some(data) = common::shared_data() else {
         return;
-    }
+    };
     compare(&Scenario {
-        network: data.join("manhattan").to_string_lossy().into_owned(),
-        requests: Some(data.join("nyc-2016-01/requests_10.csv")),
         window: "07:30-08:00".into(),
         vehicles: 150,
         max_wait_s: 300.0,
         max_delay_s: 600.0,
-        ..Default::default()
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
     });
 }

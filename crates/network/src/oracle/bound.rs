@@ -47,6 +47,23 @@ impl ChordBound {
         }
     }
 
+    /// [`super::TravelTimeOracle::tt_within`] for a backend whose exact query is `tt`: `None`
+    /// without a query when the bound already exceeds `limit`.
+    #[inline]
+    pub fn tt_within(
+        &self,
+        a: NodeId,
+        b: NodeId,
+        limit: Seconds,
+        tt: impl FnOnce() -> Seconds,
+    ) -> Option<Seconds> {
+        if self.lower(a, b) > limit {
+            return None;
+        }
+        let t = tt();
+        (t <= limit).then_some(t)
+    }
+
     /// A lower bound on the shortest travel time from `a` to `b`.
     #[inline]
     pub fn lower(&self, a: NodeId, b: NodeId) -> Seconds {

@@ -23,9 +23,9 @@
 //! top is a common ancestor of both ends. Labels depend only on their node, so they are
 //! computed once and shared: a cache sharded by node behind read-write locks, consulted only
 //! when a thread's own cache (no lock, no atomic on a hit) misses; both are bounded in bytes
-//! and cleared when full. Caching changes only speed, never an answer. An epoch touches a few thousand
-//! nodes — vehicles' positions and stops, the pool's origins and destinations — so its cost
-//! follows its work, not `n²`.
+//! and cleared when full. Caching changes only speed, never an answer. An epoch touches a few
+//! thousand nodes — vehicles' positions and stops, the pool's origins and destinations — so
+//! its cost follows its work, not `n²`.
 //!
 //! **Paths** come from the labels: the up-down chain of hierarchy arcs is recovered step by
 //! step (the arc into each chain node from a lower chain node that explains its distance),
@@ -92,6 +92,37 @@ impl Label {
     fn bytes(&self) -> usize {
         4 * self.data.len()
     }
+
+    /// Shortest time from this label's node to `to`'s, ms ([`INF_WEIGHT`] or more if
+    /// unreachable): the least `fwd + bwd` over the depths whose ancestor both chains share.
+    fn distance_to(&self, to: &Label) -> u32 {
+        let m = CchOracle::common_depths(self.anc(), to.anc());
+        // INF_WEIGHT = 2³¹ − 1, so two of them still fit in a u32.
+        self.fwd()[..m]
+            .iter()
+            .zip(&to.bwd()[..m])
+            .map(|(a, b)| a + b)
+            .min()
+            .unwrap_or(u32::MAX)
+    }
+}
+
+/// A label distance as [`Seconds`].
+fn seconds(ms: u32) -> Seconds {
+    if ms >= INF_WEIGHT {
+        Seconds::INFINITY
+    } else {
+        Seconds::from_millis(i64::from(ms))
+    }
+}
+
+/// Tail of every arc of a CSR graph given by its `first_out` offsets.
+fn tails(first_out: &[u32]) -> Vec<u32> {
+    first_out
+        .windows(2)
+        .enumerate()
+        .flat_map(|(u, w)| std::iter::repeat_n(u as u32, (w[1] - w[0]) as usize))
+        .collect()
 }
 
 /// One thread's labels: `slot[rank]` indexes `labels`. Aligned to two cache lines so that
@@ -162,16 +193,12 @@ impl CchOracle {
         Self::build_with_cache(net, DEFAULT_LABEL_CACHE_BYTES)
     }
 
-    /// [`CchOracle::build`] with label caches of at most `cache_bytes` per thread.
+    /// [`CchOracle::build`] with label caches of at most `cache_bytes` each (the shared one,
+    /// and each thread's own).
     pub fn build_with_cache(net: Arc<RoadNetwork>, cache_bytes: usize) -> Self {
         let n = net.num_nodes();
         let (first_out, head, time_ms) = net.csr();
-        let tail: Vec<u32> = (0..n as u32)
-            .flat_map(|u| {
-                let deg = first_out[u as usize + 1] - first_out[u as usize];
-                std::iter::repeat_n(u, deg as usize)
-            })
-            .collect();
+        let tail = tails(first_out);
         let lat: Vec<f32> = net.coords().iter().map(|c| c.lat as f32).collect();
         let lon: Vec<f32> = net.coords().iter().map(|c| c.lon as f32).collect();
         let order = cch::inertial_order(n as u32, &tail, head, &lat, &lon);
@@ -194,12 +221,7 @@ impl CchOracle {
         for (v, &r) in view.rank.iter().enumerate() {
             node_of[r as usize] = v as u32;
         }
-        let arc_tail: Vec<u32> = (0..n as u32)
-            .flat_map(|x| {
-                let deg = view.up_first_out[x as usize + 1] - view.up_first_out[x as usize];
-                std::iter::repeat_n(x, deg as usize)
-            })
-            .collect();
+        let arc_tail = tails(view.up_first_out);
         let head_depth = view.up_head.iter().map(|&y| depth[y as usize]).collect();
         let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
         CchOracle {
@@ -379,20 +401,13 @@ impl CchOracle {
         lo
     }
 
-    /// Shortest time between ranks, ms ([`INF_WEIGHT`] or more if unreachable).
-    fn raw(&self, rs: u32, rt: u32) -> u32 {
+    /// Runs `f` on the labels of ranks `rs` and `rt`, from this thread's cache (trimmed first,
+    /// so that these two stay put) or fetched into it.
+    fn with_labels<R>(&self, rs: u32, rt: u32, f: impl FnOnce(&Label, &Label) -> R) -> R {
         let mut cache = self.local.get_or_default().borrow_mut();
         self.trim(&mut cache);
         let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
-        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
-        let m = Self::common_depths(ls.anc(), lt.anc());
-        // INF_WEIGHT = 2³¹ − 1, so two of them still fit in a u32.
-        ls.fwd()[..m]
-            .iter()
-            .zip(&lt.bwd()[..m])
-            .map(|(a, b)| a + b)
-            .min()
-            .unwrap_or(u32::MAX)
+        f(&cache.labels[i], &cache.labels[j])
     }
 
     /// Appends the nodes after the start of hierarchy arc `arc` travelled `dir`, unpacked
@@ -422,48 +437,44 @@ impl CchOracle {
         }
     }
 
-    /// A shortest path from the hierarchy alone (up-down chain, unpacked).
-    fn hierarchy_path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
+    /// A shortest path from the hierarchy alone (up-down chain, unpacked), with its time
+    /// (empty and [`Seconds::INFINITY`] if unreachable).
+    fn hierarchy_path(&self, a: NodeId, b: NodeId) -> (Vec<NodeId>, Seconds) {
         if a == b {
-            return vec![a];
+            return (vec![a], Seconds::ZERO);
         }
-        let (rs, rt) = (self.rank(a), self.rank(b));
-        let mut cache = self.local.get_or_default().borrow_mut();
-        self.trim(&mut cache);
-        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
-        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
-        let m = Self::common_depths(ls.anc(), lt.anc());
-        // The top of the up-down path: the first depth of least total.
-        let Some((top, best)) = (0..m)
-            .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
-            .min_by_key(|&(_, d)| d)
-        else {
-            return Vec::new();
-        };
-        if best >= INF_WEIGHT {
-            return Vec::new();
-        }
-        let (f, bw) = (&self.metric.forward, &self.metric.backward);
-        // Hierarchy arcs from the source up to the top (found top first), then from the top
-        // down to the target.
-        let mut up = Vec::new();
-        let mut k = top;
-        while k + 1 < ls.len() {
-            let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
-            up.push(arc);
-            k = j;
-        }
-        let mut out = vec![a];
-        for &arc in up.iter().rev() {
-            self.unpack(arc, Dir::Up, &mut out);
-        }
-        let mut k = top;
-        while k + 1 < lt.len() {
-            let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
-            self.unpack(arc, Dir::Down, &mut out);
-            k = j;
-        }
-        out
+        self.with_labels(self.rank(a), self.rank(b), |ls, lt| {
+            let m = Self::common_depths(ls.anc(), lt.anc());
+            // The top of the up-down path: the first depth of least total.
+            let Some((top, best)) = (0..m)
+                .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
+                .min_by_key(|&(_, d)| d)
+                .filter(|&(_, d)| d < INF_WEIGHT)
+            else {
+                return (Vec::new(), Seconds::INFINITY);
+            };
+            let (f, bw) = (&self.metric.forward, &self.metric.backward);
+            // Hierarchy arcs from the source up to the top (found top first), then from the
+            // top down to the target.
+            let mut up = Vec::new();
+            let mut k = top;
+            while k + 1 < ls.len() {
+                let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
+                up.push(arc);
+                k = j;
+            }
+            let mut out = vec![a];
+            for &arc in up.iter().rev() {
+                self.unpack(arc, Dir::Up, &mut out);
+            }
+            let mut k = top;
+            while k + 1 < lt.len() {
+                let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
+                self.unpack(arc, Dir::Down, &mut out);
+                k = j;
+            }
+            (out, seconds(best))
+        })
     }
 
     /// The canonical shortest path, the one [`super::MatrixOracle`] returns: from each node,
@@ -476,11 +487,10 @@ impl CchOracle {
     /// need a label not at hand (computing one costs ~1 ms on a 250,000-node grid), the path
     /// comes from [`CchOracle::canonical_by_search`] instead; both give the same path.
     fn canonical_path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
-        let mut guide = self.hierarchy_path(a, b);
+        let (mut guide, total) = self.hierarchy_path(a, b);
         if guide.len() <= 1 {
             return guide;
         }
-        let total = self.tt(a, b);
         let mut left = total;
         let mut out = vec![a];
         let (mut u, mut gi) = (a, 0);
@@ -512,7 +522,7 @@ impl CchOracle {
             u = e.to;
             out.push(u);
             if detour {
-                guide = self.hierarchy_path(u, b);
+                guide = self.hierarchy_path(u, b).0;
                 gi = 0;
             } else {
                 gi += 1;
@@ -532,19 +542,7 @@ impl CchOracle {
             _ => None,
         };
         let (i, j) = (slot(v)?, slot(b)?);
-        let (lv, lb) = (&cache.labels[i], &cache.labels[j]);
-        let m = Self::common_depths(lv.anc(), lb.anc());
-        let d = lv.fwd()[..m]
-            .iter()
-            .zip(&lb.bwd()[..m])
-            .map(|(x, y)| x + y)
-            .min()
-            .unwrap_or(u32::MAX);
-        Some(if d >= INF_WEIGHT {
-            Seconds::INFINITY
-        } else {
-            Seconds::from_millis(i64::from(d))
-        })
+        Some(seconds(cache.labels[i].distance_to(&cache.labels[j])))
     }
 
     /// The canonical path from `a` to `b` (`total` = `tt(a, b)`) by a search backwards from
@@ -621,6 +619,7 @@ fn middles(
     let view = cch.view();
     let (f, b) = (&metric.forward[..], &metric.backward[..]);
     let n = view.rank.len();
+    let finite = |w: u32, x: u32| w < INF_WEIGHT && x < INF_WEIGHT;
     let per_lo: Vec<Vec<([u32; 2], [u32; 2])>> = (0..n)
         .into_par_iter()
         .map_init(
@@ -631,23 +630,20 @@ fn middles(
                     view.up_first_out[lo + 1] as usize,
                 );
                 let nlo = NodeId(node_of[lo]);
+                // An original edge of exactly the arc's weight, or not yet known.
+                let edge_or_unset = |e: Option<Seconds>, w: u32| {
+                    if e.map(|t| t.millis()) == Some(i64::from(w)) {
+                        ORIGINAL
+                    } else {
+                        [NO_ARC; 2]
+                    }
+                };
                 let mut mids: Vec<([u32; 2], [u32; 2])> = (start..end)
                     .map(|a| {
                         let nhi = NodeId(node_of[view.up_head[a] as usize]);
-                        let is = |e: Option<Seconds>, w: u32| {
-                            e.map(|t| t.millis()) == Some(i64::from(w))
-                        };
                         (
-                            if is(net.edge_time(nlo, nhi), f[a]) {
-                                ORIGINAL
-                            } else {
-                                [NO_ARC; 2]
-                            },
-                            if is(net.edge_time(nhi, nlo), b[a]) {
-                                ORIGINAL
-                            } else {
-                                [NO_ARC; 2]
-                            },
+                            edge_or_unset(net.edge_time(nlo, nhi), f[a]),
+                            edge_or_unset(net.edge_time(nhi, nlo), b[a]),
                         )
                     })
                     .collect();
@@ -665,7 +661,6 @@ fn middles(
                         let a_ly = pos[y] as usize;
                         let (up, down) = &mut mids[a_ly - start];
                         let pair = [a_ml, a_my as u32];
-                        let finite = |w: u32, x: u32| w < INF_WEIGHT && x < INF_WEIGHT;
                         // lo → m → y
                         let (w1, w2) = (b[a_ml as usize], f[a_my]);
                         if up[0] == NO_ARC && finite(w1, w2) && w1 + w2 == f[a_ly] {
@@ -693,12 +688,7 @@ impl TravelTimeOracle for CchOracle {
         if a == b {
             return Seconds::ZERO;
         }
-        let d = self.raw(self.rank(a), self.rank(b));
-        if d >= INF_WEIGHT {
-            Seconds::INFINITY
-        } else {
-            Seconds::from_millis(i64::from(d))
-        }
+        seconds(self.with_labels(self.rank(a), self.rank(b), Label::distance_to))
     }
 
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
@@ -714,11 +704,7 @@ impl TravelTimeOracle for CchOracle {
     }
 
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        if self.bound.lower(a, b) > limit {
-            return None;
-        }
-        let t = self.tt(a, b);
-        (t <= limit).then_some(t)
+        self.bound.tt_within(a, b, limit, || self.tt(a, b))
     }
 
     fn memory_bytes(&self) -> u64 {
@@ -726,9 +712,8 @@ impl TravelTimeOracle for CchOracle {
         let structure = 4 * (v.rank.len() * 3 + v.up_first_out.len() * 2)
             + 4 * (v.up_head.len() + v.down_head.len() + v.down_to_up.len());
         let metric = 4 * (self.metric.forward.len() + self.metric.backward.len());
-        let own = 4 * (self.depth.len() + self.node_of.len());
-        let own = own
-            + 4 * (self.arc_tail.len() + self.head_depth.len())
+        let own = 4
+            * (self.depth.len() + self.node_of.len() + self.arc_tail.len() + self.head_depth.len())
             + 8 * (self.up_mid.len() + self.down_mid.len());
         let labels = self.shared_bytes.load(Ordering::Relaxed);
         (structure + metric + own + labels) as u64

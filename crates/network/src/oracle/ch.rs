@@ -69,11 +69,7 @@ impl TravelTimeOracle for ChOracle {
         "ch"
     }
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        if self.bound.lower(a, b) > limit {
-            return None;
-        }
-        let t = self.tt(a, b);
-        (t <= limit).then_some(t)
+        self.bound.tt_within(a, b, limit, || self.tt(a, b))
     }
     fn memory_bytes(&self) -> u64 {
         // fast_paths keeps ranks and two first-edge arrays (8 bytes per node each) and

@@ -67,8 +67,8 @@ pub fn matrix_bytes(n: usize) -> u64 {
 /// The backend `backend` stands for on a network of `n` nodes under `budget` bytes: `auto` is
 /// the table up to [`MATRIX_MAX_NODES`] nodes when it fits the budget, the CCH otherwise.
 /// Measured on this project's 2-core machines (docs/results.md): at 19,881 nodes the table
-/// takes 13 s and 1.6 GB to build and its epochs are ~3.8× faster than the CCH's (0.7 s,
-/// 24 MB plus labels), so the table pays off from about 300 epochs (2.5 simulated hours) on;
+/// takes 11 s and 1.5 GB to build and its epochs are 3.4× faster than the CCH's (0.75 s,
+/// ~25 MB plus labels), so the table pays off from about 340 epochs (2.8 simulated hours) on;
 /// above 20,000 nodes its build time and memory grow as `n²` and the CCH wins outright. An
 /// explicit `matrix` that does not fit is [`NetworkError::OracleMemory`].
 pub fn resolve(n: usize, backend: Backend, budget: u64) -> Result<Backend, NetworkError> {
@@ -119,6 +119,17 @@ pub enum Backend {
     Dijkstra,
 }
 
+impl Backend {
+    /// Every backend, in the order `--help` and errors list them.
+    pub const ALL: [Backend; 5] = [
+        Backend::Auto,
+        Backend::Matrix,
+        Backend::Cch,
+        Backend::Ch,
+        Backend::Dijkstra,
+    ];
+}
+
 impl std::fmt::Display for Backend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(match self {
@@ -134,16 +145,13 @@ impl std::fmt::Display for Backend {
 impl std::str::FromStr for Backend {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "auto" => Ok(Backend::Auto),
-            "matrix" => Ok(Backend::Matrix),
-            "ch" => Ok(Backend::Ch),
-            "cch" => Ok(Backend::Cch),
-            "dijkstra" => Ok(Backend::Dijkstra),
-            _ => Err(format!(
-                "unknown oracle backend `{s}` (auto, matrix, cch, ch, dijkstra)"
-            )),
-        }
+        Backend::ALL
+            .into_iter()
+            .find(|b| b.to_string() == s)
+            .ok_or_else(|| {
+                let names: Vec<String> = Backend::ALL.iter().map(Backend::to_string).collect();
+                format!("unknown oracle backend `{s}` ({})", names.join(", "))
+            })
     }
 }
 

@@ -1,0 +1,68 @@
+//! Shared by the simulation tests: the real-data directory, running a scenario to its
+//! `requests.csv` bytes, and comparing two runs' dispatch epoch by epoch.
+#![allow(dead_code)] // each test crate uses a part
+
+use ridepool_sim::{load, output, Scenario, SimResult};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+/// `../shared/data` when it holds the Manhattan network; `None` (with a note) otherwise.
+pub fn shared_data() -> Option<PathBuf> {
+    let data = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if data.join("manhattan").is_dir() {
+        Some(data)
+    } else {
+        eprintln!("skipped: {} not present", data.display());
+        None
+    }
+}
+
+/// A Manhattan scenario on `data`'s network with trips from `data/<requests>`; the rest of the
+/// embedded default scenario's values, to be overridden.
+pub fn manhattan(data: &std::path::Path, requests: &str) -> Scenario {
+    Scenario {
+        network: data.join("manhattan").to_string_lossy().into_owned(),
+        requests: Some(data.join(requests)),
+        ..Default::default()
+    }
+}
+
+/// Loads and simulates `s` with no interruption.
+pub fn simulate(s: &Scenario) -> SimResult {
+    let inputs = load::load(s).expect("inputs");
+    ridepool_sim::simulate(s, &inputs, &AtomicBool::new(false), &mut |_| {}).expect("run")
+}
+
+/// [`simulate`], asserting a clean audit, with the bytes of the `requests.csv` it writes.
+pub fn run_to_bytes(s: &Scenario) -> (SimResult, Vec<u8>) {
+    let res = simulate(s);
+    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
+    let dir = tempfile::tempdir().expect("tmp");
+    output::write(dir.path(), &res).expect("write");
+    let bytes = std::fs::read(dir.path().join("requests.csv")).expect("read");
+    (res, bytes)
+}
+
+/// The two runs made the same dispatch: as many epochs, each with the same trip set,
+/// assignment and objective (`what` names the comparison in failures).
+pub fn assert_same_epochs(a: &SimResult, b: &SimResult, what: &str) {
+    assert_eq!(a.epochs.len(), b.epochs.len(), "{what}: epochs");
+    for (x, y) in a.epochs.iter().zip(&b.epochs) {
+        assert_eq!(
+            x.trips_digest, y.trips_digest,
+            "{what}: trip sets differ at {}",
+            x.time_s
+        );
+        assert_eq!(
+            x.assignment_digest, y.assignment_digest,
+            "{what}: assignment differs at {}",
+            x.time_s
+        );
+        assert_eq!(
+            x.objective.to_bits(),
+            y.objective.to_bits(),
+            "{what}: objective differs at {}",
+            x.time_s
+        );
+    }
+}
