@@ -87,11 +87,15 @@ pub struct SimulateArgs {
     /// Turn the per-epoch auditor off.
     #[arg(long)]
     pub no_audit: bool,
+    /// Write trajectories.csv.gz and plans.csv.gz (what `ridepool replay` shows): on or off.
+    #[arg(long, value_parser = parse_on_off)]
+    pub trajectories: Option<bool>,
     /// Treat plausibility warnings (network units and directedness, coordinates, trips that
     /// mostly fail to snap) as errors.
     #[arg(long)]
     pub strict: bool,
-    /// Output directory (summary.json, requests.csv, epochs.csv).
+    /// Output directory (summary.json, requests.csv, epochs.csv, report.md, figures; with
+    /// --trajectories on also trajectories.csv.gz and plans.csv.gz).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
 }
@@ -150,6 +154,9 @@ impl SimulateArgs {
         }
         if self.no_audit {
             s.audit = false;
+        }
+        if let Some(t) = self.trajectories {
+            s.trajectories = t;
         }
         if self.strict {
             s.strict = true;

@@ -251,6 +251,9 @@ pub struct Scenario {
     pub threads: usize,
     /// Run the auditor after every epoch.
     pub audit: bool,
+    /// Write `trajectories.csv.gz` and `plans.csv.gz` (what `ridepool replay` shows; about 6
+    /// bytes per edge driven, see [`crate::trajectory`]).
+    pub trajectories: bool,
     /// Treat plausibility warnings (network units, directedness, coordinates; trips that
     /// mostly fail to snap) as errors.
     pub strict: bool,
@@ -287,6 +290,7 @@ impl Default for Scenario {
             seed: 1,
             threads: 0,
             audit: true,
+            trajectories: false,
             strict: false,
             dispatch: DispatchTuning::default(),
         }

@@ -20,6 +20,7 @@ use crate::audit::{AuditRequest, Auditor};
 use crate::events::{Event, Purpose};
 use crate::fleet::{PassengerInfo, Vehicle};
 use crate::metrics::{join, EpochRecord, LoopFacts, RequestRecord, Status, Summary};
+use crate::trajectory::{Recorder, Trajectories};
 use rayon::prelude::*;
 use ridepool_demand::{Request, RequestId, TimeWindow};
 use ridepool_dispatch::config::ServiceLimits;
@@ -46,6 +47,7 @@ struct ReqState {
     vehicle: Option<VehicleId>,
     pickup: Option<Seconds>,
     dropoff: Option<Seconds>,
+    rejected: Option<Seconds>,
 }
 
 /// The run's fixed parameters.
@@ -63,6 +65,8 @@ pub struct RunParams {
     pub audit: bool,
     /// Keep a copy of the dispatcher's input at this epoch time (for benchmarks and studies).
     pub capture_at: Option<Seconds>,
+    /// Record trajectories and plan changes ([`crate::trajectory`]).
+    pub trajectories: bool,
 }
 
 /// Progress after each epoch.
@@ -93,6 +97,8 @@ pub struct SimResult {
     pub audit_messages: Vec<String>,
     /// The snapshot captured at `RunParams::capture_at`.
     pub captured: Option<Snapshot>,
+    /// Legs and plan changes, when `RunParams::trajectories` asked for them.
+    pub trajectories: Option<Trajectories>,
 }
 
 /// The inputs of a run.
@@ -159,6 +165,7 @@ pub struct EpochLoop<'a> {
     /// This epoch's events.
     events: Vec<Event>,
     captured: Option<Snapshot>,
+    recorder: Option<Recorder>,
 }
 
 /// Runs a simulation. `stop` interrupts the run between epochs (the result is then marked
@@ -201,6 +208,7 @@ impl<'a> EpochLoop<'a> {
                 vehicle: None,
                 pickup: None,
                 dropoff: None,
+                rejected: None,
             })
             .collect();
         let fleet = inp
@@ -241,6 +249,7 @@ impl<'a> EpochLoop<'a> {
             t: p.window.start,
             events: Vec::new(),
             captured: None,
+            recorder: p.trajectories.then(|| Recorder::new(inp.fleet_start.len())),
         }
     }
 
@@ -266,12 +275,18 @@ impl<'a> EpochLoop<'a> {
         let plan = self.dispatcher.dispatch(&snap, self.inp.oracle);
         let epoch_s = t_dispatch.elapsed().as_secs_f64();
         self.apply_plan(&snap, &plan);
+        if let Some(r) = self.recorder.as_mut() {
+            r.record_plans(self.t, &self.fleet);
+        }
         let rebalancing_vehicles = self.fleet.iter().filter(|v| v.rebalancing).count();
         let t_next = self.t + self.p.epoch;
         self.drive(t_next);
         self.account_events();
         if let Some(a) = self.auditor.as_mut() {
             a.check(&self.events);
+        }
+        if let Some(r) = self.recorder.as_mut() {
+            r.record_events(&self.events);
         }
         self.record(
             plan,
@@ -318,6 +333,7 @@ impl<'a> EpochLoop<'a> {
             let s = &mut self.state[i];
             if s.phase == Phase::Waiting && self.inp.requests[i].time + omega < self.t {
                 s.phase = Phase::Rejected;
+                s.rejected = Some(self.t);
                 self.ended += 1;
                 self.events.push(Event::Reject {
                     request: RequestId(i as u32),
@@ -517,6 +533,7 @@ impl<'a> EpochLoop<'a> {
                 .map(|a| a.messages().to_vec())
                 .unwrap_or_default(),
             captured: self.captured,
+            trajectories: self.recorder.map(|r| r.finish(self.inp.net)),
         }
     }
 
@@ -543,6 +560,7 @@ impl<'a> EpochLoop<'a> {
             wait_s: wait.map(Seconds::as_secs_f64),
             in_vehicle_delay_s: total.zip(wait).map(|(a, b)| (a - b).as_secs_f64()),
             total_delay_s: total.map(Seconds::as_secs_f64),
+            rejected_s: s.rejected.map(Seconds::as_secs_f64),
         }
     }
 }
@@ -588,6 +606,7 @@ mod tests {
             capacity: 2,
             audit: true,
             capture_at: None,
+            trajectories: true,
         }
     }
 

@@ -11,6 +11,7 @@
 //! * [`audit`]: an independent checker of every epoch's events;
 //! * [`metrics`] and [`output`]: per-request, per-epoch and summary figures, written atomically;
 //! * [`seeds`]: every random stream, derived from the scenario's seed in one place;
+//! * [`trajectory`]: legs and plan changes for replays (`trajectories = true`);
 //! * [`simulate`]: all of it for one scenario.
 
 pub mod audit;
@@ -23,6 +24,7 @@ pub mod load;
 pub mod metrics;
 pub mod output;
 pub mod seeds;
+pub mod trajectory;
 
 pub use config::{Method, Scenario, ScenarioError};
 pub use engine::{Progress, RunInputs, RunParams, SimResult};
@@ -52,6 +54,7 @@ pub fn run_params(s: &Scenario, inputs: &load::Loaded) -> Result<RunParams, SimE
         capacity: s.capacity,
         audit: s.audit,
         capture_at: None,
+        trajectories: s.trajectories,
     })
 }
 

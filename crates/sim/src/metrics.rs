@@ -45,6 +45,8 @@ pub struct RequestRecord {
     pub in_vehicle_delay_s: Option<f64>,
     /// `dropoff − (t_r + t*_r)`.
     pub total_delay_s: Option<f64>,
+    /// When it was given up (the first epoch after `t_r + Ω` that found it unassigned).
+    pub rejected_s: Option<f64>,
 }
 
 /// One row of `epochs.csv`: the loop's own figures, then every field of the dispatcher's

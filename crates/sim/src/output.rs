@@ -1,7 +1,9 @@
-//! Writing a run's outputs (`summary.json`, `requests.csv`, `epochs.csv`) atomically: each
-//! file is written under a temporary name and renamed, so a file that exists is complete.
+//! Writing a run's outputs (`summary.json`, `requests.csv`, `epochs.csv`, and with
+//! trajectories `trajectories.csv.gz` and `plans.csv.gz`) atomically: each file is written
+//! under a temporary name and renamed, so a file that exists is complete.
 
 use crate::engine::SimResult;
+use crate::trajectory;
 use crate::SimError;
 use serde::Serialize;
 use std::io::Write;
@@ -37,7 +39,15 @@ pub fn csv_bytes<T: Serialize>(rows: &[T]) -> Result<Vec<u8>, SimError> {
     })
 }
 
-/// Writes the three files into `dir` (created if needed).
+/// Gzip-compressed bytes of `text`.
+pub fn gzip(text: &str) -> Vec<u8> {
+    let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    // Writing to a Vec cannot fail.
+    let _ = e.write_all(text.as_bytes());
+    e.finish().unwrap_or_default()
+}
+
+/// Writes the output files into `dir` (created if needed).
 pub fn write(dir: &Path, res: &SimResult) -> Result<(), SimError> {
     std::fs::create_dir_all(dir).map_err(|e| SimError::Output {
         path: dir.to_path_buf(),
@@ -49,5 +59,12 @@ pub fn write(dir: &Path, res: &SimResult) -> Result<(), SimError> {
         path: dir.join("summary.json"),
         problem: e.to_string(),
     })?;
+    if let Some(t) = &res.trajectories {
+        atomic_write(
+            &dir.join("trajectories.csv.gz"),
+            &gzip(&trajectory::legs_csv(t)),
+        )?;
+        atomic_write(&dir.join("plans.csv.gz"), &gzip(&trajectory::plans_csv(t)))?;
+    }
     atomic_write(&dir.join("summary.json"), &json)
 }
