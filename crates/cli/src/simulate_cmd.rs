@@ -87,7 +87,7 @@ pub struct SimulateArgs {
     /// Turn the per-epoch auditor off.
     #[arg(long)]
     pub no_audit: bool,
-    /// Write trajectories.csv.gz and plans.csv.gz (what `ridepool replay` shows): on or off.
+    /// Write trajectories.csv.gz, plans.csv.gz and vehicles.csv (what `ridepool replay` shows): on or off.
     #[arg(long, value_parser = parse_on_off)]
     pub trajectories: Option<bool>,
     /// Treat plausibility warnings (network units and directedness, coordinates, trips that
@@ -95,7 +95,7 @@ pub struct SimulateArgs {
     #[arg(long)]
     pub strict: bool,
     /// Output directory (summary.json, requests.csv, epochs.csv, report.md, figures; with
-    /// --trajectories on also trajectories.csv.gz and plans.csv.gz).
+    /// --trajectories on also trajectories.csv.gz, plans.csv.gz and vehicles.csv).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
 }

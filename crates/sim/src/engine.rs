@@ -249,7 +249,9 @@ impl<'a> EpochLoop<'a> {
             t: p.window.start,
             events: Vec::new(),
             captured: None,
-            recorder: p.trajectories.then(|| Recorder::new(inp.fleet_start.len())),
+            recorder: p
+                .trajectories
+                .then(|| Recorder::new(inp.fleet_start, p.window.start, p.capacity)),
         }
     }
 

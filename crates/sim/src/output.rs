@@ -65,6 +65,10 @@ pub fn write(dir: &Path, res: &SimResult) -> Result<(), SimError> {
             &gzip(&trajectory::legs_csv(t)),
         )?;
         atomic_write(&dir.join("plans.csv.gz"), &gzip(&trajectory::plans_csv(t)))?;
+        atomic_write(
+            &dir.join("vehicles.csv"),
+            trajectory::vehicles_csv(t).as_bytes(),
+        )?;
     }
     atomic_write(&dir.join("summary.json"), &json)
 }

@@ -15,6 +15,9 @@
 //!   (pickup or drop-off, the request's dense id as in `requests.csv`, planned time); an empty
 //!   `stops` means the vehicle has nothing planned any more.
 //!
+//! * `vehicles.csv`: `vehicle,capacity,start_node,start_s`, where each vehicle stood when the
+//!   window began (a vehicle that never moves has no leg).
+//!
 //! The [`Recorder`] consumes the same event stream the auditor and the metrics consume, plus
 //! the fleet's plans after each dispatch; it changes nothing in the run. Size: about 6 bytes
 //! per edge driven after compression (docs/results.md, "Replay").
@@ -70,6 +73,12 @@ pub struct Trajectories {
     pub legs: Vec<Leg>,
     /// Plan changes in time order (vehicle order within an epoch).
     pub plans: Vec<PlanChange>,
+    /// Where each vehicle stood at `start_time`.
+    pub start: Vec<NodeId>,
+    /// The window's start.
+    pub start_time: Seconds,
+    /// Seats per vehicle.
+    pub capacity: u8,
     /// The network's id of each node (`NodeId` is an index into it), for the files.
     pub node_ids: Vec<i64>,
 }
@@ -83,12 +92,17 @@ pub struct Recorder {
 }
 
 impl Recorder {
-    /// A recorder for a fleet of `vehicles`.
-    pub fn new(vehicles: usize) -> Self {
+    /// A recorder for a fleet standing at `start` at `start_time`.
+    pub fn new(start: &[NodeId], start_time: Seconds, capacity: u8) -> Self {
         Recorder {
-            open: vec![None; vehicles],
-            last_plan: vec![Vec::new(); vehicles],
-            out: Trajectories::default(),
+            open: vec![None; start.len()],
+            last_plan: vec![Vec::new(); start.len()],
+            out: Trajectories {
+                start: start.to_vec(),
+                start_time,
+                capacity,
+                ..Trajectories::default()
+            },
         }
     }
 
@@ -197,6 +211,21 @@ pub fn legs_csv(t: &Trajectories) -> String {
     s
 }
 
+/// `vehicles.csv` text.
+pub fn vehicles_csv(t: &Trajectories) -> String {
+    let mut s = String::from("vehicle,capacity,start_node,start_s\n");
+    for (v, n) in t.start.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{v},{},{},{}",
+            t.capacity,
+            t.node_ids[n.idx()],
+            secs(t.start_time)
+        );
+    }
+    s
+}
+
 /// `plans.csv` text (uncompressed).
 pub fn plans_csv(t: &Trajectories) -> String {
     let mut s = String::from("time_s,vehicle,stops\n");
@@ -241,7 +270,7 @@ mod tests {
 
     #[test]
     fn legs_break_at_stops_pauses_and_load_changes_and_span_epochs() {
-        let mut r = Recorder::new(2);
+        let mut r = Recorder::new(&[NodeId(1), NodeId(5)], Seconds::new(0), 4);
         r.record_events(&[
             mv(0, 1, 2, 0, 10, 0),
             mv(1, 5, 6, 0, 7, 0),
