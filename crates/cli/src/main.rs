@@ -4,6 +4,7 @@
 mod demand_cmd;
 mod experiment_cmd;
 mod network_cmd;
+mod replay_cmd;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -35,6 +36,9 @@ enum Command {
     Experiment(experiment_cmd::ExperimentArgs),
     /// Rebuild the tables and figures of a finished experiment.
     Report(experiment_cmd::ReportArgs),
+    /// See a run: an offline HTML replay on the network (or a PNG of one instant); needs a
+    /// run made with --trajectories on.
+    Replay(replay_cmd::ReplayArgs),
 }
 
 /// Prints each plausibility warning as one `warning:` line.
@@ -79,6 +83,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::run(*args, cli.threads),
         Command::Experiment(args) => experiment_cmd::run(args, cli.threads),
         Command::Report(args) => experiment_cmd::report(args),
+        Command::Replay(args) => replay_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

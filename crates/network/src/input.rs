@@ -75,7 +75,7 @@ impl std::error::Error for InputError {}
 /// A CSV file opened for reading, with header handling and line-aware records.
 pub struct CsvFile {
     path: PathBuf,
-    reader: csv::Reader<std::fs::File>,
+    reader: csv::Reader<Box<dyn std::io::Read>>,
     headers: Option<Vec<String>>,
     record: csv::StringRecord,
 }
@@ -89,9 +89,20 @@ pub struct Row<'a> {
 }
 
 impl CsvFile {
-    /// Opens `path`. With `header`, the first row is read as column names.
+    /// Opens `path` (gzip-compressed if its name ends in `.gz`). With `header`, the first row
+    /// is read as column names.
     pub fn open(path: &Path, header: bool) -> Result<Self, InputError> {
         let file = std::fs::File::open(path).map_err(|e| InputError::file(path, e.to_string()))?;
+        let file: Box<dyn std::io::Read> = if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+        {
+            Box::new(flate2::read::MultiGzDecoder::new(std::io::BufReader::new(
+                file,
+            )))
+        } else {
+            Box::new(file)
+        };
         let mut reader = csv::ReaderBuilder::new()
             .has_headers(false)
             .flexible(true)
