@@ -14,7 +14,7 @@
   const canvas = $("map");
   const ctx = canvas.getContext("2d");
   const PAL = {
-    background: "#fafaf7", road: "#cbcdd2", idle: "#a0a6b0", empty: "#3478c6",
+    background: "#fafaf7", road: "#c3c6cc", idle: "#a0a6b0", empty: "#3478c6",
     rebalancing: "#8e44ad", load: ["#ffc400", "#f58220", "#de3c28", "#96142d"],
     wait: [[40, 170, 90], [240, 170, 20], [215, 40, 40]],
   };
@@ -198,7 +198,7 @@
     g.fillStyle = PAL.background;
     g.fillRect(0, 0, roadsCanvas.width, roadsCanvas.height);
     g.strokeStyle = PAL.road;
-    g.lineWidth = Math.max(0.6, Math.min(3, S.view.scale * 6)) * (window.devicePixelRatio || 1) * 0.5;
+    g.lineWidth = Math.max(0.8, Math.min(2.5, S.view.scale * 3)) * (window.devicePixelRatio || 1);
     g.lineCap = "round";
     g.beginPath();
     const e = D.edges;
@@ -235,7 +235,7 @@
     const dpr = window.devicePixelRatio || 1;
     const c = counts(t);
     // Waiting requests at their origins, by time waited.
-    const q = 3 * dpr;
+    const q = Math.max(1.2, Math.min(3.5, 1 + S.view.scale * 5)) * dpr;
     for (let r = Math.max(0, upper(D.reqTime, t - X.maxSpan - 1)); r < D.reqTime.length && D.reqTime[r] <= t; r++) {
       const p = D.reqPickup[r], j = D.reqRejected[r];
       if ((p >= 0 && p <= t) || (j >= 0 && j <= t)) continue;
@@ -245,14 +245,15 @@
     }
     // Pickups and drop-offs of the last 20 s, as fading rings.
     const flash = 20000;
+    const ringBase = Math.max(3, Math.min(6, 2 + S.view.scale * 10)) * dpr, ringGrow = ringBase;
     const rings = (sorted, order, nodeOf, colour) => {
       for (let k = upper(sorted, t - flash); k < sorted.length && sorted[k] <= t; k++) {
         const r = order[k], n = nodeOf[r];
-        ctx.globalAlpha = 1 - (t - sorted[k]) / flash;
+        ctx.globalAlpha = 0.8 * (1 - (t - sorted[k]) / flash);
         ctx.strokeStyle = colour;
-        ctx.lineWidth = 1.5 * dpr;
+        ctx.lineWidth = dpr;
         ctx.beginPath();
-        ctx.arc(sx(D.nodeX[n]), sy(D.nodeY[n]), (6 + 10 * (t - sorted[k]) / flash) * dpr, 0, 2 * Math.PI);
+        ctx.arc(sx(D.nodeX[n]), sy(D.nodeY[n]), ringBase + ringGrow * (t - sorted[k]) / flash, 0, 2 * Math.PI);
         ctx.stroke();
       }
       ctx.globalAlpha = 1;
@@ -457,15 +458,23 @@
   function legend() {
     const dot = (c, label) => "<span class='dot' style='background:" + c + "'></span>" + label;
     const sq = (c, label) => "<span class='sq' style='background:" + c + "'></span>" + label;
-    $("legend").innerHTML = [dot(PAL.idle, "idle"), dot(PAL.empty, "to pickup"), dot(PAL.load[0], "few on board"),
-      dot(PAL.load[3], "full"), dot(PAL.rebalancing, "rebalancing"),
+    // The loads each occupancy colour stands for (all four when capacity is 4).
+    const n = PAL.load.length, cap = Math.max(1, meta.capacity);
+    const loads = PAL.load.map((c, i) => {
+      const ks = [];
+      for (let k = 1; k <= cap; k++) if (Math.min(n, Math.ceil((k * n) / cap)) - 1 === i) ks.push(k);
+      return ks.length ? dot(c, ks.length > 1 ? ks[0] + "–" + ks[ks.length - 1] : String(ks[0])) : "";
+    }).filter(Boolean);
+    $("legend").innerHTML = [dot(PAL.idle, "idle"), dot(PAL.empty, "to pickup"),
+      "<span style='margin-left:10px'>on board:</span>" + loads.join(""), dot(PAL.rebalancing, "rebalancing"),
       sq(waitColour(0), "waiting"), sq(waitColour(1), "waited Ω")].join(" ");
   }
 
   window.addEventListener("error", (e) => S.errors.push(String(e.message)));
   const ready = load().then(() => {
     $("title").textContent = meta.title;
-    $("subtitle").textContent = meta.network + " · " + meta.nodes.toLocaleString("en") + " nodes · " +
+    const net = /^grid/.test(meta.network) ? meta.network : meta.network.split(/[\\/]/).filter(Boolean).pop();
+    $("subtitle").textContent = net + " · " + meta.nodes.toLocaleString("en") + " nodes · " +
       meta.requests.toLocaleString("en") + " requests · service rate " + (100 * meta.serviceRate).toFixed(1) + " %";
     legend();
     wire();
@@ -492,6 +501,7 @@
     play: (speed) => { if (speed) S.speed = speed; setPlaying(true); },
     pause: () => setPlaying(false),
     select: (v) => { S.selected = v; draw(); },
+    view: () => ({ ...S.view, width: canvas.width, height: canvas.height, bounds: X.bounds }),
     // Where vehicle v is drawn, in CSS pixels of the page.
     screenPos: (v) => {
       const r = canvas.getBoundingClientRect(), dpr = window.devicePixelRatio || 1;
