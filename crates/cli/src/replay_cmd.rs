@@ -26,7 +26,7 @@ pub struct ReplayArgs {
     #[arg(long, requires = "at")]
     pub png: bool,
     /// The instant of --png, H:MM[:SS].
-    #[arg(long, value_parser = time_of_day)]
+    #[arg(long, value_parser = time_of_day, requires = "png")]
     pub at: Option<Seconds>,
     /// Width of the PNG in pixels.
     #[arg(long, default_value_t = 1600)]

@@ -83,22 +83,28 @@ pub fn write_png(run: &Run, t: Seconds, width: u32, out: &Path) -> Result<(), Re
     let (y0, y1) = y
         .iter()
         .fold((f32::MAX, f32::MIN), |a, &v| (a.0.min(v), a.1.max(v)));
-    let header = 84u32;
+    let index = Index::new(run);
+    let fleet = index.fleet_at(run, t);
+    let c = counts(run, &fleet, t);
+    let cap = run.traj.capacity;
+    // Text scales with the width; the legend wraps.
+    let k = (width as f64 / 1600.0).clamp(0.75, 1.5);
+    let (title_px, text_px) = (26.0 * k, 17.0 * k);
+    let lines = header_lines(run, &c, fleet.len(), t);
+    let header = (24.0 + title_px + 2.0 * (text_px + 8.0)).ceil() as u32;
+    let legend = legend_rows(&legend_items(cap), text_px, width as f64 - 32.0);
+    let legend_h = (legend.len() as f64 * (text_px + 10.0) + 10.0).ceil() as u32;
     let margin = 16.0f64;
     let span_x = (x1 - x0).max(1.0) as f64;
     let span_y = (y1 - y0).max(1.0) as f64;
     let scale = (width as f64 - 2.0 * margin) / span_x;
-    let height = header + (span_y * scale + 2.0 * margin).ceil() as u32;
+    let height = header + (span_y * scale + 2.0 * margin).ceil() as u32 + legend_h;
     let px = |n: usize| -> (f64, f64) {
         (
             margin + (x[n] - x0) as f64 * scale,
             header as f64 + margin + (y1 - y[n]) as f64 * scale,
         )
     };
-    let index = Index::new(run);
-    let fleet = index.fleet_at(run, t);
-    let c = counts(run, &fleet, t);
-
     let root = BitMapBackend::new(out, (width, height)).into_drawing_area();
     let bg = palette::BACKGROUND;
     root.fill(&RGBColor(bg.0, bg.1, bg.2))
@@ -132,7 +138,6 @@ pub fn write_png(run: &Run, t: Seconds, width: u32, out: &Path) -> Result<(), Re
             .map_err(|e| oerr(e.to_string()))?;
         }
     }
-    let cap = run.traj.capacity;
     // Idle vehicles first, so that busy ones are drawn on top.
     let mut order: Vec<usize> = (0..fleet.len()).collect();
     order.sort_by_key(|&i| !fleet[i].idle());
@@ -154,67 +159,29 @@ pub fn write_png(run: &Run, t: Seconds, width: u32, out: &Path) -> Result<(), Re
             .map_err(|e| oerr(e.to_string()))?;
         }
     }
-    let epoch = run.epochs.iter().rev().find(|e| e.time <= t);
-    let line1 = format!(
-        "{}   {} vehicles × {} seats, {}, Ω/Δ {:.0}/{:.0} s",
-        clock(t),
-        run.summary.vehicles,
-        cap,
-        run.summary.method,
-        run.summary.max_wait_s,
-        run.summary.max_delay_s
-    );
-    let line2 = format!(
-        "served {}  waiting {}  rejected {}  |  in service {}  rebalancing {}  idle {}  |  on board {} ({:.2}/vehicle){}",
-        c.served,
-        c.waiting,
-        c.rejected,
-        c.in_service,
-        c.rebalancing,
-        c.idle,
-        c.onboard,
-        c.onboard as f64 / fleet.len().max(1) as f64,
-        epoch.map_or(String::new(), |e| format!("  |  pool {}, epoch {:.3} s", e.pool, e.epoch_s))
-    );
-    let font = |s| ("sans-serif", s).into_font().color(&RGBColor(30, 30, 30));
-    root.draw(&Text::new(line1, (16, 12), font(26.0)))
-        .map_err(|e| oerr(e.to_string()))?;
-    root.draw(&Text::new(line2, (16, 48), font(18.0)))
-        .map_err(|e| oerr(e.to_string()))?;
-    // Legend, bottom left.
-    let mut lx = 16;
-    let ly = height as i32 - 22;
-    let items: Vec<(RGBColor, String)> = vec![
-        (vehicle_colour(&idle_like(), cap), "idle".into()),
-        (
-            RGBColor(palette::EMPTY.0, palette::EMPTY.1, palette::EMPTY.2),
-            "to pickup".into(),
-        ),
-        (
-            RGBColor(palette::LOAD[0].0, palette::LOAD[0].1, palette::LOAD[0].2),
-            "1 on board".into(),
-        ),
-        (
-            RGBColor(palette::LOAD[3].0, palette::LOAD[3].1, palette::LOAD[3].2),
-            format!("{cap} on board"),
-        ),
-        (
-            RGBColor(
-                palette::REBALANCING.0,
-                palette::REBALANCING.1,
-                palette::REBALANCING.2,
-            ),
-            "rebalancing".into(),
-        ),
-        (wait_colour(0.0), "waiting (new)".into()),
-        (wait_colour(1.0), "waiting (Ω)".into()),
-    ];
-    for (col, label) in items {
-        root.draw(&Circle::new((lx + 6, ly + 8), 6, col.filled()))
+    let font = |s: f64| ("sans-serif", s).into_font().color(&RGBColor(30, 30, 30));
+    let mut y = 12.0;
+    for (i, line) in lines.into_iter().enumerate() {
+        let size = if i == 0 { title_px } else { text_px };
+        root.draw(&Text::new(line, (16, y as i32), font(size)))
             .map_err(|e| oerr(e.to_string()))?;
-        root.draw(&Text::new(label.clone(), (lx + 16, ly), font(16.0)))
+        y += size + if i == 0 { 12.0 } else { 8.0 };
+    }
+    let mut ly = (height - legend_h) as f64 + 6.0;
+    for row in legend {
+        for (lx, col, label) in row {
+            let r = (text_px * 0.35) as i32;
+            let cy = (ly + text_px * 0.55) as i32;
+            root.draw(&Circle::new((16 + lx as i32 + r, cy), r, col.filled()))
+                .map_err(|e| oerr(e.to_string()))?;
+            root.draw(&Text::new(
+                label,
+                (16 + lx as i32 + 2 * r + 6, ly as i32),
+                font(text_px),
+            ))
             .map_err(|e| oerr(e.to_string()))?;
-        lx += 30 + 9 * label.len() as i32;
+        }
+        ly += text_px + 10.0;
     }
     root.present().map_err(|e| oerr(e.to_string()))?;
     Ok(())
@@ -229,4 +196,99 @@ fn idle_like() -> VehicleAt {
         rebalancing: false,
         load: 0,
     }
+}
+
+/// The clock and setting, then the side panel's counts in two lines.
+fn header_lines(run: &Run, c: &crate::state::Counts, fleet: usize, t: Seconds) -> Vec<String> {
+    let s = &run.summary;
+    let epoch = run.epochs.iter().rev().find(|e| e.time <= t);
+    vec![
+        format!(
+            "{}   {} vehicles × {} seats, {}, Ω/Δ {:.0}/{:.0} s",
+            clock(t),
+            s.vehicles,
+            s.capacity,
+            s.method,
+            s.max_wait_s,
+            s.max_delay_s
+        ),
+        format!(
+            "requests: served {}, waiting {}, rejected {}{}",
+            c.served,
+            c.waiting,
+            c.rejected,
+            epoch.map_or(String::new(), |e| format!(
+                "   ·   last epoch: pool {}, dispatch {:.3} s",
+                e.pool, e.epoch_s
+            ))
+        ),
+        format!(
+            "vehicles: in service {}, rebalancing {}, idle {}   ·   on board {} ({:.2} per vehicle)",
+            c.in_service,
+            c.rebalancing,
+            c.idle,
+            c.onboard,
+            c.onboard as f64 / fleet.max(1) as f64
+        ),
+    ]
+}
+
+/// The legend's entries: vehicle states, each occupancy colour with the loads it stands
+/// for (one load each at capacity 4), rebalancing, waiting requests.
+fn legend_items(cap: u8) -> Vec<(RGBColor, String)> {
+    let rgb = |c: (u8, u8, u8)| RGBColor(c.0, c.1, c.2);
+    let mut items: Vec<(RGBColor, String)> = vec![
+        (rgb(palette::IDLE), "idle".into()),
+        (rgb(palette::EMPTY), "to pickup".into()),
+    ];
+    for &c in palette::LOAD.iter() {
+        let loads: Vec<u32> = (1..=cap as u32)
+            .filter(|&k| {
+                let probe = VehicleAt {
+                    load: k,
+                    moving: true,
+                    ..idle_like()
+                };
+                vehicle_colour(&probe, cap) == rgb(c)
+            })
+            .collect();
+        let label = match (loads.first(), loads.last()) {
+            (Some(a), Some(b)) if a == b => format!("{a} on board"),
+            (Some(a), Some(b)) => format!("{a}-{b} on board"),
+            _ => continue,
+        };
+        items.push((rgb(c), label));
+    }
+    items.extend([
+        (rgb(palette::REBALANCING), "rebalancing".into()),
+        (wait_colour(0.0), "waiting (new)".into()),
+        (wait_colour(1.0), "waiting (Ω)".into()),
+    ]);
+    items
+}
+
+/// Legend entries placed in rows no wider than `width`: (x offset, colour, label).
+fn legend_rows(
+    items: &[(RGBColor, String)],
+    text_px: f64,
+    width: f64,
+) -> Vec<Vec<(f64, RGBColor, String)>> {
+    let font = ("sans-serif", text_px).into_font();
+    let mut rows: Vec<Vec<(f64, RGBColor, String)>> = vec![Vec::new()];
+    let mut x = 0.0;
+    for (col, label) in items {
+        let text_w = font
+            .box_size(label)
+            .map_or(label.chars().count() as f64 * text_px * 0.6, |b| b.0 as f64);
+        let w = text_px * 0.7 + 6.0 + text_w + 18.0;
+        if x > 0.0 && x + w > width {
+            rows.push(Vec::new());
+            x = 0.0;
+        }
+        if let Some(r) = rows.last_mut() {
+            r.push((x, *col, label.clone()));
+        }
+        x += w;
+    }
+    rows
 }

@@ -302,22 +302,28 @@
   }
   function drawSelected(t, rad) {
     const v = S.selected, dpr = window.devicePixelRatio || 1;
-    // The path it drives next: the rest of the current leg and the legs of the next 15 min.
+    // The path it drives next, up to its last planned stop (or the end of its rebalancing
+    // trip): the legs it drove, which follow the plan unless a later dispatch changed it.
+    const plan = planAt(v, t);
+    let until = t;
+    for (const s of plan) until = Math.max(until, s.time);
+    if (X.status[v] === 3 && X.leg[v] >= 0) until = Math.max(until, X.legEnd[X.leg[v]]);
     ctx.strokeStyle = "#111"; ctx.lineWidth = 2.5 * dpr; ctx.globalAlpha = 0.75;
     ctx.beginPath();
     ctx.moveTo(sx(X.pos[2 * v]), sy(X.pos[2 * v + 1]));
     for (let l = D.vehLegOff[v]; l < D.vehLegOff[v + 1]; l++) {
       if (X.legEnd[l] <= t) continue;
-      if (X.legDepart[l] > t + 900000) break;
+      if (X.legDepart[l] >= until) break;
       for (let i = D.legOff[l]; i < D.legOff[l + 1]; i++) {
         if (D.legTime[i] <= t) continue;
+        if (D.legTime[i] > until) break;
         const n = D.legNode[i];
         ctx.lineTo(sx(D.nodeX[n]), sy(D.nodeY[n]));
       }
     }
     ctx.stroke();
     ctx.globalAlpha = 1;
-    for (const s of planAt(v, t)) {
+    for (const s of plan) {
       const x = sx(D.nodeX[s.node]), y = sy(D.nodeY[s.node]);
       ctx.fillStyle = s.drop ? "#3478c6" : "#1e9e50";
       ctx.beginPath(); ctx.arc(x, y, 7 * dpr, 0, 2 * Math.PI); ctx.fill();

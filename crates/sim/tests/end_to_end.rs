@@ -113,3 +113,24 @@ fn manhattan_real_data_window_is_clean() {
     assert!(res.summary.n_requests > 300, "{}", res.summary.n_requests);
     assert!(res.summary.n_served > 100);
 }
+
+#[test]
+fn recording_trajectories_changes_nothing_in_the_run() {
+    let base = Scenario {
+        method: ridepool_sim::Method::Speedup,
+        vehicles: 60,
+        max_wait_s: 120.0,
+        max_delay_s: 240.0,
+        ..Scenario::default()
+    };
+    let (plain, a) = common::run_to_bytes(&base);
+    let (traced, b) = common::run_to_bytes(&Scenario {
+        trajectories: true,
+        ..base.clone()
+    });
+    assert!(plain.trajectories.is_none());
+    let t = traced.trajectories.as_ref().expect("trajectories");
+    assert!(!t.legs.is_empty() && !t.plans.is_empty());
+    assert_eq!(a, b, "requests.csv with and without trajectories");
+    common::assert_same_epochs(&plain, &traced, "trajectories on/off");
+}

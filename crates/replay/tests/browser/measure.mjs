@@ -32,10 +32,19 @@ try {
     await page.mouse.move(x, y);
     for (let i = 0; i < k; i++) await page.mouse.wheel(0, -240);
   }
-  // CLICK=x,y: click there (selects the vehicle under it).
+  // CLICK=x,y: click the vehicle drawn nearest to that page position.
   if (process.env.CLICK) {
     const [x, y] = process.env.CLICK.split(",").map(Number);
-    await page.mouse.click(x, y);
+    const p = await page.evaluate(([x, y]) => {
+      let best = null, bd = Infinity;
+      for (let v = 0; v < window.ridepool.meta.vehicles; v++) {
+        const [a, b] = window.ridepool.screenPos(v);
+        const d = (a - x) ** 2 + (b - y) ** 2;
+        if (d < bd) { bd = d; best = [a, b]; }
+      }
+      return best;
+    }, [x, y]);
+    await page.mouse.click(p[0], p[1]);
   }
   if (select !== undefined && select !== "") await page.evaluate((v) => window.ridepool.select(+v), select);
   await page.screenshot({ path: shot });
