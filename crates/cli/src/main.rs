@@ -62,8 +62,18 @@ fn main() -> ExitCode {
                 return ExitCode::from(2);
             }
             // One line, like every other error.
+            // (clap's first paragraph, e.g. "required arguments were not provided: --png").
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments");
+            let first: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.trim().is_empty())
+                .map(str::trim)
+                .collect();
+            let first = if first.is_empty() {
+                "invalid arguments".to_string()
+            } else {
+                first.join(" ")
+            };
             eprintln!("error: {}", first.trim_start_matches("error: "));
             return ExitCode::from(2);
         }
