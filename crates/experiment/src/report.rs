@@ -37,7 +37,14 @@ pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
         ("requests", s.n_requests.to_string()),
         (
             "served / rejected",
-            format!("{} / {}", s.n_served, s.n_rejected),
+            if s.n_declined > 0 {
+                format!(
+                    "{} / {} (and {} declined on arrival)",
+                    s.n_served, s.n_rejected, s.n_declined
+                )
+            } else {
+                format!("{} / {}", s.n_served, s.n_rejected)
+            },
         ),
         ("service rate", format!("{:.4}", s.service_rate)),
         ("mean wait (s)", opt(s.mean_wait_s, 2)),
@@ -224,6 +231,7 @@ impl<'a> Row<'a> {
             n_requests,
             n_served,
             n_rejected: _,
+            n_declined: _,
             service_rate,
             mean_wait_s,
             mean_in_vehicle_delay_s,

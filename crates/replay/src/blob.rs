@@ -12,7 +12,7 @@
 //! | `legMeta` | u32 | load, plus 256 if rebalancing |
 //! | `legOff` | u32 | leg `l`'s nodes are `legNode[legOff[l]..legOff[l+1]]` |
 //! | `legNode`, `legTime` | u32, i32 | nodes and the times they are reached (the first: departure), ms of day |
-//! | `req*` | i32/u32 | request time, origin, destination, vehicle, pickup, drop-off, rejection (−1: none) |
+//! | `req*` | i32/u32 | request time, origin, destination, vehicle, pickup, drop-off, rejection (−1: none), declined (0/1) |
 //! | `ep*` | i32/u32/f32 | epoch time, pool size, dispatch seconds |
 //! | `vehPlanOff`, `planTime`, `planOff` | u32, i32, u32 | each vehicle's plan changes in time order |
 //! | `stopReq`, `stopNode`, `stopTime` | u32, u32, i32 | planned stops: request (+2³¹ for a drop-off), node, planned time |
@@ -202,6 +202,10 @@ pub fn encode(run: &Run, from: Seconds, to: Seconds) -> Blob {
     b.push_i32(
         "reqRejected",
         &r.iter().map(|q| opt_ms(q.rejected)).collect::<Vec<_>>(),
+    );
+    b.push_u32(
+        "reqDeclined",
+        &r.iter().map(|q| q.declined as u32).collect::<Vec<_>>(),
     );
 
     let e = &run.epochs;

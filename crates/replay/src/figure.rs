@@ -125,7 +125,7 @@ pub fn write_png(run: &Run, t: Seconds, width: u32, out: &Path) -> Result<(), Re
     let omega = (run.summary.max_wait_s * 1000.0).max(1.0);
     for r in &run.requests {
         let by = |x: Option<Seconds>| x.is_some_and(|x| x <= t);
-        if r.time <= t && !by(r.pickup) && !by(r.rejected) {
+        if r.time <= t && !r.declined && !by(r.pickup) && !by(r.rejected) {
             let (qx, qy) = px(r.origin.idx());
             let col = wait_colour((t - r.time).millis() as f64 / omega);
             root.draw(&Rectangle::new(

@@ -33,6 +33,8 @@ pub struct Req {
     pub dropoff: Option<Seconds>,
     /// Rejection time.
     pub rejected: Option<Seconds>,
+    /// Declined on arrival by an acceptance rule (never waited).
+    pub declined: bool,
 }
 
 /// One epoch as the replay needs it.
@@ -309,6 +311,7 @@ fn read_requests(path: &Path, nodes: &Nodes<'_>) -> Result<Vec<Req>, InputError>
         "pickup_s",
         "dropoff_s",
         "rejected_s",
+        "status",
     ];
     let mut f = CsvFile::open(path, true)?;
     let at = columns(&f, &want)?;
@@ -342,6 +345,7 @@ fn read_requests(path: &Path, nodes: &Nodes<'_>) -> Result<Vec<Req>, InputError>
             pickup: opt_secs(&r, at[5])?,
             dropoff: opt_secs(&r, at[6])?,
             rejected: opt_secs(&r, at[7])?,
+            declined: r.str(at[8])? == "declined",
         });
     }
     Ok(out)

@@ -11,8 +11,9 @@
 //! * its **load** is the number of its requests with `pickup ≤ t < dropoff`;
 //! * it is **rebalancing** if it is moving on a rebalancing leg, **idle** if it is neither
 //!   moving nor carrying anyone, and **in service** otherwise;
-//! * a request is **waiting** if `request time ≤ t` and neither its pickup nor its rejection
-//!   is `≤ t`; **served** and **rejected** count drop-offs and rejections `≤ t`;
+//! * a request is **waiting** if `request time ≤ t`, it was not declined on arrival, and
+//!   neither its pickup nor its rejection is `≤ t`; **served** and **rejected** count
+//!   drop-offs and rejections `≤ t`, **declined** the declined requests with `time ≤ t`;
 //! * the epoch shown is the last one with `time ≤ t`.
 
 use crate::read::Run;
@@ -52,6 +53,8 @@ pub struct Counts {
     pub waiting: usize,
     /// Requests rejected by `t`.
     pub rejected: usize,
+    /// Requests declined on arrival by `t`.
+    pub declined: usize,
     /// Passengers on board at `t`.
     pub onboard: usize,
     /// Idle vehicles.
@@ -153,7 +156,8 @@ pub fn counts(run: &Run, fleet: &[VehicleAt], t: Seconds) -> Counts {
     for r in &run.requests {
         c.served += by(r.dropoff) as usize;
         c.rejected += by(r.rejected) as usize;
-        c.waiting += (r.time <= t && !by(r.pickup) && !by(r.rejected)) as usize;
+        c.declined += (r.declined && r.time <= t) as usize;
+        c.waiting += (r.time <= t && !r.declined && !by(r.pickup) && !by(r.rejected)) as usize;
     }
     for v in fleet {
         c.onboard += v.load as usize;

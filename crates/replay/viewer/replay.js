@@ -89,6 +89,7 @@
       pickupTimes: sortedTimes(D.reqPickup),
       dropoffTimes: sortedTimes(D.reqDropoff),
       rejectTimes: sortedTimes(D.reqRejected),
+      declineTimes: sortedTimes(Array.from(D.reqTime).map((t, i) => (D.reqDeclined[i] ? t : -1))),
       maxSpan,
       // Requests by pickup / drop-off time, for the flashes.
       byPickup: Array.from({ length: nr }, (_, i) => i).filter((i) => D.reqPickup[i] >= 0)
@@ -153,7 +154,7 @@
 
   function counts(t) {
     const nv = D.vehStart.length;
-    const c = { served: 0, waiting: 0, rejected: 0, onboard: 0, idle: 0, rebalancing: 0, in_service: 0 };
+    const c = { served: 0, waiting: 0, rejected: 0, declined: 0, onboard: 0, idle: 0, rebalancing: 0, in_service: 0 };
     for (let v = 0; v < nv; v++) {
       vehicleAt(v, t);
       c.onboard += X.load[v];
@@ -162,8 +163,9 @@
     }
     c.served = upper(X.dropoffTimes, t);
     c.rejected = upper(X.rejectTimes, t);
-    // Every request picked up or rejected by t had arrived by t.
-    c.waiting = upper(D.reqTime, t) - upper(X.pickupTimes, t) - c.rejected;
+    c.declined = upper(X.declineTimes, t);
+    // Every request picked up, rejected or declined by t had arrived by t.
+    c.waiting = upper(D.reqTime, t) - upper(X.pickupTimes, t) - c.rejected - c.declined;
     return c;
   }
 
@@ -238,7 +240,7 @@
     const q = Math.max(1.2, Math.min(3.5, 1 + S.view.scale * 5)) * dpr;
     for (let r = Math.max(0, upper(D.reqTime, t - X.maxSpan - 1)); r < D.reqTime.length && D.reqTime[r] <= t; r++) {
       const p = D.reqPickup[r], j = D.reqRejected[r];
-      if ((p >= 0 && p <= t) || (j >= 0 && j <= t)) continue;
+      if ((p >= 0 && p <= t) || (j >= 0 && j <= t) || D.reqDeclined[r]) continue;
       ctx.fillStyle = waitColour((t - D.reqTime[r]) / meta.maxWaitMs);
       const n = D.reqOrigin[r];
       ctx.fillRect(sx(D.nodeX[n]) - q, sy(D.nodeY[n]) - q, 2 * q, 2 * q);
@@ -367,7 +369,7 @@
   function updatePanel(t, c) {
     $("clock").textContent = clock(t);
     $("slider").value = String(t);
-    for (const k of ["served", "waiting", "rejected", "in_service", "rebalancing", "idle", "onboard"]) setStat(k, c[k]);
+    for (const k of ["served", "waiting", "rejected", "declined", "in_service", "rebalancing", "idle", "onboard"]) setStat(k, c[k]);
     const nv = D.vehStart.length;
     setStat("occupancy", c.onboard / nv, (c.onboard / nv).toFixed(2) + " per vehicle");
     const e = epochAt(t);
@@ -483,6 +485,7 @@
     $("subtitle").textContent = net + " · " + meta.nodes.toLocaleString("en") + " nodes · " +
       meta.requests.toLocaleString("en") + " requests · service rate " + (100 * meta.serviceRate).toFixed(1) + " %";
     legend();
+    $("row-declined").hidden = X.declineTimes.length === 0;
     wire();
     resize();
     readHash();

@@ -50,6 +50,7 @@ struct Outcome {
     picked: Option<(VehicleId, Seconds)>,
     dropped: Option<Seconds>,
     rejected: Option<Seconds>,
+    declined: Option<Seconds>,
 }
 
 /// The auditor.
@@ -120,6 +121,7 @@ impl<'a> Auditor<'a> {
                     time,
                 } => self.check_dropoff(vehicle, request, node, time),
                 Event::Reject { request, time } => self.check_reject(request, time),
+                Event::Decline { request, time } => self.check_decline(request, time),
             }
         }
     }
@@ -219,10 +221,10 @@ impl<'a> Auditor<'a> {
             );
         }
         let o = &mut self.outcome[request.idx()];
-        if o.picked.is_some() || o.rejected.is_some() {
+        if o.picked.is_some() || o.rejected.is_some() || o.declined.is_some() {
             return self.flag(
                 Violation::Inconsistent,
-                format!("{request} picked up twice or after rejection"),
+                format!("{request} picked up twice or after rejection or decline"),
             );
         }
         o.picked = Some((vehicle, time));
@@ -285,10 +287,10 @@ impl<'a> Auditor<'a> {
             return;
         };
         let o = &mut self.outcome[request.idx()];
-        if o.picked.is_some() || o.rejected.is_some() {
+        if o.picked.is_some() || o.rejected.is_some() || o.declined.is_some() {
             return self.flag(
                 Violation::Outcome,
-                format!("{request} rejected after pickup or twice"),
+                format!("{request} rejected after pickup, decline or twice"),
             );
         }
         o.rejected = Some(time);
@@ -300,12 +302,35 @@ impl<'a> Auditor<'a> {
         }
     }
 
-    /// End-of-run check: every request served (picked and dropped) or rejected, exactly once.
+    /// A request declined on arrival: not before its time, and it must never be seen again.
+    fn check_decline(&mut self, request: RequestId, time: Seconds) {
+        let Some(r) = self.known(request, "decline") else {
+            return;
+        };
+        let o = &mut self.outcome[request.idx()];
+        if o.picked.is_some() || o.rejected.is_some() || o.declined.is_some() {
+            return self.flag(
+                Violation::Outcome,
+                format!("{request} declined after pickup, rejection or twice"),
+            );
+        }
+        o.declined = Some(time);
+        if time < r.time {
+            self.flag(
+                Violation::Outcome,
+                format!("{request} declined at {time} before it was requested"),
+            );
+        }
+    }
+
+    /// End-of-run check: every request served (picked and dropped), rejected or declined,
+    /// exactly one of them.
     pub fn finish(&mut self) {
         for i in 0..self.outcome.len() {
             let o = self.outcome[i];
             let served = o.picked.is_some() && o.dropped.is_some();
-            let ok = served ^ o.rejected.is_some() && !(o.picked.is_some() && o.dropped.is_none());
+            let ends = served as u8 + o.rejected.is_some() as u8 + o.declined.is_some() as u8;
+            let ok = ends == 1 && !(o.picked.is_some() && o.dropped.is_none());
             if !ok {
                 self.flag(Violation::Outcome, format!("r{i} ended as {o:?}"));
             }

@@ -19,6 +19,7 @@
 use crate::audit::{AuditRequest, Auditor};
 use crate::events::{Event, Purpose};
 use crate::fleet::{PassengerInfo, Vehicle};
+use crate::hooks::{validate_moves, HookError, Hooks, NoHooks, RebalanceView};
 use crate::metrics::{join, EpochRecord, LoopFacts, RequestRecord, Status, Summary};
 use crate::trajectory::{Recorder, Trajectories};
 use rayon::prelude::*;
@@ -38,6 +39,7 @@ enum Phase {
     Onboard(VehicleId),
     Served,
     Rejected,
+    Declined,
 }
 
 #[derive(Clone, Debug)]
@@ -70,7 +72,7 @@ pub struct RunParams {
 }
 
 /// Progress after each epoch.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Progress {
     /// Simulated time.
     pub time: Seconds,
@@ -188,8 +190,7 @@ pub fn run(
         if lp.all_ended() {
             break true;
         }
-        if lp.t > p.window.end + Seconds::new(2 * 86_400) {
-            // Cannot happen with consistent plans; never loop forever.
+        if lp.overran() {
             break false;
         }
     };
@@ -260,22 +261,53 @@ impl<'a> EpochLoop<'a> {
         self.t
     }
 
+    /// The fleet as it is now.
+    pub fn vehicles(&self) -> &[Vehicle] {
+        &self.fleet
+    }
+
+    /// The pool: requests that arrived and are neither on board nor ended, each with the
+    /// vehicle it is assigned to, if any.
+    pub fn pool(&self) -> impl Iterator<Item = (&Request, Option<VehicleId>)> + '_ {
+        (self.lo..self.next).filter_map(|i| match self.state[i].phase {
+            Phase::Waiting => Some((&self.inp.requests[i], None)),
+            Phase::Assigned(v) => Some((&self.inp.requests[i], Some(v))),
+            _ => None,
+        })
+    }
+
+    /// Whether the loop should stop even though requests are open (two days past the window:
+    /// cannot happen with consistent plans; never loop forever).
+    pub fn overran(&self) -> bool {
+        self.t > self.p.window.end + Seconds::new(2 * 86_400)
+    }
+
     /// Whether the window is over and every request has ended.
     pub fn all_ended(&self) -> bool {
         let n = self.inp.requests.len();
         self.t >= self.p.window.end && self.next == n && self.ended == n
     }
 
-    /// One epoch, all steps; returns the progress after it.
+    /// One epoch, all steps, the dispatcher deciding everything; returns the progress after it.
     pub fn step(&mut self) -> Progress {
+        // `NoHooks` never fails.
+        self.step_with(&mut NoHooks).unwrap_or_default()
+    }
+
+    /// One epoch with user decisions ([`crate::hooks`]). An acceptance error returns before
+    /// anything changed; a rebalancing error completes the epoch with the dispatcher's own
+    /// moves and then returns the error.
+    pub fn step_with(&mut self, hooks: &mut dyn Hooks) -> Result<Progress, HookError> {
+        let declined = self.ask_acceptance(hooks)?;
         self.events.clear();
-        let new_requests = self.admit_arrivals();
+        let new_requests = self.admit_arrivals(&declined);
         self.reject_expired();
         let occupancy = self.occupancy();
         let snap = self.snapshot();
         let t_dispatch = Instant::now();
-        let plan = self.dispatcher.dispatch(&snap, self.inp.oracle);
+        let mut plan = self.dispatcher.dispatch(&snap, self.inp.oracle);
         let epoch_s = t_dispatch.elapsed().as_secs_f64();
+        let hook_error = self.ask_rebalancing(hooks, &snap, &mut plan).err();
         self.apply_plan(&snap, &plan);
         if let Some(r) = self.recorder.as_mut() {
             r.record_plans(self.t, &self.fleet);
@@ -300,27 +332,93 @@ impl<'a> EpochLoop<'a> {
             },
         );
         self.t = t_next;
-        Progress {
+        let progress = Progress {
             time: t_next,
             served: self.served,
             ended: self.ended,
             total: self.inp.requests.len(),
             epoch_s,
+        };
+        match hook_error {
+            Some(e) => Err(e),
+            None => Ok(progress),
         }
     }
 
-    /// Step 1: requests whose time has come wait in the pool; returns how many arrived.
-    fn admit_arrivals(&mut self) -> usize {
+    /// The requests arriving this epoch that the acceptance rule declines (nothing changes
+    /// if it fails).
+    fn ask_acceptance(&mut self, hooks: &mut dyn Hooks) -> Result<Vec<usize>, HookError> {
+        let reqs = self.inp.requests;
+        let mut declined = Vec::new();
+        let mut i = self.next;
+        while i < reqs.len() && reqs[i].time <= self.t {
+            if !hooks.accept(&reqs[i], self.t)? {
+                declined.push(i);
+            }
+            i += 1;
+        }
+        Ok(declined)
+    }
+
+    /// Lets the hooks replace the dispatcher's rebalancing moves, after checking them.
+    fn ask_rebalancing(
+        &self,
+        hooks: &mut dyn Hooks,
+        snap: &Snapshot,
+        plan: &mut EpochPlan,
+    ) -> Result<(), HookError> {
+        let mut busy = vec![false; self.fleet.len()];
+        for vp in &plan.plans {
+            busy[vp.vehicle.idx()] = true;
+        }
+        let idle = snap
+            .vehicles
+            .iter()
+            .filter(|v| !busy[v.id.idx()] && v.onboard.is_empty())
+            .map(|v| (v.id, v.node))
+            .collect();
+        let unassigned: std::collections::HashSet<RequestId> =
+            plan.unassigned.iter().copied().collect();
+        let view = RebalanceView {
+            now: self.t,
+            idle,
+            unserved: snap
+                .requests
+                .iter()
+                .filter(|r| unassigned.contains(&r.id))
+                .collect(),
+            proposed: &plan.moves,
+        };
+        if let Some(answer) = hooks.rebalance(&view)? {
+            plan.moves = validate_moves(&view, &answer, self.inp.net.num_nodes())?;
+        }
+        Ok(())
+    }
+
+    /// Step 1: requests whose time has come wait in the pool, but for the `declined` ones
+    /// (indices, ascending), which end here; returns how many arrived.
+    fn admit_arrivals(&mut self, declined: &[usize]) -> usize {
         let first_new = self.next;
         let reqs = self.inp.requests;
+        let mut declined = declined.iter().peekable();
         while self.next < reqs.len() && reqs[self.next].time <= self.t {
-            self.state[self.next].phase = Phase::Waiting;
+            let s = &mut self.state[self.next];
+            if declined.next_if_eq(&&self.next).is_some() {
+                s.phase = Phase::Declined;
+                self.ended += 1;
+                self.events.push(Event::Decline {
+                    request: RequestId(self.next as u32),
+                    time: self.t,
+                });
+            } else {
+                s.phase = Phase::Waiting;
+            }
             self.next += 1;
         }
         while self.lo < self.next
             && matches!(
                 self.state[self.lo].phase,
-                Phase::Onboard(_) | Phase::Served | Phase::Rejected
+                Phase::Onboard(_) | Phase::Served | Phase::Rejected | Phase::Declined
             )
         {
             self.lo += 1;
@@ -484,7 +582,7 @@ impl<'a> EpochLoop<'a> {
                     self.ended += 1;
                     self.served += 1;
                 }
-                Event::Reject { .. } => {}
+                Event::Reject { .. } | Event::Decline { .. } => {}
             }
         }
     }
@@ -541,10 +639,10 @@ impl<'a> EpochLoop<'a> {
 
     fn request_record(&self, r: &Request, s: &ReqState) -> RequestRecord {
         let net = self.inp.net;
-        let status = if s.phase == Phase::Served {
-            Status::Served
-        } else {
-            Status::Rejected
+        let status = match s.phase {
+            Phase::Served => Status::Served,
+            Phase::Declined => Status::Declined,
+            _ => Status::Rejected,
         };
         let wait = s.pickup.map(|pk| pk - r.time);
         let total = s.dropoff.map(|d| d - (r.time + s.direct));
@@ -625,9 +723,13 @@ mod tests {
             fleet_start: &[NodeId(5)],
         };
         let mut lp = EpochLoop::new(inp, &d, &p);
-        assert_eq!(lp.admit_arrivals(), 0, "nothing arrives before 100 s");
+        assert_eq!(lp.admit_arrivals(&[]), 0, "nothing arrives before 100 s");
         lp.t = Seconds::new(100);
-        assert_eq!(lp.admit_arrivals(), 1, "request 0 arrives at exactly 100 s");
+        assert_eq!(
+            lp.admit_arrivals(&[]),
+            1,
+            "request 0 arrives at exactly 100 s"
+        );
         assert_eq!(lp.snapshot().requests.len(), 1);
         lp.t = Seconds::new(160);
         lp.reject_expired();

@@ -57,6 +57,14 @@ pub enum Event {
         /// When.
         time: Seconds,
     },
+    /// A request was declined when it arrived (a user's acceptance rule said no): it never
+    /// enters the pool.
+    Decline {
+        /// Request.
+        request: RequestId,
+        /// When.
+        time: Seconds,
+    },
     /// A request was given up: its pickup deadline passed with no vehicle assigned.
     Reject {
         /// Request.

@@ -9,6 +9,7 @@
 //! * [`engine`]: the epoch loop; [`fleet`]: vehicles moving node by node; [`events`]: what
 //!   happens;
 //! * [`audit`]: an independent checker of every epoch's events;
+//! * [`hooks`]: user decisions in the loop (request acceptance, rebalancing targets);
 //! * [`metrics`] and [`output`]: per-request, per-epoch and summary figures, written atomically;
 //! * [`seeds`]: every random stream, derived from the scenario's seed in one place;
 //! * [`trajectory`]: legs and plan changes for replays (`trajectories = true`);
@@ -20,6 +21,7 @@ pub mod engine;
 mod error;
 pub mod events;
 pub mod fleet;
+pub mod hooks;
 pub mod load;
 pub mod metrics;
 pub mod output;

@@ -14,6 +14,8 @@ pub enum Status {
     Served,
     /// Never picked up.
     Rejected,
+    /// Declined on arrival by a user's acceptance rule (never in the pool).
+    Declined,
 }
 
 /// One row of `requests.csv`.
@@ -241,6 +243,9 @@ pub struct Summary {
     pub n_served: usize,
     /// Rejected.
     pub n_rejected: usize,
+    /// Requests declined on arrival (by a user's acceptance rule; 0 otherwise).
+    #[serde(default)]
+    pub n_declined: usize,
     /// Served / all.
     pub service_rate: f64,
     /// Mean wait of served requests (`null` when none was served; likewise below).
@@ -356,7 +361,14 @@ impl Summary {
         Summary {
             n_requests: records.len(),
             n_served: served.len(),
-            n_rejected: records.len() - served.len(),
+            n_rejected: records
+                .iter()
+                .filter(|r| r.status == Status::Rejected)
+                .count(),
+            n_declined: records
+                .iter()
+                .filter(|r| r.status == Status::Declined)
+                .count(),
             // A run refuses to start without requests (`SimError::NoRequests`); 0 here only
             // for an empty record list handed in directly.
             service_rate: if records.is_empty() {

@@ -147,7 +147,7 @@ impl Recorder {
                         self.out.legs.push(done);
                     }
                 }
-                Event::Reject { .. } => {}
+                Event::Reject { .. } | Event::Decline { .. } => {}
             }
         }
     }

@@ -27,7 +27,7 @@ try {
   const counts = async () => page.evaluate(() => {
     const v = (k) => Number(document.getElementById("stat-" + k).dataset.value);
     return { time: document.body.dataset.time, served: v("served"), waiting: v("waiting"),
-      rejected: v("rejected"), onboard: v("onboard"), idle: v("idle"),
+      rejected: v("rejected"), declined: v("declined"), onboard: v("onboard"), idle: v("idle"),
       rebalancing: v("rebalancing"), in_service: v("in_service") };
   });
   const compare = async (e, how) => {
