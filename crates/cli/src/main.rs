@@ -98,8 +98,15 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            // One line: the chain of causes joined.
-            let msg: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            // One line: the chain of causes joined (a cause its parent already quotes is
+            // left out).
+            let mut msg: Vec<String> = Vec::new();
+            for c in e.chain() {
+                let text = c.to_string();
+                if !msg.last().is_some_and(|m| m.contains(&text)) {
+                    msg.push(text);
+                }
+            }
             eprintln!("error: {}", msg.join(": "));
             ExitCode::FAILURE
         }

@@ -261,6 +261,11 @@ impl<'a> EpochLoop<'a> {
         self.t
     }
 
+    /// The last epoch's record.
+    pub fn last_epoch(&self) -> Option<&EpochRecord> {
+        self.epochs.last()
+    }
+
     /// The fleet as it is now.
     pub fn vehicles(&self) -> &[Vehicle] {
         &self.fleet

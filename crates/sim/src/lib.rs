@@ -71,6 +71,25 @@ pub fn simulate(
     simulate_with(s, inputs, &d, stop, progress)
 }
 
+/// Completes a run's summary with what the engine does not know: the scenario's settings,
+/// the start-up's warnings and times, the oracle. Every way of running a scenario (`simulate`,
+/// stepping an [`engine::EpochLoop`]) ends with it.
+pub fn fill_summary(s: &Scenario, inputs: &load::Loaded, r: &mut SimResult) {
+    r.summary.method = s.method.to_string();
+    r.summary.vehicles = s.vehicles;
+    r.summary.capacity = s.capacity;
+    r.summary.max_wait_s = s.max_wait_s;
+    r.summary.max_delay_s = s.max_delay_s;
+    r.summary.seed = s.seed;
+    r.summary.warnings = inputs.warnings.clone();
+    r.summary.version = env!("CARGO_PKG_VERSION").to_string();
+    r.summary.oracle = inputs.oracle.backend().to_string();
+    r.summary.oracle_build_s = inputs.oracle_build_s;
+    r.summary.oracle_bytes = inputs.oracle.memory_bytes();
+    r.summary.startup_s = inputs.startup_s;
+    r.summary.scenario = Some(s.clone());
+}
+
 /// Runs a loaded scenario with a given dispatcher (e.g. one with an injected solver).
 pub fn simulate_with(
     s: &Scenario,
@@ -99,18 +118,6 @@ pub fn simulate_with(
             let _ = std::fs::write(file, json);
         }
     }
-    r.summary.method = s.method.to_string();
-    r.summary.vehicles = s.vehicles;
-    r.summary.capacity = s.capacity;
-    r.summary.max_wait_s = s.max_wait_s;
-    r.summary.max_delay_s = s.max_delay_s;
-    r.summary.seed = s.seed;
-    r.summary.warnings = inputs.warnings.clone();
-    r.summary.version = env!("CARGO_PKG_VERSION").to_string();
-    r.summary.oracle = inputs.oracle.backend().to_string();
-    r.summary.oracle_build_s = inputs.oracle_build_s;
-    r.summary.oracle_bytes = inputs.oracle.memory_bytes();
-    r.summary.startup_s = inputs.startup_s;
-    r.summary.scenario = Some(s.clone());
+    fill_summary(s, inputs, &mut r);
     Ok(r)
 }
