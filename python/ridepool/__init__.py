@@ -197,14 +197,17 @@ def simulate(
 
 def experiment(
     grid: PathLike,
-    out: PathLike,
+    out: Optional[PathLike] = None,
     *,
     jobs: int = 1,
     resume: bool = False,
     progress: bool = True,
 ) -> pd.DataFrame:
-    """Runs a grid file (as ``ridepool experiment --grid``) into ``out`` with ``jobs``
-    workers; returns ``results.csv`` as a DataFrame (one row per cell)."""
+    """Runs a grid file (as ``ridepool experiment --grid``) into ``out`` (default
+    ``out/<grid file's stem>``) with ``jobs`` workers; returns ``results.csv`` as a DataFrame
+    (one row per cell). ``resume=True`` continues an interrupted grid."""
+    if out is None:
+        out = os.path.join("out", os.path.splitext(os.path.basename(os.fspath(grid)))[0])
     bar = _Progress(progress, "experiment")
     try:
         path = _ridepool.experiment(os.fspath(grid), os.fspath(out), jobs, resume, bar.cell)
