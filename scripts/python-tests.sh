@@ -9,5 +9,7 @@ venv=target/python-venv
 [[ -x $venv/bin/python ]] || python3 -m venv "$venv"
 "$venv/bin/pip" install --quiet --disable-pip-version-check maturin pytest
 "$venv/bin/pip" install --quiet --disable-pip-version-check ./python
-cargo build --release -p ridepool-cli
+# The CLI the tests compare with (already there after `cargo test --release --workspace`,
+# which builds it with the workspace's features; building it alone would recompile crates).
+[[ -x target/release/ridepool ]] || cargo build --release --workspace --bins
 "$venv/bin/python" -m pytest -q -p no:cacheprovider python/tests
