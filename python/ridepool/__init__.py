@@ -220,7 +220,8 @@ _DTYPES = {
     "id": np.int64, "vehicle": np.int64, "node": np.int64, "next_node": np.int64,
     "origin": np.int64, "destination": np.int64, "load": np.int64, "capacity": np.int64,
     "assigned": np.int64, "time_s": np.float64, "lat": np.float64, "lon": np.float64,
-    "rebalancing": np.bool_, "idle": np.bool_,
+    "rebalancing": np.bool_, "idle": np.bool_, "expected": np.float64,
+    "expected_next": np.float64, "interval_s": np.float64,
 }
 
 
@@ -240,7 +241,10 @@ class Simulation:
     after each assignment, replacing the dispatcher's own moves (``None`` keeps them).
     ``view`` holds ``time_s`` and dicts of numpy arrays: ``idle`` (``vehicle``, ``node``),
     ``unserved`` (``id``, ``time_s``, ``origin``, ``destination``) and ``proposed`` (the
-    dispatcher's moves, ``vehicle``, ``node``). Node ids are the network's.
+    dispatcher's moves, ``vehicle``, ``node``); when the scenario has a ``history``, also
+    ``forecast``: per node cluster its representative ``node`` and the ``expected`` number of
+    requests in the current and the next interval (``expected_next``, ``interval_s``), from
+    the same model proactive rebalancing uses. Node ids are the network's.
 
     An answer that names a vehicle that is not idle, a vehicle twice or a node not in the
     network raises ``ValueError`` naming them; that epoch is completed with the dispatcher's
@@ -260,8 +264,9 @@ class Simulation:
 
             def wrapped(view: dict) -> Optional[list]:
                 view = dict(view)
-                for k in ("idle", "unserved", "proposed"):
-                    view[k] = _arrays(view[k])
+                for k in ("idle", "unserved", "proposed", "forecast"):
+                    if k in view:
+                        view[k] = _arrays(view[k])
                 answer = rebalance(view)
                 if answer is None:
                     return None

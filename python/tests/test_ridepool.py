@@ -155,3 +155,27 @@ def test_experiment_returns_the_results_table(tmp_path):
     assert len(table) == 2
     assert sorted(table.vehicles.tolist()) == [20, 30]
     assert (tmp_path / "out" / "results.md").exists()
+
+
+def test_the_rebalancer_sees_the_history_models_forecast(small_toml, tmp_path):
+    s = ridepool.Scenario.from_toml(small_toml)
+    day = ridepool.simulate(s, progress=False).requests
+    hist = tmp_path / "history.csv"
+    day.rename(columns={"request_time_s": "time_s"})[["time_s", "origin", "destination"]].to_csv(
+        hist, index=False)
+    seen = []
+
+    def look(view):
+        seen.append((view["time_s"], view["forecast"]))
+        return None
+
+    ridepool.Simulation(s.replace(history={"files": [str(hist)]}), rebalance=look).run(progress=False)
+    assert seen
+    for t, f in seen:
+        # One historical day equal to this run's demand: the expected count over all clusters
+        # is the number of its requests in the interval containing t.
+        step = float(f["interval_s"])
+        lo = (t // step) * step
+        want = ((day.request_time_s >= lo) & (day.request_time_s < lo + step)).sum()
+        assert f["expected"].sum() == pytest.approx(want)
+        assert len(f["node"]) == len(f["expected"]) == len(f["expected_next"])

@@ -17,6 +17,7 @@
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use ridepool_demand::history::HistoryModel;
 use ridepool_demand::Request;
 use ridepool_dispatch::{Dispatcher, VehicleId};
 use ridepool_network::{NodeId, RoadNetwork, Seconds};
@@ -208,6 +209,7 @@ struct PyHooks<'a, 'py> {
     accept: Option<&'a Py<PyAny>>,
     rebalance: Option<&'a Py<PyAny>>,
     net: &'a RoadNetwork,
+    history: Option<&'a HistoryModel>,
     /// The exception a callback raised, re-raised as itself.
     raised: Option<PyErr>,
 }
@@ -305,6 +307,9 @@ impl Hooks for PyHooks<'_, '_> {
                     .collect::<Vec<_>>(),
             )?;
             d.set_item("proposed", pr)?;
+            if let Some(h) = self.history {
+                d.set_item("forecast", forecast(py, h, net, view.now)?)?;
+            }
             cb.call1(py, (d,))?.extract::<Option<Vec<(u32, i64)>>>(py)
         };
         let answer = call().map_err(|e| self.fail("rebalance", e))?;
@@ -326,12 +331,41 @@ impl Hooks for PyHooks<'_, '_> {
     }
 }
 
-/// What a stepped run owns: its scenario, inputs, dispatcher and parameters.
+/// The history model's forecast for the interval containing `now` and the next one: per
+/// node cluster its representative node and the expected number of requests
+/// (`E[n] = Σ_i P(n ≥ i)`).
+fn forecast<'py>(
+    py: Python<'py>,
+    h: &HistoryModel,
+    net: &RoadNetwork,
+    now: Seconds,
+) -> PyResult<Bound<'py, PyDict>> {
+    let k = h.clusters().k();
+    let expected = |t: Seconds| -> Vec<f64> {
+        let xi = h.interval_of(t);
+        (0..k).map(|c| h.marginals(c, xi).iter().sum()).collect()
+    };
+    let d = PyDict::new(py);
+    d.set_item(
+        "node",
+        (0..k)
+            .map(|c| net.external_id(h.representative(c)))
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("expected", expected(now))?;
+    d.set_item("expected_next", expected(now + h.interval()))?;
+    d.set_item("interval_s", h.interval().as_secs_f64())?;
+    Ok(d)
+}
+
+/// What a stepped run owns: its scenario, inputs, dispatcher, parameters, and the history
+/// model when the scenario names one (for the rebalancer's forecast, whatever the method).
 struct Owner {
     scenario: Scenario,
     inputs: load::Loaded,
     dispatcher: Dispatcher,
     params: RunParams,
+    history: Option<HistoryModel>,
 }
 
 type MaybeLoop<'a> = Option<EpochLoop<'a>>;
@@ -370,11 +404,20 @@ impl Simulation {
             let inputs = load::load(&s).map_err(value_error)?;
             let dispatcher = ridepool_sim::dispatcher_for(&s, &inputs).map_err(value_error)?;
             let params = ridepool_sim::run_params(&s, &inputs).map_err(value_error)?;
+            let history = match (&inputs.history, &s.history) {
+                (Some(h), _) => Some(h.clone()),
+                (None, Some(spec)) => Some(
+                    load::load_history(&s, spec, &inputs.net, inputs.window, &mut |_| {})
+                        .map_err(value_error)?,
+                ),
+                (None, None) => None,
+            };
             Ok(Owner {
                 scenario: s,
                 inputs,
                 dispatcher,
                 params,
+                history,
             })
         })?;
         let cell = Cell::new(owner, |o| {
@@ -427,6 +470,7 @@ impl Simulation {
                 accept,
                 rebalance,
                 net: &o.inputs.net,
+                history: o.history.as_ref(),
                 raised: None,
             };
             let result = lp.step_with(&mut hooks);
