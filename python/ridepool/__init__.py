@@ -138,35 +138,30 @@ class _Progress:
         self.last = 0.0
         self.t0 = time.monotonic()
 
-    def epoch(self, t: float, served: int, ended: int, total: int, epoch_s: float) -> None:
+    def _line(self, text: str, throttle: bool = True) -> None:
         now = time.monotonic()
-        if not self.enabled or now - self.last < 0.2:
+        if not self.enabled or (throttle and now - self.last < 0.2):
             return
         self.last = now
-        s = int(t)
-        sys.stderr.write(
-            f"\r{self.what} {s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d} | ended "
-            f"{ended}/{total} ({100 * ended / max(total, 1):.0f} %) | served {served} | "
-            f"epoch {epoch_s:.3f} s | {now - self.t0:.0f} s\x1b[K"
-        )
+        sys.stderr.write(f"\r{self.what} {text} | {now - self.t0:.0f} s\x1b[K")
         sys.stderr.flush()
+
+    @staticmethod
+    def _clock(t: float) -> str:
+        s = int(t)
+        return f"{s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d}"
+
+    def epoch(self, t: float, served: int, ended: int, total: int, epoch_s: float) -> None:
+        self._line(
+            f"{self._clock(t)} | ended {ended}/{total} ({100 * ended / max(total, 1):.0f} %) | "
+            f"served {served} | epoch {epoch_s:.3f} s"
+        )
 
     def step(self, t: float, epoch_s: float) -> None:
-        now = time.monotonic()
-        if not self.enabled or now - self.last < 0.2:
-            return
-        self.last = now
-        s = int(t)
-        sys.stderr.write(
-            f"\r{self.what} {s // 3600:02d}:{s % 3600 // 60:02d}:{s % 60:02d} | "
-            f"epoch {epoch_s:.3f} s | {now - self.t0:.0f} s\x1b[K"
-        )
-        sys.stderr.flush()
+        self._line(f"{self._clock(t)} | epoch {epoch_s:.3f} s")
 
     def cell(self, done: int, total: int, name: str) -> None:
-        if self.enabled:
-            sys.stderr.write(f"\r{self.what} {done}/{total} cells | last: {name}\x1b[K")
-            sys.stderr.flush()
+        self._line(f"{done}/{total} cells | last: {name}", throttle=False)
 
     def close(self) -> None:
         if self.enabled:

@@ -22,7 +22,6 @@ use ridepool_dispatch::StopKind;
 use ridepool_network::Seconds;
 use ridepool_sim::events::Purpose;
 use serde::Serialize;
-use std::io::Write;
 
 /// One array's place in the blob.
 #[derive(Clone, Debug, Serialize)]
@@ -74,10 +73,7 @@ impl Blob {
 
     /// Gzip-compressed bytes.
     pub fn gzip(&self) -> Vec<u8> {
-        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-        // Writing to a Vec cannot fail.
-        let _ = e.write_all(&self.bytes);
-        e.finish().unwrap_or_default()
+        ridepool_sim::output::gzip(&self.bytes)
     }
 }
 

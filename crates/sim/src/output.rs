@@ -39,11 +39,11 @@ pub fn csv_bytes<T: Serialize>(rows: &[T]) -> Result<Vec<u8>, SimError> {
     })
 }
 
-/// Gzip-compressed bytes of `text`.
-pub fn gzip(text: &str) -> Vec<u8> {
+/// Gzip-compressed `bytes` (text or binary).
+pub fn gzip(bytes: impl AsRef<[u8]>) -> Vec<u8> {
     let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
     // Writing to a Vec cannot fail.
-    let _ = e.write_all(text.as_bytes());
+    let _ = e.write_all(bytes.as_ref());
     e.finish().unwrap_or_default()
 }
 
@@ -62,9 +62,9 @@ pub fn write(dir: &Path, res: &SimResult) -> Result<(), SimError> {
     if let Some(t) = &res.trajectories {
         atomic_write(
             &dir.join("trajectories.csv.gz"),
-            &gzip(&trajectory::legs_csv(t)),
+            &gzip(trajectory::legs_csv(t)),
         )?;
-        atomic_write(&dir.join("plans.csv.gz"), &gzip(&trajectory::plans_csv(t)))?;
+        atomic_write(&dir.join("plans.csv.gz"), &gzip(trajectory::plans_csv(t)))?;
         atomic_write(
             &dir.join("vehicles.csv"),
             trajectory::vehicles_csv(t).as_bytes(),
