@@ -81,5 +81,10 @@ pub fn run(a: ReplayArgs) -> Result<()> {
         t0.elapsed().as_secs_f64()
     );
     println!("open it in a browser (works offline, from file://)");
+    if stats.page_bytes > 150_000_000 {
+        println!(
+            "note: a page this large takes long to open; --from/--to replays a part of the run"
+        );
+    }
     Ok(())
 }
