@@ -17,11 +17,12 @@ fn main() {
     let t0 = Instant::now();
     let o = CchOracle::build(Arc::new(net));
     println!(
-        "build {:.2}s depth {} arcs {} mem {} MB",
+        "build {:.2}s depth {} arcs {} mem {} MB (all labels {} MB)",
         t0.elapsed().as_secs_f64(),
         o.tree_depth(),
         o.arc_count(),
-        o.memory_bytes() >> 20
+        o.memory_bytes() >> 20,
+        o.all_labels_bytes() >> 20
     );
     let mut x = 1u64;
     let mut next = || {

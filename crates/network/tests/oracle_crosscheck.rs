@@ -165,9 +165,19 @@ fn cch_equals_dijkstra_on_a_large_grid() {
     let reference = oracle::DijkstraOracle::new(net.clone());
     let o = oracle::build(net.clone(), Backend::Cch);
     let uncached = oracle::CchOracle::build_with_cache(net.clone(), 0);
+    // Every label computed at build (the default budget holds them all), and labels computed
+    // on demand (a budget too small to precompute them, large enough to cache them).
+    let all = o.memory_bytes();
+    let lazy = oracle::CchOracle::build_with_cache(net.clone(), uncached.all_labels_bytes());
+    assert!(
+        lazy.memory_bytes() < all,
+        "nothing precomputed in the lazy one"
+    );
     for (a, b) in sample_pairs(&net, 99, 300) {
         let want = reference.tt(a, b);
         assert_eq!(o.tt(a, b), want, "tt({a},{b})");
+        assert_eq!(lazy.tt(a, b), want, "lazy tt({a},{b})");
+        assert_eq!(lazy.path(a, b), o.path(a, b), "lazy path({a},{b})");
         check_path(&net, o.as_ref(), a, b);
         assert_eq!(uncached.path(a, b), o.path(a, b), "searched path({a},{b})");
         assert_eq!(o.tt_within(a, b, want), Some(want));

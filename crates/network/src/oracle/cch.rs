@@ -23,7 +23,10 @@
 //! top is a common ancestor of both ends. Labels depend only on their node, so they are
 //! computed once and shared: a cache sharded by node behind read-write locks, consulted only
 //! when a thread's own cache (no lock, no atomic on a hit) misses; both are bounded in bytes
-//! and cleared when full. Caching changes only speed, never an answer. An epoch touches a few
+//! and cleared when full. When every label fits half the budget (grids up to ~60,000 nodes
+//! by default) the build computes them all, in parallel, and epochs only look them up:
+//! before, label computation was 45 % of a 19,881-node grid run. Caching changes only
+//! speed, never an answer. An epoch touches a few
 //! thousand nodes — vehicles' positions and stops, the pool's origins and destinations — so
 //! its cost follows its work, not `n²`.
 //!
@@ -224,7 +227,7 @@ impl CchOracle {
         let arc_tail = tails(view.up_first_out);
         let head_depth = view.up_head.iter().map(|&y| depth[y as usize]).collect();
         let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
-        CchOracle {
+        let oracle = CchOracle {
             bound: ChordBound::new(&net),
             net,
             cch,
@@ -242,6 +245,38 @@ impl CchOracle {
                 .collect(),
             cache_budget: cache_bytes,
             shared_bytes: AtomicUsize::new(0),
+        };
+        oracle.precompute_labels_if_they_fit();
+        oracle
+    }
+
+    /// Bytes of every node's label together (`3 × 4 × (depth + 1)` each).
+    pub fn all_labels_bytes(&self) -> usize {
+        self.depth.iter().map(|&d| 12 * (d as usize + 1)).sum()
+    }
+
+    /// Computes every node's label into the shared cache, in parallel, when all of them take
+    /// at most half the cache budget (so no shard overflows): 89 MB at 19,881 grid nodes,
+    /// 510 MB at 62,500, about the limit of the default budget.
+    /// Then no query ever computes a label: epochs pay lookups only, at the price of a longer
+    /// build (docs/results.md, "The CCH backend").
+    fn precompute_labels_if_they_fit(&self) {
+        let n = self.depth.len();
+        if n == 0 || self.all_labels_bytes() > self.cache_budget / 2 {
+            return;
+        }
+        let labels: Vec<(u32, Arc<Label>)> = (0..n as u32)
+            .into_par_iter()
+            .map(|r| (r, Arc::new(self.label(r))))
+            .collect();
+        for (r, label) in labels {
+            if let Ok(mut guard) = self.shared[r as usize % SHARDS].write() {
+                let (map, held) = &mut *guard;
+                *held += label.bytes();
+                self.shared_bytes
+                    .fetch_add(label.bytes(), Ordering::Relaxed);
+                map.insert(r, label);
+            }
         }
     }
 
