@@ -68,7 +68,7 @@ pub fn matrix_bytes(n: usize) -> u64 {
 /// the table up to [`MATRIX_MAX_NODES`] nodes when it fits the budget, the CCH otherwise.
 /// Measured on this project's 2-core machines (docs/results.md): at 19,881 nodes the table
 /// takes 10.6 s and 1.5 GB to build and its epochs are 1.36–1.47× faster than the CCH's
-/// (2.2 s and 191 MB with every label precomputed), so the table pays off only from about
+/// (2.2 s and ~120 MB with every label precomputed), so the table pays off only from about
 /// 1,700 epochs (14 simulated hours) on; on smaller networks it builds in well under a second
 /// and its epochs are 1.4–1.7× faster. Above 20,000 nodes its build time and memory grow as
 /// `n²` and the CCH wins outright. An
