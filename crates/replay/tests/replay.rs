@@ -2,10 +2,13 @@
 //! own summary, the page and the PNG, errors on bad run folders, and the page in a real
 //! browser (Debian's chromium driven by playwright-core).
 
+use ridepool_demand::Request;
 use ridepool_network::Seconds;
 use ridepool_replay::state::{counts, Index};
 use ridepool_replay::{figure, html, ReplayError, Run};
+use ridepool_sim::engine::EpochLoop;
 use ridepool_sim::events::Purpose;
+use ridepool_sim::hooks::{HookError, Hooks};
 use ridepool_sim::{load, output, Scenario};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -29,6 +32,37 @@ fn small_run(dir: &Path) -> Scenario {
     assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
     output::write(dir, &res).expect("write");
     s
+}
+
+/// [`small_run`] with an acceptance rule that declines every seventh request (stepped with
+/// `sim::hooks`), so that the page's `declined` count is exercised too.
+fn small_run_declining(dir: &Path) {
+    struct EverySeventh;
+    impl Hooks for EverySeventh {
+        fn accept(&mut self, r: &Request, _: Seconds) -> Result<bool, HookError> {
+            Ok(r.id.0 % 7 != 3)
+        }
+    }
+    let s = Scenario {
+        trajectories: true,
+        method: ridepool_sim::Method::Speedup,
+        vehicles: 60,
+        max_wait_s: 120.0,
+        max_delay_s: 240.0,
+        ..Scenario::default()
+    };
+    let inputs = load::load(&s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
+    while !lp.all_ended() && !lp.overran() {
+        lp.step_with(&mut EverySeventh).expect("step");
+    }
+    let mut res = lp.finish(true, std::time::Instant::now());
+    ridepool_sim::fill_summary(&s, &inputs, &mut res);
+    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
+    assert!(res.summary.n_declined > 0);
+    output::write(dir, &res).expect("write");
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -189,7 +223,7 @@ fn the_page_in_a_real_browser_shows_the_outputs_counts() {
         return;
     }
     let dir = tempfile::tempdir().expect("tmp");
-    small_run(dir.path());
+    small_run_declining(dir.path());
     let run = Run::read(dir.path(), None).expect("read");
     let (from, to) = run.span();
     let (page, _) = html::page(&run, from, to);
@@ -212,6 +246,7 @@ fn the_page_in_a_real_browser_shows_the_outputs_counts() {
     let seen: Vec<_> = times.iter().map(|&t| at(t)).collect();
     assert!(seen.iter().any(|c| c.rebalancing > 0), "{seen:?}");
     assert!(seen.iter().any(|c| c.rejected > 0), "{seen:?}");
+    assert!(seen.iter().any(|c| c.declined > 0), "{seen:?}");
     assert!(
         seen.iter().all(|c| c.waiting > 0 && c.in_service > 0),
         "{seen:?}"
