@@ -240,6 +240,10 @@ impl Hooks for PyHooks<'_, '_> {
         call().map_err(|e| self.fail("accept", e))
     }
 
+    fn steers_rebalancing(&self) -> bool {
+        self.rebalance.is_some()
+    }
+
     fn rebalance(
         &mut self,
         view: &RebalanceView<'_>,

@@ -19,7 +19,7 @@
 
 use crate::read::Run;
 use ridepool_dispatch::StopKind;
-use ridepool_network::Seconds;
+use ridepool_network::{NodeId, RoadNetwork, Seconds};
 use ridepool_sim::events::Purpose;
 use serde::Serialize;
 
@@ -104,15 +104,18 @@ pub fn project(run: &Run) -> (Vec<f32>, Vec<f32>) {
     )
 }
 
+/// Each road once, whatever its directions (a two-way street is one line on the map).
+pub fn roads(net: &RoadNetwork) -> impl Iterator<Item = (NodeId, NodeId)> + '_ {
+    net.edges()
+        .filter(|&(a, c, _, _)| !(c < a && net.edge_time(c, a).is_some()))
+        .map(|(a, c, _, _)| (a, c))
+}
+
 /// Legs that matter for `[from, to]`: those overlapping it, plus each vehicle's last leg
 /// before it (where it stands at `from`).
 fn legs_in(run: &Run, from: Seconds, to: Seconds) -> Vec<Vec<usize>> {
-    let mut by_v: Vec<Vec<usize>> = vec![Vec::new(); run.traj.start.len()];
-    for (i, l) in run.traj.legs.iter().enumerate() {
-        by_v[l.vehicle as usize].push(i);
-    }
+    let mut by_v = crate::state::legs_by_vehicle(run);
     for legs in &mut by_v {
-        legs.sort_by_key(|&i| run.traj.legs[i].depart);
         let ends_before = |i: &usize| run.traj.legs[*i].end().1 < from;
         let first_in = legs.partition_point(ends_before);
         let keep_from = first_in.saturating_sub(1);
@@ -131,13 +134,7 @@ pub fn encode(run: &Run, from: Seconds, to: Seconds) -> Blob {
     let (x, y) = project(run);
     b.push_f32("nodeX", &x);
     b.push_f32("nodeY", &y);
-    let mut edges = Vec::new();
-    for (a, c, _, _) in run.net.edges() {
-        let reverse_drawn = run.net.edge_time(c, a).is_some() && c < a;
-        if !reverse_drawn {
-            edges.extend([a.0, c.0]);
-        }
-    }
+    let edges: Vec<u32> = roads(&run.net).flat_map(|(a, c)| [a.0, c.0]).collect();
     b.push_u32("edges", &edges);
     b.push_u32(
         "vehStart",

@@ -1,7 +1,7 @@
 //! A PNG of one instant (plotters): the network, every vehicle where it is, coloured as on the
 //! page, the waiting requests, and a header with the clock and the side panel's counts.
 
-use crate::blob::project;
+use crate::blob::{project, roads};
 use crate::read::Run;
 use crate::state::{counts, Index, VehicleAt};
 use crate::ReplayError;
@@ -111,10 +111,7 @@ pub fn write_png(run: &Run, t: Seconds, width: u32, out: &Path) -> Result<(), Re
         .map_err(|e| oerr(e.to_string()))?;
     let road = RGBColor(palette::ROAD.0, palette::ROAD.1, palette::ROAD.2);
     let lw = if scale > 0.1 { 2 } else { 1 };
-    for (a, b, _, _) in run.net.edges() {
-        if run.net.edge_time(b, a).is_some() && b < a {
-            continue;
-        }
+    for (a, b) in roads(&run.net) {
         let (pa, pb) = (px(a.idx()), px(b.idx()));
         root.draw(&PathElement::new(
             vec![(pa.0 as i32, pa.1 as i32), (pb.0 as i32, pb.1 as i32)],

@@ -11,7 +11,6 @@ use ridepool_network::{NodeId, RoadNetwork, Seconds};
 use ridepool_sim::events::Purpose;
 use ridepool_sim::trajectory::{Leg, PlanChange, Trajectories};
 use ridepool_sim::{Scenario, Summary};
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// One request as the replay needs it.
@@ -111,8 +110,7 @@ impl Run {
                 problem: e.to_string(),
             })?;
         let net = std::sync::Arc::try_unwrap(net).unwrap_or_else(|a| (*a).clone());
-        let ids: HashMap<i64, NodeId> = net.nodes().map(|n| (net.external_id(n), n)).collect();
-        let nodes = Nodes(&ids);
+        let nodes = Nodes(&net);
         let (start, capacity, start_time) = read_vehicles(&dir.join("vehicles.csv"), &nodes)?;
         let traj = Trajectories {
             legs: read_legs(&traj_path, &nodes, start.len())?,
@@ -137,14 +135,14 @@ impl Run {
 }
 
 /// Network ids → nodes, with errors that name the field.
-struct Nodes<'a>(&'a HashMap<i64, NodeId>);
+struct Nodes<'a>(&'a RoadNetwork);
 
 impl Nodes<'_> {
     fn get(&self, row: &Row<'_>, i: usize, text: &str) -> Result<NodeId, InputError> {
         let id: i64 = text
             .parse()
             .map_err(|e| row.error(i, format!("cannot parse node `{text}`: {e}")))?;
-        self.0.get(&id).copied().ok_or_else(|| {
+        self.0.node_by_external(id).ok_or_else(|| {
             row.error(
                 i,
                 format!("node {id} is not in the network (was the run made on another network? pass --network)"),

@@ -65,6 +65,18 @@ pub struct Counts {
     pub in_service: usize,
 }
 
+/// Each vehicle's legs (indices into `run.traj.legs`) in departure order.
+pub fn legs_by_vehicle(run: &Run) -> Vec<Vec<usize>> {
+    let mut by_vehicle = vec![Vec::new(); run.traj.start.len()];
+    for (i, l) in run.traj.legs.iter().enumerate() {
+        by_vehicle[l.vehicle as usize].push(i);
+    }
+    for v in &mut by_vehicle {
+        v.sort_by_key(|&i| run.traj.legs[i].depart);
+    }
+    by_vehicle
+}
+
 /// Per-vehicle indexes into a run's legs, sorted by departure.
 pub struct Index {
     by_vehicle: Vec<Vec<usize>>,
@@ -75,13 +87,7 @@ impl Index {
     /// Indexes `run`.
     pub fn new(run: &Run) -> Self {
         let fleet = run.traj.start.len();
-        let mut by_vehicle = vec![Vec::new(); fleet];
-        for (i, l) in run.traj.legs.iter().enumerate() {
-            by_vehicle[l.vehicle as usize].push(i);
-        }
-        for v in &mut by_vehicle {
-            v.sort_by_key(|&i| run.traj.legs[i].depart);
-        }
+        let by_vehicle = legs_by_vehicle(run);
         let mut onboard_events = vec![Vec::new(); fleet];
         for r in &run.requests {
             if let (Some(v), Some(p)) = (r.vehicle, r.pickup) {

@@ -14,18 +14,22 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::AtomicBool;
 
-/// A small run with trajectories: the embedded default scenario (a 20x20 grid, 15 minutes)
-/// with 60 vehicles, Ω/Δ 120/240 s and the Speed-up method, so that some requests are
-/// rejected and some vehicles rebalance (one-to-one).
-fn small_run(dir: &Path) -> Scenario {
-    let s = Scenario {
+fn small_scenario() -> Scenario {
+    Scenario {
         trajectories: true,
         method: ridepool_sim::Method::Speedup,
         vehicles: 60,
         max_wait_s: 120.0,
         max_delay_s: 240.0,
         ..Scenario::default()
-    };
+    }
+}
+
+/// A small run with trajectories: the embedded default scenario (a 20x20 grid, 15 minutes)
+/// with 60 vehicles, Ω/Δ 120/240 s and the Speed-up method, so that some requests are
+/// rejected and some vehicles rebalance (one-to-one).
+fn small_run(dir: &Path) -> Scenario {
+    let s = small_scenario();
     let inputs = load::load(&s).expect("inputs");
     let res = ridepool_sim::simulate(&s, &inputs, &AtomicBool::new(false), &mut |_| {})
         .expect("simulate");
@@ -43,14 +47,7 @@ fn small_run_declining(dir: &Path) {
             Ok(r.id.0 % 7 != 3)
         }
     }
-    let s = Scenario {
-        trajectories: true,
-        method: ridepool_sim::Method::Speedup,
-        vehicles: 60,
-        max_wait_s: 120.0,
-        max_delay_s: 240.0,
-        ..Scenario::default()
-    };
+    let s = small_scenario();
     let inputs = load::load(&s).expect("inputs");
     let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
     let p = ridepool_sim::run_params(&s, &inputs).expect("params");

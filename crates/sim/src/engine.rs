@@ -372,6 +372,9 @@ impl<'a> EpochLoop<'a> {
         snap: &Snapshot,
         plan: &mut EpochPlan,
     ) -> Result<(), HookError> {
+        if !hooks.steers_rebalancing() {
+            return Ok(());
+        }
         let mut busy = vec![false; self.fleet.len()];
         for vp in &plan.plans {
             busy[vp.vehicle.idx()] = true;

@@ -40,6 +40,12 @@ pub trait Hooks {
         Ok(true)
     }
 
+    /// Whether [`Hooks::rebalance`] is to be asked at all (when not, the loop does not build
+    /// its view).
+    fn steers_rebalancing(&self) -> bool {
+        true
+    }
+
     /// Targets for idle vehicles, replacing the dispatcher's moves; `None` keeps them.
     fn rebalance(
         &mut self,
@@ -53,7 +59,11 @@ pub trait Hooks {
 /// The dispatcher decides everything.
 pub struct NoHooks;
 
-impl Hooks for NoHooks {}
+impl Hooks for NoHooks {
+    fn steers_rebalancing(&self) -> bool {
+        false
+    }
+}
 
 /// Checks a rebalancer's answer against the view: each vehicle idle and at most once, each
 /// target a node of the network (`nodes` of them).
@@ -62,11 +72,12 @@ pub fn validate_moves(
     moves: &[(VehicleId, NodeId)],
     nodes: usize,
 ) -> Result<Vec<Move>, HookError> {
+    let idle: std::collections::HashSet<VehicleId> = view.idle.iter().map(|&(v, _)| v).collect();
     let mut seen = std::collections::HashSet::new();
     moves
         .iter()
         .map(|&(v, target)| {
-            if !view.idle.iter().any(|&(w, _)| w == v) {
+            if !idle.contains(&v) {
                 return Err(HookError(format!(
                     "rebalancer: vehicle {} is not idle this epoch (it has passengers or a trip)",
                     v.0
