@@ -1,5 +1,6 @@
-//! Grid files: a `[base]` scenario and a `[grid]` of keys with lists of values; the cells are
-//! the cartesian product.
+//! Grid files: a `[base]` scenario, a `[grid]` of keys with lists of values whose cells are
+//! the cartesian product, and an optional `[sweep]` that varies one factor at a time around
+//! `[base]` within each grid cell.
 //!
 //! ```toml
 //! [base]
@@ -13,6 +14,18 @@
 //! Keys are taken in alphabetical order (the last varies fastest). Keys are scenario keys; each
 //! cell is checked as a whole [`Scenario`] (unknown keys and bad
 //! values are errors that name the key).
+//!
+//! A sensitivity analysis (one factor at a time) adds a `[sweep]`:
+//! ```toml
+//! [sweep]
+//! "dispatch.proactive.p_min" = [0.5, 0.9]
+//! "dispatch.proactive.alpha_m" = [200, 800]
+//! ```
+//! For every `[grid]` cell (the *setting*) it runs the setting as given (the sweep's *base
+//! point*, folder suffix `base`) and then, for each sweep key in alphabetical order, one cell
+//! per listed value with only that key changed. A listed value that gives the base point's
+//! scenario again is not run twice. [`Cell::sweep`] says which factor a cell varies, so the
+//! report can draw each metric against each parameter.
 
 use ridepool_sim::config::TomlError;
 use ridepool_sim::{Scenario, Summary};
@@ -63,6 +76,20 @@ pub struct Cell {
     pub name: String,
     /// The scenario.
     pub scenario: Scenario,
+    /// In a `[sweep]`: the setting and the factor this cell varies (`None` outside a sweep).
+    pub sweep: Option<SweepPoint>,
+}
+
+/// Where a cell sits in a one-factor-at-a-time sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SweepPoint {
+    /// The setting: the cell's `[grid]` values, `key=value` joined by spaces (`base` if none).
+    pub setting: String,
+    /// The varied factor and its value as written, or `None` at the base point.
+    pub factor: Option<(String, String)>,
+    /// The value of every sweep key in this cell (from its scenario, defaults included), for
+    /// placing the base point on each parameter's axis.
+    pub at: Vec<(String, String)>,
 }
 
 fn set_path(t: &mut Table, dotted: &str, v: Value) {
@@ -113,9 +140,9 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
         .parse::<Table>()
         .map_err(|e| ferr(TomlError::new(&text, &e).to_string()))?;
     for k in doc.keys() {
-        if k != "base" && k != "grid" {
+        if k != "base" && k != "grid" && k != "sweep" {
             return Err(ferr(format!(
-                "unknown table `{k}` (expected [base] and [grid])"
+                "unknown table `{k}` (expected [base], [grid] and [sweep])"
             )));
         }
     }
@@ -129,9 +156,111 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
         Some(_) => return Err(ferr("`grid` must be a table".into())),
         None => Table::new(),
     };
-    // Each axis: key names and the list of value tuples.
-    let mut axes: Vec<(Vec<String>, Vec<Vec<Value>>)> = Vec::new();
-    for (key, vals) in &grid {
+    for k in doc.keys() {
+        if k == "sweep" && !doc.contains_key("base") {
+            return Err(ferr("a [sweep] needs a [base] to vary around".into()));
+        }
+    }
+    let grid = axes(path, &grid)?;
+    let sweep = match doc.get("sweep") {
+        Some(Value::Table(t)) => axes(path, t)?,
+        Some(_) => return Err(ferr("`sweep` must be a table".into())),
+        None => Vec::new(),
+    };
+    if let Some((names, _)) = sweep
+        .iter()
+        .find(|(names, _)| names.iter().any(|n| grid.iter().any(|g| g.0.contains(n))))
+    {
+        return Err(GridError::Key {
+            path: path.to_path_buf(),
+            key: names.join(","),
+            problem: "is in both [grid] and [sweep]".into(),
+        });
+    }
+    let sweep_keys: Vec<String> = sweep.iter().flat_map(|a| a.0.clone()).collect();
+    let mut cells = Vec::new();
+    let total: usize = grid.iter().map(|a| a.1.len()).product();
+    for idx in 0..total {
+        let mut rest = idx;
+        let mut table = base.clone();
+        let mut values = Vec::new();
+        // Last axis varies fastest.
+        let mut picks = vec![0; grid.len()];
+        for (a, axis) in grid.iter().enumerate().rev() {
+            picks[a] = rest % axis.1.len();
+            rest /= axis.1.len();
+        }
+        for (a, (names, tuples)) in grid.iter().enumerate() {
+            for (n, v) in names.iter().zip(&tuples[picks[a]]) {
+                set_path(&mut table, n, v.clone());
+                values.push((n.clone(), show(v)));
+            }
+        }
+        let setting = build(path, &table, values.clone())?;
+        if sweep.is_empty() {
+            cells.push(setting);
+            continue;
+        }
+        let label = if values.is_empty() {
+            "base".to_string()
+        } else {
+            values
+                .iter()
+                .map(|(k, v)| format!("{k}={v}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let base_text = scenario_toml(&setting.scenario);
+        let point = |scenario: &Scenario, factor: Option<(String, String)>| SweepPoint {
+            setting: label.clone(),
+            factor,
+            at: sweep_keys
+                .iter()
+                .map(|k| (k.clone(), value_at(scenario, k)))
+                .collect(),
+        };
+        let mut base_cell = setting.clone();
+        if !values.is_empty() {
+            base_cell.name = format!("{}_base", join_name(&values));
+        }
+        base_cell.sweep = Some(point(&base_cell.scenario, None));
+        cells.push(base_cell);
+        for (names, tuples) in &sweep {
+            for tuple in tuples {
+                let mut t = table.clone();
+                let mut vals = values.clone();
+                let mut varied = Vec::new();
+                for (n, v) in names.iter().zip(tuple) {
+                    set_path(&mut t, n, v.clone());
+                    vals.push((n.clone(), show(v)));
+                    varied.push((n.clone(), show(v)));
+                }
+                let mut cell = build(path, &t, vals)?;
+                if scenario_toml(&cell.scenario) == base_text {
+                    continue;
+                }
+                let factor = (
+                    names.join(","),
+                    varied
+                        .iter()
+                        .map(|(_, v)| v.clone())
+                        .collect::<Vec<_>>()
+                        .join(","),
+                );
+                cell.sweep = Some(point(&cell.scenario, Some(factor)));
+                cells.push(cell);
+            }
+        }
+    }
+    Ok(cells)
+}
+
+/// The axes of a `[grid]` or `[sweep]` table: key names and the list of value tuples.
+type Axes = Vec<(Vec<String>, Vec<Vec<Value>>)>;
+
+fn axes(path: &Path, table: &Table) -> Result<Axes, GridError> {
+    let mut axes: Axes = Vec::new();
+    for (key, vals) in table {
         let kerr = |p: &str| GridError::Key {
             path: path.to_path_buf(),
             key: key.clone(),
@@ -162,57 +291,72 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
         }
         axes.push((names, tuples));
     }
-    let mut cells = Vec::new();
-    let total: usize = axes.iter().map(|a| a.1.len()).product();
-    for idx in 0..total {
-        let mut rest = idx;
-        let mut table = base.clone();
-        let mut values = Vec::new();
-        // Last axis varies fastest.
-        let mut picks = vec![0; axes.len()];
-        for (a, axis) in axes.iter().enumerate().rev() {
-            picks[a] = rest % axis.1.len();
-            rest /= axis.1.len();
-        }
-        for (a, (names, tuples)) in axes.iter().enumerate() {
-            for (n, v) in names.iter().zip(&tuples[picks[a]]) {
-                set_path(&mut table, n, v.clone());
-                values.push((n.clone(), show(v)));
-            }
-        }
-        let text = toml::to_string(&table).map_err(|e| ferr(e.to_string()))?;
-        let scenario = Scenario::from_toml(&text).map_err(|p| {
-            ferr(format!(
-                "cell {}: {p}",
-                values
-                    .iter()
-                    .map(|(k, v)| format!("{k}={v}"))
-                    .collect::<Vec<_>>()
-                    .join(" ")
-            ))
-        })?;
-        let mut scenario = scenario;
-        // Paths in a grid file are relative to its folder, as in a scenario file.
-        scenario.resolve_relative_to(path.parent().unwrap_or(Path::new("")));
-        scenario
-            .validate()
-            .map_err(|e| ferr(format!("cell {idx}: {e}")))?;
-        let name = if values.is_empty() {
-            "base".to_string()
-        } else {
-            values
-                .iter()
-                .map(|(k, v)| format!("{}={}", sanitize(k), sanitize(v)))
-                .collect::<Vec<_>>()
-                .join("_")
-        };
-        cells.push(Cell {
-            values,
-            name,
-            scenario,
-        });
+    Ok(axes)
+}
+
+/// One cell from its scenario table, checked as a whole scenario.
+fn build(
+    path: &Path,
+    table: &Table,
+    values: Vec<(String, String)>,
+) -> Result<Cell, GridError> {
+    let ferr = |p: String| GridError::File {
+        path: path.to_path_buf(),
+        problem: p,
+    };
+    let shown = values
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ");
+    let text = toml::to_string(table).map_err(|e| ferr(e.to_string()))?;
+    let mut scenario =
+        Scenario::from_toml(&text).map_err(|p| ferr(format!("cell {shown}: {p}")))?;
+    // Paths in a grid file are relative to its folder, as in a scenario file.
+    scenario.resolve_relative_to(path.parent().unwrap_or(Path::new("")));
+    scenario
+        .validate()
+        .map_err(|e| ferr(format!("cell {shown}: {e}")))?;
+    let name = join_name(&values);
+    Ok(Cell {
+        values,
+        name,
+        scenario,
+        sweep: None,
+    })
+}
+
+/// A folder name from `key=value` pairs (`base` when there are none).
+fn join_name(values: &[(String, String)]) -> String {
+    if values.is_empty() {
+        return "base".to_string();
     }
-    Ok(cells)
+    values
+        .iter()
+        .map(|(k, v)| format!("{}={}", sanitize(k), sanitize(v)))
+        .collect::<Vec<_>>()
+        .join("_")
+}
+
+fn scenario_toml(s: &Scenario) -> String {
+    toml::to_string(s).unwrap_or_default()
+}
+
+/// The value of a dotted scenario key in a scenario (defaults included), as shown in names.
+fn value_at(s: &Scenario, dotted: &str) -> String {
+    let Ok(Value::Table(t)) = Value::try_from(s) else {
+        return String::new();
+    };
+    let mut cur = &t;
+    let mut parts = dotted.split('.').peekable();
+    while let Some(p) = parts.next() {
+        match cur.get(p) {
+            Some(Value::Table(next)) if parts.peek().is_some() => cur = next,
+            Some(v) if parts.peek().is_none() => return show(v),
+            _ => return String::new(),
+        }
+    }
+    String::new()
 }
 
 #[cfg(test)]
@@ -280,5 +424,61 @@ mod tests {
             .contains("max_delay_s"));
         let (_d, p) = write("[bsae]\nx = 1\n");
         assert!(read(&p).expect_err("table").to_string().contains("bsae"));
+    }
+
+    #[test]
+    fn a_sweep_varies_one_factor_at_a_time_around_the_base() {
+        let (_d, p) = write(
+            "[base]\nwindow = \"08:00-08:05\"\n[base.dispatch.proactive]\np_min = 0.75\n\
+             [grid]\nvehicles = [20, 40]\n[sweep]\n\"dispatch.proactive.p_min\" = [0.5, 0.75, 0.9]\n\
+             \"dispatch.proactive.alpha_m\" = [200.0]\n",
+        );
+        let cells = read(&p).expect("cells");
+        // Per setting: the base point, alpha 200, p_min 0.5 and 0.9 (0.75 is the base point).
+        assert_eq!(cells.len(), 8, "{:?}", cells.iter().map(|c| &c.name).collect::<Vec<_>>());
+        let names: Vec<&str> = cells.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(names[0], "vehicles=20_base");
+        assert_eq!(names[1], "vehicles=20_dispatch.proactive.alpha_m=200.0");
+        assert_eq!(names[2], "vehicles=20_dispatch.proactive.p_min=0.5");
+        assert_eq!(names[3], "vehicles=20_dispatch.proactive.p_min=0.9");
+        assert_eq!(names[4], "vehicles=40_base");
+        let base = cells[0].sweep.as_ref().expect("sweep point");
+        assert_eq!(base.setting, "vehicles=20");
+        assert_eq!(base.factor, None);
+        // The base point knows every factor's value, the default α included.
+        assert!(base
+            .at
+            .contains(&("dispatch.proactive.alpha_m".to_string(), "400.0".to_string())));
+        assert!(base
+            .at
+            .contains(&("dispatch.proactive.p_min".to_string(), "0.75".to_string())));
+        let varied = cells[3].sweep.as_ref().expect("sweep point");
+        assert_eq!(
+            varied.factor,
+            Some(("dispatch.proactive.p_min".to_string(), "0.9".to_string()))
+        );
+        assert_eq!(cells[3].scenario.dispatch.proactive.p_min, 0.9);
+        assert_eq!(cells[3].scenario.dispatch.proactive.alpha_m, 400.0);
+        assert_eq!(cells[1].scenario.dispatch.proactive.alpha_m, 200.0);
+        assert_eq!(cells[1].scenario.dispatch.proactive.p_min, 0.75);
+        assert_eq!(cells[5].scenario.vehicles, 40);
+        let unique: std::collections::HashSet<_> = names.iter().collect();
+        assert_eq!(unique.len(), names.len());
+    }
+
+    #[test]
+    fn bad_sweeps_are_refused() {
+        let (_d, p) = write("[base]\n[grid]\nvehicles = [1, 2]\n[sweep]\nvehicles = [3]\n");
+        assert!(read(&p)
+            .expect_err("both")
+            .to_string()
+            .contains("both [grid] and [sweep]"));
+        let (_d, p) = write("[sweep]\nvehicles = [3]\n");
+        assert!(read(&p).expect_err("no base").to_string().contains("[base]"));
+        let (_d, p) = write("[base]\n[sweep]\n\"dispatch.proactive.p_min\" = [1.5]\n");
+        assert!(read(&p)
+            .expect_err("bad value")
+            .to_string()
+            .contains("p_min"));
     }
 }

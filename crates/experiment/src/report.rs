@@ -360,6 +360,7 @@ pub fn grid_report(
         md.push_str(&comparison_table(outcomes, rows));
     }
     md.push_str(&speedup_table(outcomes));
+    md.push_str(&crate::sensitivity::section(out, outcomes));
     // Figures: per (capacity, Ω/Δ) panel, x = fleet size, one series per method.
     let mut groups: BTreeMap<Group, BTreeMap<String, Vec<&Summary>>> = BTreeMap::new();
     for o in outcomes {
