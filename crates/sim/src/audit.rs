@@ -88,6 +88,19 @@ impl<'a> Auditor<'a> {
         }
     }
 
+    /// A request submitted live (it takes the next id).
+    pub fn add_request(&mut self, r: AuditRequest) {
+        self.requests.push(r);
+        self.outcome.push(Outcome::default());
+    }
+
+    /// A vehicle that joins the fleet at `node` at time `t` (it takes the next id).
+    pub fn add_vehicle(&mut self, node: NodeId, capacity: u8, t: Seconds) {
+        self.capacity.push(capacity);
+        self.pos.push((node, t));
+        self.onboard.push(Vec::new());
+    }
+
     fn flag(&mut self, v: Violation, msg: String) {
         *self.counts.entry(v).or_default() += 1;
         if self.first.len() < 20 {

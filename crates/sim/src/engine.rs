@@ -27,6 +27,7 @@ use ridepool_demand::{Request, RequestId, TimeWindow};
 use ridepool_dispatch::config::ServiceLimits;
 use ridepool_dispatch::{Dispatcher, EpochPlan, Passenger, PoolRequest, Snapshot, VehicleId};
 use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimeOracle};
+use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
@@ -50,6 +51,62 @@ struct ReqState {
     pickup: Option<Seconds>,
     dropoff: Option<Seconds>,
     rejected: Option<Seconds>,
+}
+
+/// Why a live input ([`EpochLoop::submit`], [`EpochLoop::add_vehicle`]) was refused.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum LiveError {
+    /// A node index outside the network.
+    #[error("node is not in the network")]
+    UnknownNode,
+    /// Requests must come in time order.
+    #[error("request time {time} is before the last request's {last}")]
+    OutOfOrder {
+        /// The request's time.
+        time: Seconds,
+        /// The latest known request time.
+        last: Seconds,
+    },
+    /// The epoch that should have seen the request already ran.
+    #[error("request time {time} is not after the last epoch ({epoch})")]
+    Late {
+        /// The request's time.
+        time: Seconds,
+        /// The last epoch's time.
+        epoch: Seconds,
+    },
+    /// Trajectories are recorded for a fixed fleet.
+    #[error("the fleet is fixed while trajectories are recorded")]
+    FixedFleet,
+}
+
+/// Where a request stands.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RequestStatus {
+    /// Not yet assigned (or its time has not come).
+    Waiting,
+    /// Assigned to a vehicle that has not picked it up yet.
+    Assigned(VehicleId),
+    /// On board since `pickup`.
+    Onboard {
+        /// The vehicle.
+        vehicle: VehicleId,
+        /// Pickup time.
+        pickup: Seconds,
+    },
+    /// Dropped off.
+    Served {
+        /// The vehicle.
+        vehicle: VehicleId,
+        /// Pickup time.
+        pickup: Seconds,
+        /// Drop-off time.
+        dropoff: Seconds,
+    },
+    /// Not picked up within Ω; rejected at this time.
+    Rejected(Seconds),
+    /// Declined on arrival by an acceptance rule.
+    Declined,
 }
 
 /// The run's fixed parameters.
@@ -149,6 +206,9 @@ struct Distances {
 /// The loop's state between epochs.
 pub struct EpochLoop<'a> {
     inp: RunInputs<'a>,
+    /// The run's requests, `requests[i].id == RequestId(i)`: the input's, borrowed, plus any
+    /// submitted live ([`EpochLoop::submit`]), which makes it owned.
+    requests: Cow<'a, [Request]>,
     p: &'a RunParams,
     dispatcher: &'a Dispatcher,
     state: Vec<ReqState>,
@@ -236,6 +296,7 @@ impl<'a> EpochLoop<'a> {
         });
         EpochLoop {
             inp,
+            requests: Cow::Borrowed(inp.requests),
             p,
             dispatcher,
             state,
@@ -254,6 +315,119 @@ impl<'a> EpochLoop<'a> {
                 .trajectories
                 .then(|| Recorder::new(inp.fleet_start, p.window.start, p.capacity)),
         }
+    }
+
+    /// Live use (a dispatch service): a request that arrives now or later, after every
+    /// request already known, and is dispatched from the first epoch at or after its time.
+    /// It gets the next id. Refused when its time is before the last known request's, or
+    /// not after the last epoch run (that epoch could no longer see it).
+    /// `source_id` is the caller's id for it (default: the 1-based order of submission).
+    pub fn submit(
+        &mut self,
+        origin: NodeId,
+        destination: NodeId,
+        time: Seconds,
+        source_id: Option<u64>,
+    ) -> Result<RequestId, LiveError> {
+        let n = self.net_nodes();
+        if origin.idx() >= n || destination.idx() >= n {
+            return Err(LiveError::UnknownNode);
+        }
+        if let Some(last) = self.requests.last() {
+            if time < last.time {
+                return Err(LiveError::OutOfOrder {
+                    time,
+                    last: last.time,
+                });
+            }
+        }
+        if !self.epochs.is_empty() {
+            let ran = self.t - self.p.epoch;
+            if time <= ran {
+                return Err(LiveError::Late { time, epoch: ran });
+            }
+        }
+        let id = RequestId(self.requests.len() as u32);
+        let direct = self.inp.oracle.tt(origin, destination);
+        let request = Request {
+            id,
+            source_id: source_id.unwrap_or(u64::from(id.0) + 1),
+            time,
+            origin,
+            destination,
+            origin_coord: None,
+            destination_coord: None,
+            date: None,
+        };
+        self.requests.to_mut().push(request);
+        self.state.push(ReqState {
+            phase: Phase::Future,
+            direct,
+            vehicle: None,
+            pickup: None,
+            dropoff: None,
+            rejected: None,
+        });
+        if let Some(a) = self.auditor.as_mut() {
+            a.add_request(AuditRequest {
+                origin,
+                destination,
+                time,
+                direct,
+            });
+        }
+        Ok(id)
+    }
+
+    /// Live use: a vehicle that joins the fleet now at `node`, idle; it gets the next id.
+    /// Not available while trajectories are recorded (their files describe a fixed fleet).
+    pub fn add_vehicle(&mut self, node: NodeId, capacity: u8) -> Result<VehicleId, LiveError> {
+        if node.idx() >= self.net_nodes() {
+            return Err(LiveError::UnknownNode);
+        }
+        if self.recorder.is_some() {
+            return Err(LiveError::FixedFleet);
+        }
+        let id = VehicleId(self.fleet.len() as u32);
+        self.fleet.push(Vehicle::new(id, capacity, node, self.t));
+        if let Some(a) = self.auditor.as_mut() {
+            a.add_vehicle(node, capacity, self.t);
+        }
+        Ok(id)
+    }
+
+    fn net_nodes(&self) -> usize {
+        self.inp.net.num_nodes()
+    }
+
+    /// The phase of a request: what a service answers about it.
+    pub fn request_status(&self, r: RequestId) -> Option<RequestStatus> {
+        let s = self.state.get(r.idx())?;
+        Some(match s.phase {
+            Phase::Future | Phase::Waiting => RequestStatus::Waiting,
+            Phase::Assigned(v) => RequestStatus::Assigned(v),
+            Phase::Onboard(v) => RequestStatus::Onboard {
+                vehicle: v,
+                pickup: s.pickup.unwrap_or(self.t),
+            },
+            Phase::Served => RequestStatus::Served {
+                vehicle: s.vehicle.unwrap_or(VehicleId(0)),
+                pickup: s.pickup.unwrap_or(self.t),
+                dropoff: s.dropoff.unwrap_or(self.t),
+            },
+            Phase::Rejected => RequestStatus::Rejected(s.rejected.unwrap_or(self.t)),
+            Phase::Declined => RequestStatus::Declined,
+        })
+    }
+
+    /// The request as known to the loop.
+    pub fn request(&self, r: RequestId) -> Option<&Request> {
+        self.requests.get(r.idx())
+    }
+
+    /// This epoch's events (after [`EpochLoop::step`]: what happened while driving to now).
+    pub fn events(&self) -> &[Event] {
+        &self.events
     }
 
     /// The epoch time.
@@ -275,8 +449,8 @@ impl<'a> EpochLoop<'a> {
     /// vehicle it is assigned to, if any.
     pub fn pool(&self) -> impl Iterator<Item = (&Request, Option<VehicleId>)> + '_ {
         (self.lo..self.next).filter_map(|i| match self.state[i].phase {
-            Phase::Waiting => Some((&self.inp.requests[i], None)),
-            Phase::Assigned(v) => Some((&self.inp.requests[i], Some(v))),
+            Phase::Waiting => Some((&self.requests[i], None)),
+            Phase::Assigned(v) => Some((&self.requests[i], Some(v))),
             _ => None,
         })
     }
@@ -289,7 +463,7 @@ impl<'a> EpochLoop<'a> {
 
     /// Whether the window is over and every request has ended.
     pub fn all_ended(&self) -> bool {
-        let n = self.inp.requests.len();
+        let n = self.requests.len();
         self.t >= self.p.window.end && self.next == n && self.ended == n
     }
 
@@ -341,7 +515,7 @@ impl<'a> EpochLoop<'a> {
             time: t_next,
             served: self.served,
             ended: self.ended,
-            total: self.inp.requests.len(),
+            total: self.requests.len(),
             epoch_s,
         };
         match hook_error {
@@ -353,7 +527,7 @@ impl<'a> EpochLoop<'a> {
     /// The requests arriving this epoch that the acceptance rule declines (nothing changes
     /// if it fails).
     fn ask_acceptance(&mut self, hooks: &mut dyn Hooks) -> Result<Vec<usize>, HookError> {
-        let reqs = self.inp.requests;
+        let reqs = &self.requests;
         let mut declined = Vec::new();
         let mut i = self.next;
         while i < reqs.len() && reqs[i].time <= self.t {
@@ -407,7 +581,7 @@ impl<'a> EpochLoop<'a> {
     /// (indices, ascending), which end here; returns how many arrived.
     fn admit_arrivals(&mut self, declined: &[usize]) -> usize {
         let first_new = self.next;
-        let reqs = self.inp.requests;
+        let reqs = &self.requests;
         let mut declined = declined.iter().peekable();
         while self.next < reqs.len() && reqs[self.next].time <= self.t {
             let s = &mut self.state[self.next];
@@ -439,7 +613,7 @@ impl<'a> EpochLoop<'a> {
         let omega = self.p.limits.max_wait;
         for i in self.lo..self.next {
             let s = &mut self.state[i];
-            if s.phase == Phase::Waiting && self.inp.requests[i].time + omega < self.t {
+            if s.phase == Phase::Waiting && self.requests[i].time + omega < self.t {
                 s.phase = Phase::Rejected;
                 s.rejected = Some(self.t);
                 self.ended += 1;
@@ -472,7 +646,7 @@ impl<'a> EpochLoop<'a> {
                     Phase::Assigned(v) => Some(v),
                     _ => return None,
                 };
-                let r = &self.inp.requests[i];
+                let r = &self.requests[i];
                 Some(PoolRequest {
                     id: r.id,
                     origin: r.origin,
@@ -504,7 +678,7 @@ impl<'a> EpochLoop<'a> {
         // Which route (the last one given) and which move (the first applicable) each vehicle
         // takes; then the paths, independent per vehicle, in parallel.
         let mut route_of: Vec<Option<usize>> = vec![None; self.fleet.len()];
-        let mut now_assigned = vec![false; self.inp.requests.len()];
+        let mut now_assigned = vec![false; self.requests.len()];
         for (i, vp) in plan.plans.iter().enumerate() {
             route_of[vp.vehicle.idx()] = Some(i);
             for r in &vp.requests {
@@ -541,7 +715,7 @@ impl<'a> EpochLoop<'a> {
     /// Step 6: every vehicle drives until `until`, emitting its events.
     fn drive(&mut self, until: Seconds) {
         let table = Table {
-            requests: self.inp.requests,
+            requests: &self.requests,
             state: &self.state,
             delta: self.p.limits.max_delay,
         };
@@ -609,7 +783,6 @@ impl<'a> EpochLoop<'a> {
             }
         }
         let records: Vec<RequestRecord> = self
-            .inp
             .requests
             .iter()
             .zip(&self.state)

@@ -29,7 +29,7 @@ pub mod seeds;
 pub mod trajectory;
 
 pub use config::{Method, Scenario, ScenarioError};
-pub use engine::{Progress, RunInputs, RunParams, SimResult};
+pub use engine::{EpochLoop, LiveError, Progress, RequestStatus, RunInputs, RunParams, SimResult};
 pub use error::SimError;
 pub use metrics::Summary;
 

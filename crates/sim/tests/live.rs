@@ -1,0 +1,141 @@
+//! Live inputs: a loop that starts with no request and no vehicle and is given them as they
+//! come ([`EpochLoop::submit`], [`EpochLoop::add_vehicle`]) runs exactly the batch run — the
+//! same `requests.csv` and the same per-epoch digests — and refuses inputs it could not honour.
+
+use ridepool_network::{NodeId, Seconds};
+use ridepool_sim::engine::EpochLoop;
+use ridepool_sim::{load, output, LiveError, RequestStatus, RunInputs, Scenario};
+use std::time::Instant;
+
+fn scenario() -> Scenario {
+    Scenario {
+        method: ridepool_sim::Method::Speedup,
+        vehicles: 60,
+        max_wait_s: 120.0,
+        max_delay_s: 240.0,
+        ..Scenario::default()
+    }
+}
+
+#[test]
+fn a_loop_fed_live_equals_the_batch_run() {
+    let s = scenario();
+    let inputs = load::load(&s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let batch = ridepool_sim::engine::run(
+        inputs.run_inputs(),
+        &d,
+        &p,
+        &Default::default(),
+        &mut |_| {},
+    );
+
+    let all = inputs.run_inputs();
+    let empty = RunInputs {
+        requests: &[],
+        fleet_start: &[],
+        ..all
+    };
+    let mut lp = EpochLoop::new(empty, &d, &p);
+    for &n in all.fleet_start {
+        lp.add_vehicle(n, s.capacity).expect("vehicle");
+    }
+    let mut next = 0;
+    let mut statuses_seen = 0;
+    loop {
+        while next < all.requests.len() && all.requests[next].time <= lp.now() {
+            let r = &all.requests[next];
+            let id = lp
+                .submit(r.origin, r.destination, r.time, Some(r.source_id))
+                .expect("submit");
+            assert_eq!(id, r.id);
+            next += 1;
+        }
+        if next == all.requests.len() && lp.all_ended() {
+            break;
+        }
+        lp.step();
+        statuses_seen += (0..next)
+            .filter(|&i| {
+                matches!(
+                    lp.request_status(ridepool_demand::RequestId(i as u32)),
+                    Some(RequestStatus::Assigned(_) | RequestStatus::Onboard { .. })
+                )
+            })
+            .count();
+        assert!(!lp.overran());
+    }
+    assert!(
+        statuses_seen > 0,
+        "requests were assigned or on board between epochs"
+    );
+    let live = lp.finish(true, Instant::now());
+    assert_eq!(
+        live.summary.audit_violations, 0,
+        "{:?}",
+        live.audit_messages
+    );
+    assert!(
+        live.summary.n_served > 0,
+        "live {} of {}, batch {} of {}",
+        live.summary.n_served,
+        live.summary.n_requests,
+        batch.summary.n_served,
+        batch.summary.n_requests
+    );
+    assert_eq!(
+        output::csv_bytes(&live.requests).expect("csv"),
+        output::csv_bytes(&batch.requests).expect("csv"),
+        "requests.csv"
+    );
+    let digests = |r: &ridepool_sim::SimResult| -> Vec<(String, String)> {
+        r.epochs
+            .iter()
+            .map(|e| (e.trips_digest.clone(), e.assignment_digest.clone()))
+            .collect()
+    };
+    assert_eq!(digests(&live), digests(&batch));
+}
+
+#[test]
+fn live_inputs_that_cannot_be_honoured_are_refused() {
+    let s = scenario();
+    let inputs = load::load(&s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let empty = RunInputs {
+        requests: &[],
+        fleet_start: &[],
+        ..inputs.run_inputs()
+    };
+    let mut lp = EpochLoop::new(empty, &d, &p);
+    let far = NodeId(inputs.net.num_nodes() as u32);
+    assert_eq!(lp.add_vehicle(far, 4), Err(LiveError::UnknownNode));
+    let v = lp.add_vehicle(NodeId(0), 4).expect("vehicle");
+    assert_eq!(v.0, 0);
+    let t0 = lp.now();
+    let a = lp
+        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(10), None)
+        .expect("first");
+    assert_eq!(lp.request(a).expect("known").source_id, 1);
+    assert!(matches!(
+        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(5), None),
+        Err(LiveError::OutOfOrder { .. })
+    ));
+    assert_eq!(
+        lp.submit(far, NodeId(5), t0 + Seconds::new(20), None),
+        Err(LiveError::UnknownNode)
+    );
+    lp.step();
+    lp.step();
+    // The epoch at t0 + 30 s ran: a request at that time is too late for it.
+    assert!(matches!(
+        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(30), None),
+        Err(LiveError::Late { .. })
+    ));
+    assert!(lp
+        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(61), None)
+        .is_ok());
+    assert_eq!(lp.request_status(ridepool_demand::RequestId(7)), None);
+}
