@@ -5,6 +5,7 @@ mod demand_cmd;
 mod experiment_cmd;
 mod network_cmd;
 mod replay_cmd;
+mod serve_cmd;
 mod simulate_cmd;
 
 use clap::{Parser, Subcommand};
@@ -39,6 +40,12 @@ enum Command {
     /// See a run: an offline HTML replay on the network (or a PNG of one instant); needs a
     /// run made with --trajectories on.
     Replay(replay_cmd::ReplayArgs),
+    /// Live dispatch: the dispatcher as an authenticated HTTP service with a durable event
+    /// log (wall-clock epochs, or a driven clock for tests and co-simulation).
+    Serve(Box<serve_cmd::ServeArgs>),
+    /// Re-run a service's event log offline through the same dispatcher and the auditor,
+    /// writing the outputs of a simulation.
+    ServeReplay(serve_cmd::ServeReplayArgs),
 }
 
 /// Prints each plausibility warning as one `warning:` line.
@@ -94,6 +101,8 @@ fn main() -> ExitCode {
         Command::Experiment(args) => experiment_cmd::run(args, cli.threads),
         Command::Report(args) => experiment_cmd::report(args),
         Command::Replay(args) => replay_cmd::run(args),
+        Command::Serve(args) => serve_cmd::run(*args, cli.threads),
+        Command::ServeReplay(args) => serve_cmd::replay(args, cli.threads),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -98,6 +98,14 @@ pub struct SimulateArgs {
     /// --trajectories on also trajectories.csv.gz, plans.csv.gz and vehicles.csv).
     #[arg(long, default_value = "out/simulate")]
     pub out: PathBuf,
+    /// Drive a `ridepool serve --clock driven` service at this URL instead of dispatching in
+    /// this process: vehicles and requests go over HTTP, epoch by epoch; writes the service's
+    /// requests.csv (equal to an in-process run's) to --out.
+    #[arg(long, requires = "via_tokens")]
+    pub via: Option<String>,
+    /// With --via: the service's tokens file (its first fleet, requests and read tokens are used).
+    #[arg(long)]
+    pub via_tokens: Option<PathBuf>,
 }
 
 impl SimulateArgs {
@@ -184,6 +192,9 @@ pub fn run(args: SimulateArgs, threads: usize) -> Result<()> {
         eprintln!("{}", inputs.demand.report);
     }
     crate::print_warnings(&inputs.warnings);
+    if let (Some(url), Some(tokens)) = (&args.via, &args.via_tokens) {
+        return crate::serve_cmd::drive(&s, &inputs, url, tokens, &args.out);
+    }
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();

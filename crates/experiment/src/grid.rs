@@ -295,11 +295,7 @@ fn axes(path: &Path, table: &Table) -> Result<Axes, GridError> {
 }
 
 /// One cell from its scenario table, checked as a whole scenario.
-fn build(
-    path: &Path,
-    table: &Table,
-    values: Vec<(String, String)>,
-) -> Result<Cell, GridError> {
+fn build(path: &Path, table: &Table, values: Vec<(String, String)>) -> Result<Cell, GridError> {
     let ferr = |p: String| GridError::File {
         path: path.to_path_buf(),
         problem: p,
@@ -435,7 +431,12 @@ mod tests {
         );
         let cells = read(&p).expect("cells");
         // Per setting: the base point, alpha 200, p_min 0.5 and 0.9 (0.75 is the base point).
-        assert_eq!(cells.len(), 8, "{:?}", cells.iter().map(|c| &c.name).collect::<Vec<_>>());
+        assert_eq!(
+            cells.len(),
+            8,
+            "{:?}",
+            cells.iter().map(|c| &c.name).collect::<Vec<_>>()
+        );
         let names: Vec<&str> = cells.iter().map(|c| c.name.as_str()).collect();
         assert_eq!(names[0], "vehicles=20_base");
         assert_eq!(names[1], "vehicles=20_dispatch.proactive.alpha_m=200.0");
@@ -446,9 +447,10 @@ mod tests {
         assert_eq!(base.setting, "vehicles=20");
         assert_eq!(base.factor, None);
         // The base point knows every factor's value, the default α included.
-        assert!(base
-            .at
-            .contains(&("dispatch.proactive.alpha_m".to_string(), "400.0".to_string())));
+        assert!(base.at.contains(&(
+            "dispatch.proactive.alpha_m".to_string(),
+            "400.0".to_string()
+        )));
         assert!(base
             .at
             .contains(&("dispatch.proactive.p_min".to_string(), "0.75".to_string())));
@@ -474,7 +476,10 @@ mod tests {
             .to_string()
             .contains("both [grid] and [sweep]"));
         let (_d, p) = write("[sweep]\nvehicles = [3]\n");
-        assert!(read(&p).expect_err("no base").to_string().contains("[base]"));
+        assert!(read(&p)
+            .expect_err("no base")
+            .to_string()
+            .contains("[base]"));
         let (_d, p) = write("[base]\n[sweep]\n\"dispatch.proactive.p_min\" = [1.5]\n");
         assert!(read(&p)
             .expect_err("bad value")

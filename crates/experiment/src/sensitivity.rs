@@ -215,7 +215,11 @@ fn factor_table(settings: &BTreeMap<String, Vec<Point<'_>>>) -> String {
         for p in sorted(points) {
             let s = &p.outcome.summary;
             let mark = if p.is_base { " (base)" } else { "" };
-            let _ = write!(md, "| {setting} | {}{mark} | {} |", p.shown, s.audit_violations);
+            let _ = write!(
+                md,
+                "| {setting} | {}{mark} | {} |",
+                p.shown, s.audit_violations
+            );
             for m in &METRICS {
                 let v = (m.value)(s);
                 let delta = match (base, v) {

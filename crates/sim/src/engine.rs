@@ -420,6 +420,25 @@ impl<'a> EpochLoop<'a> {
         })
     }
 
+    /// Auditor violations so far (0 without the auditor).
+    pub fn audit_violations(&self) -> u64 {
+        self.auditor.as_ref().map_or(0, |a| a.total())
+    }
+
+    /// Requests known (ids `0..n`).
+    pub fn request_count(&self) -> usize {
+        self.requests.len()
+    }
+
+    /// Every request's record as it stands now (the rows `requests.csv` would have).
+    pub fn records(&self) -> Vec<RequestRecord> {
+        self.requests
+            .iter()
+            .zip(&self.state)
+            .map(|(r, s)| self.request_record(r, s))
+            .collect()
+    }
+
     /// The request as known to the loop.
     pub fn request(&self, r: RequestId) -> Option<&Request> {
         self.requests.get(r.idx())

@@ -1,0 +1,483 @@
+//! `ridepool serve` end to end, as a separate process on a free loopback port: every
+//! endpoint's happy path and its errors, authentication and limits, the event stream, crash
+//! recovery after SIGKILL, and `simulate --via` equal to the in-process run on real data.
+
+use std::io::{BufRead, BufReader, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+const FLEET: &str = "fleet-token-000000000001";
+const REQUESTS: &str = "requests-token-0000000001";
+const OTHER_REQUESTS: &str = "requests-token-0000000002";
+const READ: &str = "read-token-00000000000001";
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_ridepool")
+}
+
+fn tokens(dir: &Path) -> PathBuf {
+    let p = dir.join("tokens");
+    std::fs::write(
+        &p,
+        format!(
+            "# roles\nfleet {FLEET}\nrequests {REQUESTS}\nrequests {OTHER_REQUESTS}\nread {READ}\n"
+        ),
+    )
+    .expect("tokens");
+    p
+}
+
+/// A running server, killed when dropped.
+struct Server {
+    child: Child,
+    url: String,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn start(dir: &Path, data: &Path, extra: &[&str]) -> Server {
+    let mut child = Command::new(bin())
+        .args([
+            "serve",
+            "--clock",
+            "driven",
+            "--listen",
+            "127.0.0.1:0",
+            "--tokens",
+        ])
+        .arg(tokens(dir))
+        .arg("--data")
+        .arg(data)
+        .args(extra)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("spawn serve");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("read");
+    let Some(url) = line.trim().strip_prefix("ridepool serve: listening on ") else {
+        let mut err = String::new();
+        let _ = child
+            .stderr
+            .take()
+            .expect("stderr")
+            .read_to_string(&mut err);
+        panic!("serve did not start: {line} {err}");
+    };
+    Server {
+        url: url.to_string(),
+        child,
+    }
+}
+
+/// (status, JSON body) of a call; `token` empty for none.
+fn call(method: &str, url: &str, token: &str, body: Option<&str>) -> (u16, serde_json::Value) {
+    let mut req = ureq::request(method, url);
+    if !token.is_empty() {
+        req = req.set("Authorization", &format!("Bearer {token}"));
+    }
+    let resp = match body {
+        Some(b) => req.set("Content-Type", "application/json").send_string(b),
+        None => req.call(),
+    };
+    let (code, r) = match resp {
+        Ok(r) => (r.status(), r),
+        Err(ureq::Error::Status(code, r)) => (code, r),
+        Err(e) => panic!("{method} {url}: {e}"),
+    };
+    let text = r.into_string().expect("body");
+    (
+        code,
+        serde_json::from_str(&text).unwrap_or(serde_json::Value::String(text)),
+    )
+}
+
+fn field(v: &serde_json::Value) -> &str {
+    v["error"]["field"].as_str().unwrap_or("")
+}
+
+#[test]
+fn endpoints_answer_and_refuse_clearly() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let srv = start(dir.path(), &dir.path().join("data"), &["--max-body", "512"]);
+    let u = |p: &str| format!("{}{p}", srv.url);
+
+    let (code, h) = call("GET", &u("/v1/health"), "", None);
+    assert_eq!((code, h["clock"].as_str()), (200, Some("driven")));
+
+    // Vehicles: register, refuse a second registration, bad bodies, wrong role.
+    let v = r#"{"position": {"node": 0}, "capacity": 4}"#;
+    assert_eq!(call("PUT", &u("/v1/vehicles/car-1"), FLEET, Some(v)).0, 201);
+    let (code, e) = call("PUT", &u("/v1/vehicles/car-1"), FLEET, Some(v));
+    assert_eq!((code, field(&e)), (409, "id"));
+    let (code, e) = call("PUT", &u("/v1/vehicles/car-2"), REQUESTS, Some(v));
+    assert_eq!((code, field(&e)), (403, "authorization"));
+    let (code, e) = call(
+        "PUT",
+        &u("/v1/vehicles/car-2"),
+        FLEET,
+        Some(r#"{"position": {"node": 0}, "capacity": 40}"#),
+    );
+    assert_eq!((code, field(&e)), (422, "capacity"));
+    let (code, e) = call(
+        "PUT",
+        &u("/v1/vehicles/car-2"),
+        FLEET,
+        Some(r#"{"position": {"node": 0, "lat": 1.0}, "capacity": 4}"#),
+    );
+    assert_eq!((code, field(&e)), (422, "position"), "{e}");
+    assert_eq!(call("PUT", &u("/v1/vehicles/car-2"), FLEET, Some(v)).0, 201);
+    let (code, plan) = call("GET", &u("/v1/vehicles/car-2/plan"), READ, None);
+    assert_eq!((code, plan["id"].as_str()), (200, Some("car-2")));
+    assert_eq!(call("GET", &u("/v1/vehicles/nope/plan"), READ, None).0, 404);
+
+    // Requests: authentication first.
+    let good = r#"{"origin": {"node": 12}, "destination": {"node": 300}}"#;
+    let (code, e) = call("POST", &u("/v1/requests"), "", Some(good));
+    assert_eq!((code, field(&e)), (401, "authorization"));
+    assert_eq!(
+        call("POST", &u("/v1/requests"), "not-a-token-at-all", Some(good)).0,
+        401
+    );
+    assert_eq!(call("POST", &u("/v1/requests"), READ, Some(good)).0, 403);
+    // Bad bodies name the field.
+    for (body, status, name) in [
+        ("{\"origin\": 5", 422, "origin"),
+        (r#"{"origin": {"node": 12}}"#, 422, "body"),
+        (
+            r#"{"origin": {"node": 12}, "destination": {"node": 300}, "colour": 1}"#,
+            422,
+            "colour",
+        ),
+        (
+            r#"{"origin": {"node": 99999}, "destination": {"node": 300}}"#,
+            422,
+            "origin",
+        ),
+        (
+            r#"{"origin": {"node": 12}, "destination": {"lat": 0.0, "lon": 0.0}}"#,
+            422,
+            "destination",
+        ),
+        (
+            r#"{"origin": {"node": 12}, "destination": {"node": 300}, "seats": 9}"#,
+            422,
+            "seats",
+        ),
+        (
+            r#"{"origin": {"node": 12}, "destination": {"node": 300}, "time": "25:99"}"#,
+            422,
+            "time",
+        ),
+    ] {
+        let (code, e) = call("POST", &u("/v1/requests"), REQUESTS, Some(body));
+        assert_eq!((code, field(&e)), (status, name), "{body}: {e}");
+    }
+    let big = format!(
+        r#"{{"origin": {{"node": 12}}, "destination": {{"node": 300}}, "pad": "{}"}}"#,
+        "x".repeat(1000)
+    );
+    assert_eq!(
+        call("POST", &u("/v1/requests"), REQUESTS, Some(&big)).0,
+        413
+    );
+
+    // A good request, both forms of a place.
+    let (code, r) = call(
+        "POST",
+        &u("/v1/requests"),
+        REQUESTS,
+        Some(
+            r#"{"origin": {"node": 12}, "destination": {"lat": 40.75, "lon": -73.98}, "external_id": 77}"#,
+        ),
+    );
+    assert_eq!(code, 201, "{r}");
+    let id = r["id"].as_u64().expect("id");
+    assert!(r["pickup_deadline_s"].as_f64() > r["time_s"].as_f64());
+    let (code, st) = call("GET", &u(&format!("/v1/requests/{id}")), REQUESTS, None);
+    assert_eq!((code, st["status"].as_str()), (200, Some("waiting")));
+    // Another requests token cannot see it; a read token can; unknown ids are 404.
+    assert_eq!(
+        call(
+            "GET",
+            &u(&format!("/v1/requests/{id}")),
+            OTHER_REQUESTS,
+            None
+        )
+        .0,
+        404
+    );
+    assert_eq!(
+        call("GET", &u(&format!("/v1/requests/{id}")), READ, None).0,
+        200
+    );
+    assert_eq!(call("GET", &u("/v1/requests/999"), READ, None).0, 404);
+    assert_eq!(call("GET", &u("/v1/requests/x"), READ, None).0, 422);
+
+    // The clock: an epoch assigns the request; the plan and the event stream show it.
+    let now = h["next_epoch_s"].as_f64().expect("next epoch");
+    let (code, c) = call(
+        "POST",
+        &u("/v1/clock"),
+        FLEET,
+        Some(&format!(r#"{{"to": {}}}"#, now + 60.0)),
+    );
+    assert_eq!((code, c["epochs_run"].as_u64()), (200, Some(3)), "{c}");
+    let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
+    assert!(
+        matches!(
+            st["status"].as_str(),
+            Some("assigned" | "picked_up" | "dropped_off")
+        ),
+        "{st}"
+    );
+    let vehicle = st["vehicle"].as_str().expect("vehicle").to_string();
+    let (code, e) = call("POST", &u("/v1/clock"), FLEET, Some(r#"{"to": 10}"#));
+    assert_eq!((code, field(&e)), (422, "to"));
+    let (code, e) = call(
+        "POST",
+        &u("/v1/requests"),
+        REQUESTS,
+        Some(&format!(
+            r#"{{"origin": {{"node": 12}}, "destination": {{"node": 300}}, "time": {now}}}"#
+        )),
+    );
+    assert_eq!(
+        (code, field(&e)),
+        (422, "time"),
+        "a time before the last epoch"
+    );
+    let stream = ureq::get(&u("/v1/events?after=0"))
+        .set("Authorization", &format!("Bearer {READ}"))
+        .call()
+        .expect("events");
+    let mut lines = BufReader::new(stream.into_reader()).lines();
+    let mut got = Vec::new();
+    while got.len() < 3 {
+        got.push(lines.next().expect("line").expect("read"));
+    }
+    assert!(got.iter().any(|l| l == "event: plan"), "{got:?}");
+    assert!(got.iter().any(|l| l == "id: 1"), "{got:?}");
+    let data = got
+        .iter()
+        .find_map(|l| l.strip_prefix("data: "))
+        .expect("data");
+    let ev: serde_json::Value = serde_json::from_str(data).expect("json");
+    assert_eq!(ev["vehicle"].as_str(), Some(vehicle.as_str()));
+
+    let metrics = ureq::get(&u("/metrics"))
+        .set("Authorization", &format!("Bearer {READ}"))
+        .call()
+        .expect("metrics")
+        .into_string()
+        .expect("text");
+    assert!(metrics.contains("ridepool_epochs_total 3"), "{metrics}");
+    assert!(metrics.contains("ridepool_audit_violations 0"));
+    assert_eq!(call("GET", &u("/metrics"), FLEET, None).0, 403);
+    assert_eq!(call("GET", &u("/v1/nothing"), READ, None).0, 404);
+}
+
+#[test]
+fn each_token_is_rate_limited() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let srv = start(dir.path(), &dir.path().join("data"), &["--rate", "5"]);
+    let url = format!("{}/v1/vehicles/none/plan", srv.url);
+    let codes: Vec<u16> = (0..30).map(|_| call("GET", &url, READ, None).0).collect();
+    assert!(codes.contains(&429), "{codes:?}");
+    assert_eq!(codes[0], 404);
+    // Another token has its own budget.
+    assert_eq!(call("GET", &url, FLEET, None).0, 404);
+}
+
+#[test]
+fn a_killed_server_restarts_with_every_acknowledged_request_and_nothing_else() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let data = dir.path().join("data");
+    let mut srv = start(dir.path(), &data, &[]);
+    let v = r#"{"position": {"node": 0}, "capacity": 4}"#;
+    assert_eq!(
+        call("PUT", &format!("{}/v1/vehicles/a", srv.url), FLEET, Some(v)).0,
+        201
+    );
+    let start_s = call("GET", &format!("{}/v1/health", srv.url), "", None).1["next_epoch_s"]
+        .as_f64()
+        .expect("t");
+    // A client thread streams requests; the server is killed in the middle of the stream.
+    let url = srv.url.clone();
+    let client = std::thread::spawn(move || {
+        let mut acked: Vec<(u64, u64)> = Vec::new();
+        for k in 0..100_000u64 {
+            let body = format!(
+                r#"{{"origin": {{"node": {}}}, "destination": {{"node": {}}}, "time": {start_s}, "external_id": {k}}}"#,
+                k % 300,
+                (k * 7 + 1) % 300 + 50
+            );
+            let r = ureq::post(&format!("{url}/v1/requests"))
+                .set("Authorization", &format!("Bearer {REQUESTS}"))
+                .send_string(&body);
+            match r {
+                Ok(resp) => {
+                    let v: serde_json::Value = resp.into_json().expect("json");
+                    acked.push((v["id"].as_u64().expect("id"), k));
+                }
+                Err(ureq::Error::Status(..)) => {}
+                Err(_) => break, // the server is gone
+            }
+        }
+        acked
+    });
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    // SIGKILL: no chance to flush or clean up.
+    srv.child.kill().expect("kill");
+    let _ = srv.child.wait();
+    let acked = client.join().expect("client");
+    assert!(
+        acked.len() > 10,
+        "only {} requests acknowledged before the kill",
+        acked.len()
+    );
+    let srv = start(dir.path(), &data, &[]);
+    let csv = ureq::get(&format!("{}/v1/export/requests.csv", srv.url))
+        .set("Authorization", &format!("Bearer {READ}"))
+        .call()
+        .expect("csv")
+        .into_string()
+        .expect("text");
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    // Every acknowledged request is there with its id and the client's id; at most one more
+    // (written and synced, killed before its answer was sent) and nothing else.
+    assert!(
+        rows.len() == acked.len() || rows.len() == acked.len() + 1,
+        "{} rows for {} acknowledged",
+        rows.len(),
+        acked.len()
+    );
+    for (id, k) in &acked {
+        let row: Vec<&str> = rows[*id as usize].split(',').collect();
+        assert_eq!(
+            (row[0], row[1]),
+            (id.to_string().as_str(), k.to_string().as_str())
+        );
+    }
+    // Their status as the API answers it (the first and last acknowledged: the rate limit
+    // would refuse thousands of reads).
+    for (id, _) in [acked[0], acked[acked.len() - 1]] {
+        let (code, st) = call("GET", &format!("{}/v1/requests/{id}", srv.url), READ, None);
+        assert_eq!(
+            (code, st["status"].as_str()),
+            (200, Some("waiting")),
+            "{st}"
+        );
+    }
+    // The vehicle survived too, and the service goes on numbering after the last record.
+    assert_eq!(
+        call(
+            "GET",
+            &format!("{}/v1/vehicles/a/plan", srv.url),
+            READ,
+            None
+        )
+        .0,
+        200
+    );
+    let (code, r) = call(
+        "POST",
+        &format!("{}/v1/requests", srv.url),
+        REQUESTS,
+        Some(&format!(
+            r#"{{"origin": {{"node": 1}}, "destination": {{"node": 99}}, "time": {start_s}}}"#
+        )),
+    );
+    assert_eq!(code, 201, "{r}");
+    assert_eq!(r["id"].as_u64(), Some(rows.len() as u64));
+}
+
+/// Manhattan (real network and trips): the simulator driving the service over HTTP writes the
+/// same `requests.csv` as the in-process run, byte for byte.
+#[test]
+fn simulate_via_http_equals_the_in_process_run() {
+    let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if !shared.join("manhattan").is_dir() {
+        eprintln!("skipped: {} not present", shared.display());
+        return;
+    }
+    let dir = tempfile::tempdir().expect("tmp");
+    let scenario = dir.path().join("s.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "network = {:?}\nrequests = {:?}\nwindow = \"07:30-07:45\"\nvehicles = 120\nmethod = \"speedup\"\nmax_wait_s = 120\nmax_delay_s = 240\n",
+            shared.join("manhattan"),
+            shared.join("nyc-2016-01/requests_10.csv")
+        ),
+    )
+    .expect("scenario");
+    let srv = start(
+        dir.path(),
+        &dir.path().join("data"),
+        &["--config", scenario.to_str().expect("path")],
+    );
+    let via = dir.path().join("via");
+    let inproc = dir.path().join("inproc");
+    let ok = Command::new(bin())
+        .args(["simulate", "--config"])
+        .arg(&scenario)
+        .args(["--via", &srv.url, "--via-tokens"])
+        .arg(dir.path().join("tokens"))
+        .arg("--out")
+        .arg(&via)
+        .status()
+        .expect("via");
+    assert!(ok.success());
+    let ok = Command::new(bin())
+        .args(["simulate", "--config"])
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&inproc)
+        .stdout(Stdio::null())
+        .status()
+        .expect("in process");
+    assert!(ok.success());
+    let a = std::fs::read(via.join("requests.csv")).expect("via csv");
+    let b = std::fs::read(inproc.join("requests.csv")).expect("csv");
+    assert!(a.len() > 1000 && a.iter().filter(|&&c| c == b'\n').count() > 100);
+    assert!(
+        a == b,
+        "requests.csv differs between --via and the in-process run"
+    );
+    let (_, m) = call("GET", &format!("{}/v1/health", srv.url), "", None);
+    assert!(m["epochs"].as_u64() > Some(20));
+    // The live log, replayed offline through the dispatcher and the auditor: the same run.
+    let replayed = dir.path().join("replayed");
+    let out = Command::new(bin())
+        .args(["serve-replay"])
+        .arg(dir.path().join("data"))
+        .arg("--config")
+        .arg(&scenario)
+        .arg("--out")
+        .arg(&replayed)
+        .output()
+        .expect("serve-replay");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let c = std::fs::read(replayed.join("requests.csv")).expect("replayed csv");
+    assert!(
+        c == a,
+        "serve-replay's requests.csv differs from the live run's"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(replayed.join("summary.json")).expect("summary"))
+            .expect("json");
+    assert_eq!(summary["audited"].as_bool(), Some(true));
+    assert_eq!(summary["audit_violations"].as_u64(), Some(0));
+}

@@ -1,0 +1,814 @@
+//! The HTTP API (`/v1`, JSON; documented in `docs/serve-openapi.yaml`).
+//!
+//! Every mutating call takes the service lock, checks the input against the state
+//! ([`Core::check`]), appends it to the event log and `fsync`s it, applies it, and only then
+//! answers 2xx: an acknowledged input is on disk, and log order is apply order. Bad input is
+//! a 4xx whose body names the field: `{"error": {"field": "origin", "reason": "…"}}`.
+//!
+//! Security: a bearer token from the tokens file on every call but `/v1/health` (401 without a
+//! known token, 403 for the wrong role), bodies above the size limit are refused (413), each
+//! token has a token-bucket rate limit (429), and a `requests` token sees only the requests it
+//! submitted (a `read` token sees everything).
+
+use crate::core::{Core, Input, Place, Refusal, Setup};
+use crate::log::EventLog;
+use crate::tokens::{Role, TokenId, Tokens};
+use crate::ServeError;
+use axum::body::Bytes;
+use axum::extract::{DefaultBodyLimit, Path, Query, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::sse::{Event, KeepAlive, Sse};
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post, put};
+use axum::{Json, Router};
+use ridepool_network::Seconds;
+use serde::Deserialize;
+use serde_json::json;
+use sha2::{Digest, Sha256};
+use std::collections::HashMap;
+use std::convert::Infallible;
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use tokio::sync::watch;
+
+/// How the service's clock moves.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClockMode {
+    /// An epoch every `epoch_s` of real time.
+    Wall,
+    /// Epochs run when a client advances the clock (`POST /v1/clock`).
+    Driven,
+}
+
+/// Limits of the HTTP layer.
+#[derive(Clone, Copy, Debug)]
+pub struct Limits {
+    /// Largest request body, bytes.
+    pub body_bytes: usize,
+    /// Sustained calls per second per token.
+    pub rate_per_s: f64,
+    /// Burst size per token.
+    pub burst: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            body_bytes: 16 * 1024,
+            rate_per_s: 500.0,
+            burst: 1000.0,
+        }
+    }
+}
+
+/// The core and its log, under one lock.
+pub struct Service {
+    /// The state.
+    pub core: Core,
+    log: EventLog,
+    /// The service clock (driven: the last time advanced to).
+    clock: Seconds,
+    /// Wall mode: service time = `start + (unix now − unix_start)`.
+    wall: Option<(Seconds, i64)>,
+    /// Epoch compute times, for metrics.
+    epoch_sum_s: f64,
+    epoch_max_s: f64,
+    late_epochs: u64,
+}
+
+impl Service {
+    /// Checks, logs (durably) and applies one input.
+    fn accept(&mut self, input: &Input) -> Result<Option<u32>, ApiError> {
+        self.core.check(input)?;
+        let bytes = serde_json::to_vec(input).map_err(|e| ApiError::internal(e.to_string()))?;
+        self.log
+            .append(&bytes)
+            .map_err(|e| ApiError::internal(e.to_string()))?;
+        let out = self.core.apply(input)?;
+        if let (Input::Epoch { .. }, Some(e)) = (input, self.core.last_epoch) {
+            self.epoch_sum_s += e.compute_s;
+            self.epoch_max_s = self.epoch_max_s.max(e.compute_s);
+        }
+        Ok(out)
+    }
+
+    /// The service time now.
+    fn now(&self) -> Seconds {
+        match self.wall {
+            Some((start, unix0)) => start + Seconds::from_millis(unix_ms() - unix0),
+            None => self.clock,
+        }
+    }
+}
+
+fn unix_ms() -> i64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as i64)
+}
+
+/// Digest of a token, as stored with the requests it submitted.
+fn owner_of(token: &str) -> String {
+    let d = Sha256::digest(token.as_bytes());
+    d[..8].iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// Shared application state.
+pub struct App {
+    service: Mutex<Service>,
+    tokens: Tokens,
+    limits: Limits,
+    mode: ClockMode,
+    buckets: Mutex<HashMap<TokenId, (f64, Instant)>>,
+    /// Epochs run, for the event streams to wake on.
+    epochs_tx: watch::Sender<u64>,
+    http: Mutex<HashMap<(&'static str, u16), u64>>,
+}
+
+/// Opens the data directory, replays its log (warning about a torn tail) and returns the
+/// application, ready to serve.
+pub fn open(
+    setup: &'static Setup,
+    data: &std::path::Path,
+    tokens: Tokens,
+    limits: Limits,
+    mode: ClockMode,
+    start: Seconds,
+) -> Result<Arc<App>, ServeError> {
+    let crate::log::Opened { log, records, torn } = EventLog::open(data)?;
+    let log_path = data.join("events.log");
+    if let Some(t) = &torn {
+        tracing::warn!(
+            "{}: cut {} bytes at offset {} ({}); that input was never acknowledged",
+            log_path.display(),
+            t.bytes,
+            t.offset,
+            t.why
+        );
+        eprintln!(
+            "warning: {}: a torn last record ({} bytes at offset {}: {}) was cut; it was never acknowledged",
+            log_path.display(),
+            t.bytes,
+            t.offset,
+            t.why
+        );
+    }
+    let restored = crate::replay::rebuild(setup, &log_path, &records)?;
+    let fresh = restored.is_none();
+    let (core, first_time, wall) = match restored {
+        Some(r) => (r.core, r.start, r.wall),
+        None => {
+            let wall = (mode == ClockMode::Wall).then(|| (start, unix_ms()));
+            (Core::new(setup, start), start, wall)
+        }
+    };
+    let clock = core.last_epoch_time().unwrap_or(first_time);
+    let mut service = Service {
+        core,
+        log,
+        clock,
+        wall,
+        epoch_sum_s: 0.0,
+        epoch_max_s: 0.0,
+        late_epochs: 0,
+    };
+    if fresh {
+        let start_input = Input::Start {
+            time_ms: first_time.millis(),
+            config: setup.config.clone(),
+            unix_ms: wall.map(|w| w.1),
+        };
+        service.accept(&start_input).map_err(|e| ServeError::Io {
+            path: log_path.clone(),
+            problem: e.reason,
+        })?;
+    }
+    let (epochs_tx, _) = watch::channel(service.core.epochs);
+    Ok(Arc::new(App {
+        service: Mutex::new(service),
+        tokens,
+        limits,
+        mode,
+        buckets: Mutex::new(HashMap::new()),
+        epochs_tx,
+        http: Mutex::new(HashMap::new()),
+    }))
+}
+
+/// An error answer.
+#[derive(Debug)]
+pub struct ApiError {
+    status: StatusCode,
+    field: String,
+    reason: String,
+}
+
+impl ApiError {
+    fn new(status: u16, field: &str, reason: impl Into<String>) -> Self {
+        ApiError {
+            status: StatusCode::from_u16(status).unwrap_or(StatusCode::BAD_REQUEST),
+            field: field.into(),
+            reason: reason.into(),
+        }
+    }
+    fn internal(reason: String) -> Self {
+        ApiError::new(500, "server", reason)
+    }
+}
+
+impl From<Refusal> for ApiError {
+    fn from(r: Refusal) -> Self {
+        ApiError::new(r.status, &r.field, r.reason)
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let body = Json(json!({"error": {"field": self.field, "reason": self.reason}}));
+        let mut resp = (self.status, body).into_response();
+        if self.status == StatusCode::UNAUTHORIZED {
+            resp.headers_mut().insert(
+                header::WWW_AUTHENTICATE,
+                header::HeaderValue::from_static("Bearer"),
+            );
+        }
+        resp
+    }
+}
+
+impl App {
+    fn lock(&self) -> MutexGuard<'_, Service> {
+        self.service
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+
+    /// The caller's role and token id, after authentication, authorisation and rate limiting.
+    fn auth(&self, headers: &HeaderMap, allowed: &[Role]) -> Result<(Role, String), ApiError> {
+        let presented = headers
+            .get(header::AUTHORIZATION)
+            .and_then(|v| v.to_str().ok())
+            .and_then(|v| v.strip_prefix("Bearer "))
+            .ok_or_else(|| ApiError::new(401, "authorization", "a bearer token is required"))?;
+        let (role, id) = self
+            .tokens
+            .check(presented)
+            .ok_or_else(|| ApiError::new(401, "authorization", "unknown token"))?;
+        if !allowed.contains(&role) {
+            return Err(ApiError::new(
+                403,
+                "authorization",
+                format!(
+                    "a `{}` token may not do this (needs {})",
+                    role.name(),
+                    allowed
+                        .iter()
+                        .map(|r| r.name())
+                        .collect::<Vec<_>>()
+                        .join(" or ")
+                ),
+            ));
+        }
+        self.take_rate(id)?;
+        Ok((role, owner_of(presented)))
+    }
+
+    fn take_rate(&self, id: TokenId) -> Result<(), ApiError> {
+        let mut b = self
+            .buckets
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        let now = Instant::now();
+        let (level, last) = b.entry(id).or_insert((self.limits.burst, now));
+        *level = (*level + now.duration_since(*last).as_secs_f64() * self.limits.rate_per_s)
+            .min(self.limits.burst);
+        *last = now;
+        if *level < 1.0 {
+            return Err(ApiError::new(
+                429,
+                "authorization",
+                format!("rate limit: {} calls/s per token", self.limits.rate_per_s),
+            ));
+        }
+        *level -= 1.0;
+        Ok(())
+    }
+
+    fn count(&self, route: &'static str, status: StatusCode) {
+        if let Ok(mut m) = self.http.lock() {
+            *m.entry((route, status.as_u16())).or_default() += 1;
+        }
+    }
+
+    /// Runs every epoch due at service time `to` (each logged first); returns how many ran.
+    fn run_epochs_until(&self, to: Seconds) -> Result<u64, ApiError> {
+        let mut ran = 0;
+        loop {
+            let mut s = self.lock();
+            let next = s.core.next_epoch();
+            if next > to {
+                if s.wall.is_none() {
+                    s.clock = s.clock.max(to);
+                }
+                break;
+            }
+            let late = s.wall.is_some() && s.now() > next + s.core.setup().params.epoch;
+            if late {
+                s.late_epochs += 1;
+            }
+            s.accept(&Input::Epoch {
+                time_ms: next.millis(),
+            })?;
+            if s.wall.is_none() {
+                s.clock = next;
+            }
+            ran += 1;
+            let epochs = s.core.epochs;
+            drop(s);
+            self.epochs_tx.send_replace(epochs);
+        }
+        Ok(ran)
+    }
+}
+
+/// Parses a JSON body into `T`; an error names the field by its path (`origin`,
+/// `destination.lat`) and says what was wrong (unknown fields are errors).
+fn body<T: for<'de> Deserialize<'de>>(bytes: &Bytes) -> Result<T, ApiError> {
+    let de = &mut serde_json::Deserializer::from_slice(bytes);
+    let parsed: Result<T, _> = serde_path_to_error::deserialize(de);
+    parsed.map_err(|e| {
+        let path = e.path().to_string();
+        let field = if path == "." || path.is_empty() {
+            // An unknown field is reported at its parent; serde names it in the message.
+            let msg = e.inner().to_string();
+            msg.strip_prefix("unknown field `")
+                .and_then(|m| m.split('`').next())
+                .unwrap_or("body")
+                .to_string()
+        } else {
+            path
+        };
+        ApiError::new(422, &field, e.inner().to_string())
+    })
+}
+
+/// A time given by a client: seconds of the day or `H:MM:SS`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(untagged)]
+enum TimeOfDay {
+    Seconds(f64),
+    Clock(String),
+}
+
+impl TimeOfDay {
+    fn resolve(&self, field: &str) -> Result<Seconds, ApiError> {
+        match self {
+            TimeOfDay::Seconds(s) if s.is_finite() && *s >= 0.0 => Ok(Seconds::from_secs_f64(*s)),
+            TimeOfDay::Seconds(s) => Err(ApiError::new(422, field, format!("{s} is not a time"))),
+            TimeOfDay::Clock(c) => ridepool_demand::window::parse_time_of_day(c)
+                .ok_or_else(|| ApiError::new(422, field, format!("`{c}` is not H:MM[:SS]"))),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VehicleBody {
+    position: Place,
+    capacity: u8,
+    #[serde(default)]
+    onboard: Vec<u32>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RequestBody {
+    origin: Place,
+    destination: Place,
+    #[serde(default)]
+    time: Option<TimeOfDay>,
+    #[serde(default)]
+    seats: Option<u32>,
+    #[serde(default)]
+    external_id: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ClockBody {
+    to: TimeOfDay,
+}
+
+#[derive(Deserialize)]
+struct EventsQuery {
+    after: Option<u64>,
+}
+
+async fn health(State(app): State<Arc<App>>) -> Response {
+    let s = app.lock();
+    Json(json!({
+        "status": "ok",
+        "clock": match app.mode { ClockMode::Wall => "wall", ClockMode::Driven => "driven" },
+        "now_s": s.now().as_secs_f64(),
+        "next_epoch_s": s.core.next_epoch().as_secs_f64(),
+        "epochs": s.core.epochs,
+    }))
+    .into_response()
+}
+
+async fn put_vehicle(
+    State(app): State<Arc<App>>,
+    Path(key): Path<String>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Result<Response, ApiError> {
+    let r = put_vehicle_inner(&app, key, &headers, &bytes);
+    app.count(
+        "put_vehicle",
+        r.as_ref()
+            .map_or_else(|e| e.status, |_| StatusCode::CREATED),
+    );
+    r
+}
+
+fn put_vehicle_inner(
+    app: &App,
+    key: String,
+    headers: &HeaderMap,
+    bytes: &Bytes,
+) -> Result<Response, ApiError> {
+    app.auth(headers, &[Role::Fleet])?;
+    if key.is_empty()
+        || key.len() > 64
+        || !key
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+    {
+        return Err(ApiError::new(
+            422,
+            "id",
+            "1 to 64 characters of A-Z a-z 0-9 - _ .",
+        ));
+    }
+    let b: VehicleBody = body(bytes)?;
+    if !b.onboard.is_empty() {
+        return Err(ApiError::new(
+            422,
+            "onboard",
+            "a vehicle joins empty: passengers on board at registration are not supported yet",
+        ));
+    }
+    let mut s = app.lock();
+    let node = s.core.setup().resolve("position", b.position)?;
+    s.accept(&Input::Vehicle {
+        key: key.clone(),
+        node: node.0,
+        capacity: b.capacity,
+    })?;
+    let plan = s.core.vehicle_plan(&key);
+    Ok((StatusCode::CREATED, Json(plan)).into_response())
+}
+
+async fn post_request(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Result<Response, ApiError> {
+    let r = post_request_inner(&app, &headers, &bytes);
+    app.count(
+        "post_request",
+        r.as_ref()
+            .map_or_else(|e| e.status, |_| StatusCode::CREATED),
+    );
+    r
+}
+
+fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<Response, ApiError> {
+    let (_, owner) = app.auth(headers, &[Role::Requests])?;
+    let b: RequestBody = body(bytes)?;
+    let mut s = app.lock();
+    let setup = s.core.setup();
+    let origin = setup.resolve("origin", b.origin)?;
+    let destination = setup.resolve("destination", b.destination)?;
+    let seats = b.seats.unwrap_or(1);
+    let max = setup.max_capacity as u32;
+    if seats == 0 || seats > max {
+        return Err(ApiError::new(
+            422,
+            "seats",
+            format!("must be in 1..={max} (the largest capacity)"),
+        ));
+    }
+    if seats > 1 {
+        return Err(ApiError::new(
+            422,
+            "seats",
+            "only single-seat requests are supported: the dispatcher counts one passenger per request",
+        ));
+    }
+    let time = match &b.time {
+        Some(t) => t.resolve("time")?,
+        None => {
+            let after_last_epoch = s
+                .core
+                .last_epoch_time()
+                .map_or(Seconds::from_millis(0), |t| t + Seconds::from_millis(1));
+            s.now().max(after_last_epoch)
+        }
+    };
+    let id = s
+        .accept(&Input::Request {
+            origin: origin.0,
+            destination: destination.0,
+            time_ms: time.millis(),
+            external_id: b.external_id,
+            owner: Some(owner),
+        })?
+        .ok_or_else(|| ApiError::internal("no id".into()))?;
+    let view = s.core.request_view(id);
+    Ok((StatusCode::CREATED, Json(view)).into_response())
+}
+
+async fn get_request(
+    State(app): State<Arc<App>>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    let (role, owner) = app.auth(&headers, &[Role::Requests, Role::Read])?;
+    let id: u32 = id
+        .parse()
+        .map_err(|_| ApiError::new(422, "id", format!("`{id}` is not a request id")))?;
+    let s = app.lock();
+    let unknown = || ApiError::new(404, "id", format!("no request {id}"));
+    if role == Role::Requests && s.core.owner(id) != Some(owner.as_str()) {
+        // Another token's request answers like an unknown one: nothing is revealed.
+        return Err(unknown());
+    }
+    let view = s.core.request_view(id).ok_or_else(unknown)?;
+    Ok(Json(view).into_response())
+}
+
+async fn get_plan(
+    State(app): State<Arc<App>>,
+    Path(key): Path<String>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Fleet, Role::Read])?;
+    let s = app.lock();
+    let plan = s
+        .core
+        .vehicle_plan(&key)
+        .ok_or_else(|| ApiError::new(404, "id", format!("no vehicle {key}")))?;
+    Ok(Json(plan).into_response())
+}
+
+async fn post_clock(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Fleet])?;
+    if app.mode != ClockMode::Driven {
+        return Err(ApiError::new(
+            409,
+            "clock",
+            "the clock is the wall clock (start with --clock driven)",
+        ));
+    }
+    let b: ClockBody = body(&bytes)?;
+    let to = b.to.resolve("to")?;
+    {
+        let s = app.lock();
+        if to < s.clock {
+            return Err(ApiError::new(
+                422,
+                "to",
+                format!("the clock is at {} s already", s.clock.as_secs_f64()),
+            ));
+        }
+    }
+    let app2 = app.clone();
+    let ran = tokio::task::spawn_blocking(move || app2.run_epochs_until(to))
+        .await
+        .map_err(|e| ApiError::internal(e.to_string()))??;
+    let s = app.lock();
+    Ok(Json(json!({
+        "epochs_run": ran,
+        "now_s": s.clock.as_secs_f64(),
+        "next_epoch_s": s.core.next_epoch().as_secs_f64(),
+        "last_epoch": s.core.last_epoch,
+    }))
+    .into_response())
+}
+
+async fn events(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+    Query(q): Query<EventsQuery>,
+) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Read, Role::Fleet])?;
+    let resume = headers
+        .get("last-event-id")
+        .and_then(|v| v.to_str().ok())
+        .and_then(|v| v.parse::<u64>().ok());
+    let after = resume.or(q.after).unwrap_or(0);
+    let rx = app.epochs_tx.subscribe();
+    let stream = futures_util::stream::unfold(
+        (app.clone(), rx, after),
+        |(app, mut rx, after)| async move {
+            loop {
+                let batch: Vec<Event> = {
+                    let s = app.lock();
+                    s.core
+                        .events
+                        .iter()
+                        .skip(after as usize)
+                        .take(1000)
+                        .map(|e| {
+                            Event::default()
+                                .id(e.seq.to_string())
+                                .event("plan")
+                                .data(serde_json::to_string(e).unwrap_or_default())
+                        })
+                        .collect()
+                };
+                if !batch.is_empty() {
+                    let n = batch.len() as u64;
+                    let items: Vec<Result<Event, Infallible>> = batch.into_iter().map(Ok).collect();
+                    return Some((futures_util::stream::iter(items), (app, rx, after + n)));
+                }
+                if rx.changed().await.is_err() {
+                    return None;
+                }
+            }
+        },
+    );
+    use futures_util::StreamExt;
+    Ok(Sse::new(stream.flatten())
+        .keep_alive(KeepAlive::new().interval(Duration::from_secs(15)))
+        .into_response())
+}
+
+/// Every request's record as `requests.csv` (the simulator's format), for read tokens.
+async fn requests_csv(
+    State(app): State<Arc<App>>,
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Read])?;
+    let records = app.lock().core.records();
+    let bytes =
+        ridepool_sim::output::csv_bytes(&records).map_err(|e| ApiError::internal(e.to_string()))?;
+    Ok(([(header::CONTENT_TYPE, "text/csv")], bytes).into_response())
+}
+
+async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Read])?;
+    let mut out = String::new();
+    {
+        let s = app.lock();
+        let e = s.core.last_epoch.unwrap_or_default();
+        let line = |out: &mut String, name: &str, help: &str, kind: &str, v: f64| {
+            out.push_str(&format!(
+                "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {v}\n"
+            ));
+        };
+        line(
+            &mut out,
+            "ridepool_epochs_total",
+            "Epochs run.",
+            "counter",
+            s.core.epochs as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_epoch_compute_seconds_sum",
+            "Dispatch time of all epochs.",
+            "counter",
+            s.epoch_sum_s,
+        );
+        line(
+            &mut out,
+            "ridepool_epoch_compute_seconds_max",
+            "Longest epoch dispatch time.",
+            "gauge",
+            s.epoch_max_s,
+        );
+        line(
+            &mut out,
+            "ridepool_epoch_compute_seconds_last",
+            "Last epoch's dispatch time.",
+            "gauge",
+            e.compute_s,
+        );
+        line(
+            &mut out,
+            "ridepool_epochs_late_total",
+            "Wall-clock epochs that started more than one epoch late.",
+            "counter",
+            s.late_epochs as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_pool_requests",
+            "Requests in the pool at the last epoch.",
+            "gauge",
+            e.pool as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_requests_total",
+            "Requests accepted.",
+            "counter",
+            s.core.known_requests() as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_vehicles",
+            "Vehicles registered.",
+            "gauge",
+            s.core.vehicles() as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_audit_violations",
+            "Auditor violations (0 when the auditor is off).",
+            "counter",
+            e.audit_violations as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_log_records",
+            "Records in the event log.",
+            "counter",
+            s.log.len() as f64,
+        );
+    }
+    out.push_str("# HELP ridepool_http_responses_total HTTP responses by route and status.\n# TYPE ridepool_http_responses_total counter\n");
+    if let Ok(m) = app.http.lock() {
+        let mut rows: Vec<_> = m.iter().collect();
+        rows.sort();
+        for ((route, code), n) in rows {
+            out.push_str(&format!(
+                "ridepool_http_responses_total{{route=\"{route}\",code=\"{code}\"}} {n}\n"
+            ));
+        }
+    }
+    Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], out).into_response())
+}
+
+async fn not_found() -> ApiError {
+    ApiError::new(404, "path", "no such endpoint")
+}
+
+/// The routes.
+pub fn router(app: Arc<App>) -> Router {
+    let limit = app.limits.body_bytes;
+    Router::new()
+        .route("/v1/health", get(health))
+        .route("/v1/vehicles/{id}", put(put_vehicle))
+        .route("/v1/vehicles/{id}/plan", get(get_plan))
+        .route("/v1/requests", post(post_request))
+        .route("/v1/requests/{id}", get(get_request))
+        .route("/v1/export/requests.csv", get(requests_csv))
+        .route("/v1/clock", post(post_clock))
+        .route("/v1/events", get(events))
+        .route("/metrics", get(metrics))
+        .fallback(not_found)
+        .layer(DefaultBodyLimit::max(limit))
+        .with_state(app)
+}
+
+/// Serves until `shutdown` resolves; in wall mode runs the epochs on time.
+pub async fn serve(
+    app: Arc<App>,
+    listener: tokio::net::TcpListener,
+    shutdown: impl std::future::Future<Output = ()> + Send + 'static,
+) -> Result<(), ServeError> {
+    if app.mode == ClockMode::Wall {
+        let app = app.clone();
+        tokio::spawn(async move {
+            loop {
+                let (now, next) = {
+                    let s = app.lock();
+                    (s.now(), s.core.next_epoch())
+                };
+                if now < next {
+                    let wait = (next - now).millis().max(1) as u64;
+                    tokio::time::sleep(Duration::from_millis(wait)).await;
+                    continue;
+                }
+                let a = app.clone();
+                let r = tokio::task::spawn_blocking(move || a.run_epochs_until(now)).await;
+                if let Ok(Err(e)) = r {
+                    tracing::error!("epoch failed: {}", e.reason);
+                    eprintln!("error: epoch failed: {}", e.reason);
+                    tokio::time::sleep(Duration::from_secs(1)).await;
+                }
+            }
+        });
+    }
+    axum::serve(listener, router(app))
+        .with_graceful_shutdown(shutdown)
+        .await
+        .map_err(|e| ServeError::Listen(e.to_string()))
+}
