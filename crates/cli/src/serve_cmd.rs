@@ -257,7 +257,7 @@ pub fn drive(
         let open = advanced["last_epoch"]["open"].as_u64().unwrap_or(0);
         bar.set_position(next as u64);
         bar.set_message(format!("{:.0} s, {open} open", t.as_secs_f64()));
-        t = t + epoch;
+        t += epoch;
         if next == reqs.len() && t >= end && open == 0 {
             break;
         }
