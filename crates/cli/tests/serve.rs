@@ -115,8 +115,24 @@ fn endpoints_answer_and_refuse_clearly() {
     // Vehicles: register, refuse a second registration, bad bodies, wrong role.
     let v = r#"{"position": {"node": 0}, "capacity": 4}"#;
     assert_eq!(call("PUT", &u("/v1/vehicles/car-1"), FLEET, Some(v)).0, 201);
-    let (code, e) = call("PUT", &u("/v1/vehicles/car-1"), FLEET, Some(v));
-    assert_eq!((code, field(&e)), (409, "id"));
+    // Registered: a PUT is a position report; where the model has it changes nothing, a
+    // seat count that differs is a conflict, another node moves it.
+    let (code, p) = call("PUT", &u("/v1/vehicles/car-1"), FLEET, Some(v));
+    assert_eq!((code, p["node"].as_i64()), (200, Some(0)));
+    let (code, e) = call(
+        "PUT",
+        &u("/v1/vehicles/car-1"),
+        FLEET,
+        Some(r#"{"position": {"node": 0}, "capacity": 3}"#),
+    );
+    assert_eq!((code, field(&e)), (409, "capacity"));
+    let (code, p) = call(
+        "PUT",
+        &u("/v1/vehicles/car-1"),
+        FLEET,
+        Some(r#"{"position": {"node": 57}, "capacity": 4}"#),
+    );
+    assert_eq!((code, p["node"].as_i64()), (200, Some(57)));
     let (code, e) = call("PUT", &u("/v1/vehicles/car-2"), REQUESTS, Some(v));
     assert_eq!((code, field(&e)), (403, "authorization"));
     let (code, e) = call(
@@ -280,8 +296,39 @@ fn endpoints_answer_and_refuse_clearly() {
         .expect("text");
     assert!(metrics.contains("ridepool_epochs_total 3"), "{metrics}");
     assert!(metrics.contains("ridepool_audit_violations 0"));
+    assert!(
+        metrics.contains("ridepool_relocations_total 1"),
+        "{metrics}"
+    );
     assert_eq!(call("GET", &u("/metrics"), FLEET, None).0, 403);
     assert_eq!(call("GET", &u("/v1/nothing"), READ, None).0, 404);
+
+    // The committed OpenAPI file and the routes agree: every documented path and method is
+    // served (not the fallback's "no such endpoint").
+    let spec: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/serve-openapi.json"
+        ))
+        .expect("openapi"),
+    )
+    .expect("json");
+    let paths = spec["paths"].as_object().expect("paths");
+    assert!(paths.len() >= 9);
+    for (path, methods) in paths {
+        for method in methods.as_object().expect("methods").keys() {
+            if path == "/v1/events" {
+                continue; // a stream: checked above
+            }
+            let concrete = path.replace("{id}", "car-1");
+            let (_, e) = call(&method.to_uppercase(), &u(&concrete), READ, Some("{}"));
+            assert_ne!(
+                field(&e),
+                "path",
+                "{method} {path} is documented but not served"
+            );
+        }
+    }
 }
 
 #[test]

@@ -460,6 +460,22 @@ fn put_vehicle_inner(
     }
     let mut s = app.lock();
     let node = s.core.setup().resolve("position", b.position)?;
+    // A known vehicle: a position report (the model follows it if it disagrees).
+    if let Some(cap) = s.core.vehicle_capacity(&key) {
+        if cap != b.capacity {
+            return Err(ApiError::new(
+                409,
+                "capacity",
+                format!("vehicle {key} has {cap} seats; capacity cannot change"),
+            ));
+        }
+        s.accept(&Input::Position {
+            key: key.clone(),
+            node: node.0,
+        })?;
+        let plan = s.core.vehicle_plan(&key);
+        return Ok((StatusCode::OK, Json(plan)).into_response());
+    }
     s.accept(&Input::Vehicle {
         key: key.clone(),
         node: node.0,
@@ -734,6 +750,13 @@ async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Resp
             "Auditor violations (0 when the auditor is off).",
             "counter",
             e.audit_violations as f64,
+        );
+        line(
+            &mut out,
+            "ridepool_relocations_total",
+            "Position reports that moved a vehicle in the model.",
+            "counter",
+            s.core.relocations as f64,
         );
         line(
             &mut out,

@@ -40,6 +40,13 @@ pub enum Input {
         /// Seats.
         capacity: u8,
     },
+    /// A registered vehicle's reported position.
+    Position {
+        /// The operator's id for it.
+        key: String,
+        /// The node it is at (dense index).
+        node: u32,
+    },
     /// A ride request.
     Request {
         /// Origin node (dense index).
@@ -255,6 +262,8 @@ pub struct Core {
     by_key: HashMap<String, VehicleId>,
     plans: Vec<Vec<(StopKind, RequestId)>>,
     owners: Vec<Option<String>>,
+    /// Position reports that moved a vehicle in the model (it was not where the model had it).
+    pub relocations: u64,
     /// Epochs run.
     pub epochs: u64,
     /// Plan events (all of them: a client resumes from any sequence number).
@@ -287,6 +296,7 @@ impl Core {
             by_key: HashMap::new(),
             plans: Vec::new(),
             owners: Vec::new(),
+            relocations: 0,
             epochs: 0,
             events: Vec::new(),
             last_epoch: None,
@@ -353,6 +363,15 @@ impl Core {
                         "capacity",
                         format!("must be in 1..={}", self.setup.max_capacity),
                     ));
+                }
+                Ok(())
+            }
+            Input::Position { key, node } => {
+                if !self.by_key.contains_key(key) {
+                    return Err(Refusal::new(404, "id", format!("no vehicle {key}")));
+                }
+                if *node >= nodes {
+                    return Err(Refusal::new(422, "position", "not a node"));
                 }
                 Ok(())
             }
@@ -462,6 +481,13 @@ impl Core {
                 self.plans.push(Vec::new());
                 Ok(None)
             }
+            Input::Position { key, node } => {
+                let v = self.by_key[key];
+                if self.lp.relocate(v, NodeId(*node)).map_err(internal)? {
+                    self.relocations += 1;
+                }
+                Ok(None)
+            }
             Input::Request {
                 origin,
                 destination,
@@ -542,6 +568,12 @@ impl Core {
     /// Who submitted a request (the digest of its token), if anyone recorded.
     pub fn owner(&self, id: u32) -> Option<&str> {
         self.owners.get(id as usize)?.as_deref()
+    }
+
+    /// A vehicle's capacity (`None` for an unknown key).
+    pub fn vehicle_capacity(&self, key: &str) -> Option<u8> {
+        let v = self.by_key.get(key)?;
+        Some(self.lp.vehicles()[v.idx()].capacity)
     }
 
     /// A vehicle's plan (`None` for an unknown key).

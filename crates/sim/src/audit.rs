@@ -101,6 +101,14 @@ impl<'a> Auditor<'a> {
         self.onboard.push(Vec::new());
     }
 
+    /// A vehicle reported at `node` at time `t` (live use): its position is a fact, not a
+    /// movement to check.
+    pub fn relocate(&mut self, v: VehicleId, node: NodeId, t: Seconds) {
+        if let Some(p) = self.pos.get_mut(v.idx()) {
+            *p = (node, t);
+        }
+    }
+
     fn flag(&mut self, v: Violation, msg: String) {
         *self.counts.entry(v).or_default() += 1;
         if self.first.len() < 20 {

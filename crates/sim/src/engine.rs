@@ -75,6 +75,9 @@ pub enum LiveError {
         /// The last epoch's time.
         epoch: Seconds,
     },
+    /// No such vehicle.
+    #[error("no such vehicle")]
+    UnknownVehicle,
     /// Trajectories are recorded for a fixed fleet.
     #[error("the fleet is fixed while trajectories are recorded")]
     FixedFleet,
@@ -394,6 +397,34 @@ impl<'a> EpochLoop<'a> {
             a.add_vehicle(node, capacity, self.t);
         }
         Ok(id)
+    }
+
+    /// Live use: a reported position — vehicle `v` is at `node`. If that is the node it last
+    /// reached or the next one on its path, the model agrees and nothing changes (`false`).
+    /// Otherwise the model follows the report: the vehicle stands at `node` from the next
+    /// epoch, its path and any rebalancing trip dropped, its passengers and assigned requests
+    /// kept for the next epoch to re-plan from there (`true`). The auditor is told, so the
+    /// jump is not a movement it checks.
+    pub fn relocate(&mut self, v: VehicleId, node: NodeId) -> Result<bool, LiveError> {
+        if node.idx() >= self.net_nodes() {
+            return Err(LiveError::UnknownNode);
+        }
+        let t = self.t;
+        let veh = self
+            .fleet
+            .get_mut(v.idx())
+            .ok_or(LiveError::UnknownVehicle)?;
+        if node == veh.pos || node == veh.next_node(t).0 {
+            return Ok(false);
+        }
+        veh.pos = node;
+        veh.pos_time = t;
+        veh.plan.clear();
+        veh.rebalancing = false;
+        if let Some(a) = self.auditor.as_mut() {
+            a.relocate(v, node, t);
+        }
+        Ok(true)
     }
 
     fn net_nodes(&self) -> usize {

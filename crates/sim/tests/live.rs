@@ -139,3 +139,65 @@ fn live_inputs_that_cannot_be_honoured_are_refused() {
         .is_ok());
     assert_eq!(lp.request_status(ridepool_demand::RequestId(7)), None);
 }
+
+#[test]
+fn reported_positions_move_the_model_and_nobody_is_lost() {
+    let s = scenario();
+    let inputs = load::load(&s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
+    let n = inputs.net.num_nodes() as u32;
+    // Agreeing with the model changes nothing.
+    let at = lp.vehicles()[0].pos;
+    assert_eq!(lp.relocate(ridepool_dispatch::VehicleId(0), at), Ok(false));
+    assert_eq!(
+        lp.relocate(ridepool_dispatch::VehicleId(999), at),
+        Err(LiveError::UnknownVehicle)
+    );
+    let mut moved_loaded = 0;
+    let mut epoch = 0;
+    while !lp.all_ended() && !lp.overran() {
+        lp.step();
+        epoch += 1;
+        if epoch % 5 == 0 {
+            // Every fifth epoch, two vehicles are reported elsewhere: one with passengers.
+            let loaded = lp.vehicles().iter().position(|v| !v.onboard.is_empty());
+            let idle = lp
+                .vehicles()
+                .iter()
+                .position(|v| v.onboard.is_empty() && v.assigned.is_empty());
+            for (i, v) in [loaded, idle].into_iter().flatten().enumerate() {
+                let to = NodeId((v as u32 * 37 + epoch * 11 + i as u32) % n);
+                if lp.relocate(ridepool_dispatch::VehicleId(v as u32), to) == Ok(true) {
+                    assert_eq!(lp.vehicles()[v].pos, to);
+                    assert!(lp.vehicles()[v].plan.is_empty());
+                    moved_loaded += usize::from(i == 0 && loaded.is_some());
+                }
+            }
+        }
+    }
+    assert!(
+        lp.all_ended(),
+        "every request ends although vehicles jumped"
+    );
+    assert!(moved_loaded > 3, "{moved_loaded}");
+    let res = lp.finish(true, Instant::now());
+    // Passengers on board when their vehicle jumped are still delivered.
+    assert_eq!(
+        res.summary.n_served + res.summary.n_rejected,
+        res.summary.n_requests
+    );
+    // The auditor takes the jumps as facts: anything it flags is a late delivery of a
+    // passenger whose vehicle was moved, never an impossible movement or a lost passenger.
+    for (kind, count) in &res.summary.audit_by_kind {
+        assert!(
+            matches!(
+                kind,
+                ridepool_sim::audit::Violation::Wait | ridepool_sim::audit::Violation::Delay
+            ),
+            "{kind:?}: {count} ({:?})",
+            res.audit_messages
+        );
+    }
+}
