@@ -24,7 +24,7 @@ struct Metric {
     decimals: usize,
 }
 
-const METRICS: [Metric; 6] = [
+const METRICS: [Metric; 7] = [
     Metric {
         name: "service rate",
         axis: "service rate",
@@ -60,6 +60,12 @@ const METRICS: [Metric; 6] = [
         axis: "seconds",
         value: |s| s.mean_epoch_s,
         decimals: 4,
+    },
+    Metric {
+        name: "search nodes (M)",
+        axis: "millions",
+        value: |s| Some(s.search_nodes as f64 / 1e6),
+        decimals: 2,
     },
 ];
 
@@ -161,7 +167,8 @@ fn spread_table(lines: &Lines<'_>) -> String {
     let mut md = String::from(
         "How far each metric moves when one factor varies over its values (max − min, base \
          point included):\n\n| factor | setting | values | service rate | mean wait (s) | \
-         mean total delay (s) | rebalancing km | epoch mean (s) |\n|---|---|---|---|---|---|---|---|\n",
+         mean total delay (s) | rebalancing km | epoch mean (s) | search nodes (M) |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
     );
     for (factor, settings) in lines {
         for (setting, points) in settings {
@@ -176,7 +183,7 @@ fn spread_table(lines: &Lines<'_>) -> String {
             };
             let _ = writeln!(
                 md,
-                "| `{factor}` | {setting} | {} | {} | {} | {} | {} | {} |",
+                "| `{factor}` | {setting} | {} | {} | {} | {} | {} | {} | {} |",
                 sorted(points)
                     .iter()
                     .map(|p| p.shown.clone())
@@ -187,6 +194,7 @@ fn spread_table(lines: &Lines<'_>) -> String {
                 spread(&METRICS[2]),
                 spread(&METRICS[3]),
                 spread(&METRICS[5]),
+                spread(&METRICS[6]),
             );
         }
     }

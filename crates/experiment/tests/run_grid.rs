@@ -72,3 +72,42 @@ fn grid_runs_resumes_and_reports() {
         "{err}"
     );
 }
+
+/// A one-factor-at-a-time sweep: the base point and one cell per changed value, and the
+/// report's sensitivity section with a table per factor and a figure for a numeric one.
+#[test]
+fn a_sweep_runs_and_reports_each_factor() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let g = dir.path().join("g.toml");
+    std::fs::write(
+        &g,
+        "[base]\nwindow = \"08:00-08:05\"\nmethod = \"speedup\"\nvehicles = 15\n\
+         [grid]\nmax_wait_s = [300]\n\
+         [sweep]\n\"dispatch.one_to_one.gamma\" = [1.0, 3.0]\n\"techniques.rebalancer\" = [\"none\"]\n",
+    )
+    .expect("write");
+    let cells = grid::read(&g).expect("cells");
+    // gamma 3.0 is the default: the base point, not run twice.
+    assert_eq!(cells.len(), 3);
+    let out = dir.path().join("out");
+    let opts = RunOptions {
+        out: out.clone(),
+        jobs: 1,
+        resume: false,
+        threads: 1,
+    };
+    let done = runner::run(&cells, &opts, &AtomicBool::new(false), &|_| {}).expect("run");
+    report::grid_report(&out, &done, None).expect("report");
+    let md = std::fs::read_to_string(out.join("results.md")).expect("md");
+    assert!(md.contains("## Sensitivity (one factor at a time)"), "{md}");
+    assert!(md.contains("### `dispatch.one_to_one.gamma`"));
+    assert!(md.contains("### `techniques.rebalancer`"));
+    assert!(md.contains("| max_wait_s=300 | 3.0 (base) |"), "{md}");
+    assert!(md.contains("| max_wait_s=300 | none |"), "{md}");
+    if ridepool_experiment::plot::fonts_ready() {
+        assert!(out
+            .join("sensitivity_dispatch_one_to_one_gamma.svg")
+            .is_file());
+        assert!(!out.join("sensitivity_techniques_rebalancer.svg").exists());
+    }
+}

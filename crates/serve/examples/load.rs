@@ -53,7 +53,9 @@ fn main() {
         text.lines()
             .filter_map(|l| {
                 let mut p = l.split_whitespace();
-                (p.next() == Some(role)).then(|| p.next().map(str::to_string)).flatten()
+                (p.next() == Some(role))
+                    .then(|| p.next().map(str::to_string))
+                    .flatten()
             })
             .next()
             .unwrap_or_else(|| panic!("no {role} token"))
@@ -92,7 +94,8 @@ fn main() {
     let mut handles = Vec::new();
     let threads = 8;
     for k in 0..threads {
-        let (agent, samples, codes, stop) = (agent.clone(), samples.clone(), codes.clone(), stop.clone());
+        let (agent, samples, codes, stop) =
+            (agent.clone(), samples.clone(), codes.clone(), stop.clone());
         let (url, fleet, read) = (url.clone(), fleet.clone(), read.clone());
         handles.push(std::thread::spawn(move || {
             let mine: Vec<usize> = (k..vehicles).step_by(threads).collect();
@@ -120,7 +123,9 @@ fn main() {
                             agent
                                 .put(&format!("{url}/v1/vehicles/v{v}"))
                                 .set("Authorization", &format!("Bearer {fleet}"))
-                                .send_json(serde_json::json!({"position": {"node": node}, "capacity": 4}))
+                                .send_json(
+                                    serde_json::json!({"position": {"node": node}, "capacity": 4}),
+                                )
                         });
                     }
                 }
@@ -129,7 +134,8 @@ fn main() {
         }));
     }
     {
-        let (agent, samples, codes, stop) = (agent.clone(), samples.clone(), codes.clone(), stop.clone());
+        let (agent, samples, codes, stop) =
+            (agent.clone(), samples.clone(), codes.clone(), stop.clone());
         let (url, requests) = (url.clone(), requests.clone());
         let ids = ids.clone();
         handles.push(std::thread::spawn(move || {
@@ -163,8 +169,18 @@ fn main() {
     for (name, v) in samples.lock().expect("samples").iter_mut() {
         v.sort_by(f64::total_cmp);
         let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-        let per_s = if name.contains("register") { f64::NAN } else { v.len() as f64 / wall };
-        println!("| {name} | {} | {per_s:.0} | {:.2} | {:.2} | {:.2} |", v.len(), q(0.5), q(0.99), q(1.0));
+        let per_s = if name.contains("register") {
+            f64::NAN
+        } else {
+            v.len() as f64 / wall
+        };
+        println!(
+            "| {name} | {} | {per_s:.0} | {:.2} | {:.2} | {:.2} |",
+            v.len(),
+            q(0.5),
+            q(0.99),
+            q(1.0)
+        );
     }
     println!("\nanswers by status: {:?}", codes.lock().expect("codes"));
     let m = agent
@@ -174,7 +190,10 @@ fn main() {
         .ok()
         .and_then(|r| r.into_string().ok())
         .unwrap_or_default();
-    for l in m.lines().filter(|l| !l.starts_with('#') && !l.contains("http_responses")) {
+    for l in m
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.contains("http_responses"))
+    {
         println!("{l}");
     }
 }
