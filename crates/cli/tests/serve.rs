@@ -528,3 +528,60 @@ fn simulate_via_http_equals_the_in_process_run() {
     assert_eq!(summary["audited"].as_bool(), Some(true));
     assert_eq!(summary["audit_violations"].as_u64(), Some(0));
 }
+
+/// Requests are accepted (logged, answered 201) while an epoch computes: a heavy epoch (the
+/// PNAS method, hundreds of requests on 40 vehicles) is still running when the answer comes.
+#[test]
+fn requests_are_accepted_while_an_epoch_computes() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let srv = start(dir.path(), &dir.path().join("data"), &["--rate", "100000"]);
+    let u = |p: &str| format!("{}{p}", srv.url);
+    for v in 0..40 {
+        let body = format!(r#"{{"position": {{"node": {}}}, "capacity": 4}}"#, v * 9);
+        assert_eq!(
+            call("PUT", &u(&format!("/v1/vehicles/v{v}")), FLEET, Some(&body)).0,
+            201
+        );
+    }
+    for k in 0..400u64 {
+        let body = format!(
+            r#"{{"origin": {{"node": {}}}, "destination": {{"node": {}}}}}"#,
+            k % 397,
+            (k * 13 + 101) % 397
+        );
+        let (code, r) = call("POST", &u("/v1/requests"), REQUESTS, Some(&body));
+        assert!(code == 201 || field(&r) == "destination", "{r}");
+    }
+    let (_, h) = call("GET", &u("/v1/health"), "", None);
+    let to = h["next_epoch_s"].as_f64().expect("t");
+    let clock_url = u("/v1/clock");
+    let clock = std::thread::spawn(move || {
+        call(
+            "POST",
+            &clock_url,
+            FLEET,
+            Some(&format!(r#"{{"to": {to}}}"#)),
+        )
+    });
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert!(
+        !clock.is_finished(),
+        "the epoch was too quick to test anything"
+    );
+    let (code, r) = call(
+        "POST",
+        &u("/v1/requests"),
+        REQUESTS,
+        Some(r#"{"origin": {"node": 3}, "destination": {"node": 250}}"#),
+    );
+    let answered_during_epoch = !clock.is_finished();
+    assert_eq!(code, 201, "{r}");
+    assert_eq!(r["status"].as_str(), Some("waiting"));
+    assert!(answered_during_epoch, "the request waited for the epoch");
+    // The answer came after the epoch's record: its time is after that epoch.
+    assert!(r["time_s"].as_f64() > Some(to), "{r}");
+    let (code, h) = call("GET", &u("/v1/health"), "", None);
+    assert_eq!((code, h["epochs"].as_u64()), (200, Some(1)));
+    drop(srv); // the epoch need not finish
+    let _ = clock.join();
+}

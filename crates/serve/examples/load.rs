@@ -10,6 +10,9 @@
 //!   URL TOKENS_FILE NETWORK VEHICLES REQUESTS_PER_S SECONDS
 //! ```
 
+// ureq 2's error type is large; these closures only hand it straight back.
+#![allow(clippy::result_large_err)]
+
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};

@@ -10,7 +10,8 @@
 //! token has a token-bucket rate limit (429), and a `requests` token sees only the requests it
 //! submitted (a `read` token sees everything).
 
-use crate::core::{Core, Input, Place, Refusal, Setup};
+use crate::core::{Core, EpochFacts, Input, Place, PlanEvent, Refusal, Setup};
+use crate::gate::Gate;
 use crate::log::EventLog;
 use crate::tokens::{Role, TokenId, Tokens};
 use crate::ServeError;
@@ -61,37 +62,20 @@ impl Default for Limits {
     }
 }
 
-/// The core and its log, under one lock.
-pub struct Service {
-    /// The state.
-    pub core: Core,
+/// The front: the log, the gate's facts and the inputs logged but not yet applied. Its lock
+/// is held only to check, log and queue an input, never during an epoch's computation.
+struct Front {
+    gate: Gate,
     log: EventLog,
+    /// Accepted inputs not yet applied to the engine, in log order.
+    queue: Vec<Input>,
     /// The service clock (driven: the last time advanced to).
     clock: Seconds,
     /// Wall mode: service time = `start + (unix now − unix_start)`.
     wall: Option<(Seconds, i64)>,
-    /// Epoch compute times, for metrics.
-    epoch_sum_s: f64,
-    epoch_max_s: f64,
-    late_epochs: u64,
 }
 
-impl Service {
-    /// Checks, logs (durably) and applies one input.
-    fn accept(&mut self, input: &Input) -> Result<Option<u32>, ApiError> {
-        self.core.check(input)?;
-        let bytes = serde_json::to_vec(input).map_err(|e| ApiError::internal(e.to_string()))?;
-        self.log
-            .append(&bytes)
-            .map_err(|e| ApiError::internal(e.to_string()))?;
-        let out = self.core.apply(input)?;
-        if let (Input::Epoch { .. }, Some(e)) = (input, self.core.last_epoch) {
-            self.epoch_sum_s += e.compute_s;
-            self.epoch_max_s = self.epoch_max_s.max(e.compute_s);
-        }
-        Ok(out)
-    }
-
+impl Front {
     /// The service time now.
     fn now(&self) -> Seconds {
         match self.wall {
@@ -99,6 +83,29 @@ impl Service {
             None => self.clock,
         }
     }
+
+    /// Checks, logs (durably) and queues one input; returns a request's id.
+    fn accept(&mut self, input: Input) -> Result<Option<u32>, ApiError> {
+        self.gate.check(&input)?;
+        let bytes = serde_json::to_vec(&input).map_err(|e| ApiError::internal(e.to_string()))?;
+        self.log
+            .append(&bytes)
+            .map_err(|e| ApiError::internal(e.to_string()))?;
+        let id = self.gate.note(&input);
+        self.queue.push(input);
+        Ok(id)
+    }
+}
+
+/// Figures for /metrics, updated by the engine, read without waiting for it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Stats {
+    last: EpochFacts,
+    epoch_sum_s: f64,
+    epoch_max_s: f64,
+    late_epochs: u64,
+    relocations: u64,
+    applied: u64,
 }
 
 fn unix_ms() -> i64 {
@@ -113,9 +120,14 @@ fn owner_of(token: &str) -> String {
     d[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Shared application state.
+/// Shared application state. Lock order: `engine` before `front` (an epoch takes the queue
+/// while holding the engine); a call that accepts an input holds only `front`.
 pub struct App {
-    service: Mutex<Service>,
+    setup: &'static Setup,
+    front: Mutex<Front>,
+    engine: Mutex<Core>,
+    stats: Mutex<Stats>,
+    events: Mutex<Vec<PlanEvent>>,
     tokens: Tokens,
     limits: Limits,
     mode: ClockMode,
@@ -123,6 +135,10 @@ pub struct App {
     /// Epochs run, for the event streams to wake on.
     epochs_tx: watch::Sender<u64>,
     http: Mutex<HashMap<(&'static str, u16), u64>>,
+}
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 /// Opens the data directory, replays its log (warning about a torn tail) and returns the
@@ -155,44 +171,57 @@ pub fn open(
     }
     let restored = crate::replay::rebuild(setup, &log_path, &records)?;
     let fresh = restored.is_none();
-    let (core, first_time, wall) = match restored {
-        Some(r) => (r.core, r.start, r.wall),
+    let (gate, core, first_time, wall) = match restored {
+        Some(r) => (r.gate, r.core, r.start, r.wall),
         None => {
             let wall = (mode == ClockMode::Wall).then(|| (start, unix_ms()));
-            (Core::new(setup, start), start, wall)
+            (
+                Gate::new(setup, start),
+                Core::new(setup, start),
+                start,
+                wall,
+            )
         }
     };
-    let clock = core.last_epoch_time().unwrap_or(first_time);
-    let mut service = Service {
-        core,
-        log,
-        clock,
-        wall,
-        epoch_sum_s: 0.0,
-        epoch_max_s: 0.0,
-        late_epochs: 0,
+    let clock = gate.last_epoch_time().unwrap_or(first_time);
+    let stats = Stats {
+        last: core.last_epoch.unwrap_or_default(),
+        relocations: core.relocations,
+        ..Stats::default()
     };
+    let events = core.events.clone();
+    let epochs = core.epochs;
+    let app = Arc::new(App {
+        setup,
+        front: Mutex::new(Front {
+            gate,
+            log,
+            queue: Vec::new(),
+            clock,
+            wall,
+        }),
+        engine: Mutex::new(core),
+        stats: Mutex::new(stats),
+        events: Mutex::new(events),
+        tokens,
+        limits,
+        mode,
+        buckets: Mutex::new(HashMap::new()),
+        epochs_tx: watch::channel(epochs).0,
+        http: Mutex::new(HashMap::new()),
+    });
     if fresh {
         let start_input = Input::Start {
             time_ms: first_time.millis(),
             config: setup.config.clone(),
             unix_ms: wall.map(|w| w.1),
         };
-        service.accept(&start_input).map_err(|e| ServeError::Io {
+        app.accept(start_input).map_err(|e| ServeError::Io {
             path: log_path.clone(),
             problem: e.reason,
         })?;
     }
-    let (epochs_tx, _) = watch::channel(service.core.epochs);
-    Ok(Arc::new(App {
-        service: Mutex::new(service),
-        tokens,
-        limits,
-        mode,
-        buckets: Mutex::new(HashMap::new()),
-        epochs_tx,
-        http: Mutex::new(HashMap::new()),
-    }))
+    Ok(app)
 }
 
 /// An error answer.
@@ -237,10 +266,79 @@ impl IntoResponse for ApiError {
 }
 
 impl App {
-    fn lock(&self) -> MutexGuard<'_, Service> {
-        self.service
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    /// Checks, logs and queues an input, then applies the queue if no epoch is computing
+    /// (otherwise the epoch applies it when it ends); returns a request's id.
+    fn accept(&self, input: Input) -> Result<Option<u32>, ApiError> {
+        let id = lock(&self.front).accept(input)?;
+        self.apply_queue_if_idle();
+        Ok(id)
+    }
+
+    fn apply_queue_if_idle(&self) {
+        let mut engine = match self.engine.try_lock() {
+            Ok(g) => g,
+            Err(std::sync::TryLockError::Poisoned(p)) => p.into_inner(),
+            Err(std::sync::TryLockError::WouldBlock) => return,
+        };
+        self.apply_queue(&mut engine);
+    }
+
+    /// Applies every queued input, in order (the caller holds the engine).
+    fn apply_queue(&self, engine: &mut Core) {
+        let queue = std::mem::take(&mut lock(&self.front).queue);
+        let n = queue.len() as u64;
+        for input in &queue {
+            if let Err(e) = engine.apply(input) {
+                // The gate accepted it, so the loop should too: a bug, not a client error.
+                tracing::error!("applying an accepted input failed: {e}");
+                eprintln!("error: applying an accepted input failed: {e}");
+            }
+        }
+        let mut st = lock(&self.stats);
+        st.applied += n;
+        st.relocations = engine.relocations;
+    }
+
+    /// Runs the next epoch: logs it and takes the queue under the front lock, then applies the
+    /// queue and computes the epoch holding only the engine (calls that accept inputs go on),
+    /// then applies what arrived meanwhile.
+    fn run_epoch(&self) -> Result<(), ApiError> {
+        let mut engine = lock(&self.engine);
+        let (before, late) = {
+            let mut f = lock(&self.front);
+            let next = f.gate.next_epoch();
+            let late = f.wall.is_some() && f.now() > next + engine.setup().params.epoch;
+            f.accept(Input::Epoch {
+                time_ms: next.millis(),
+            })?;
+            if f.wall.is_none() {
+                f.clock = next;
+            }
+            (std::mem::take(&mut f.queue), late)
+        };
+        let first_event = engine.events.len();
+        for input in &before {
+            if let Err(e) = engine.apply(input) {
+                tracing::error!("applying an accepted input failed: {e}");
+                eprintln!("error: applying an accepted input failed: {e}");
+            }
+        }
+        {
+            let mut st = lock(&self.stats);
+            if let Some(e) = engine.last_epoch {
+                st.last = e;
+                st.epoch_sum_s += e.compute_s;
+                st.epoch_max_s = st.epoch_max_s.max(e.compute_s);
+            }
+            st.late_epochs += u64::from(late);
+            st.applied += before.len() as u64;
+        }
+        lock(&self.events).extend_from_slice(&engine.events[first_event..]);
+        let epochs = engine.epochs;
+        self.apply_queue(&mut engine);
+        drop(engine);
+        self.epochs_tx.send_replace(epochs);
+        Ok(())
     }
 
     /// The caller's role and token id, after authentication, authorisation and rate limiting.
@@ -300,32 +398,21 @@ impl App {
         }
     }
 
-    /// Runs every epoch due at service time `to` (each logged first); returns how many ran.
+    /// Runs every epoch due at service time `to`; returns how many ran.
     fn run_epochs_until(&self, to: Seconds) -> Result<u64, ApiError> {
         let mut ran = 0;
         loop {
-            let mut s = self.lock();
-            let next = s.core.next_epoch();
-            if next > to {
-                if s.wall.is_none() {
-                    s.clock = s.clock.max(to);
+            {
+                let mut f = lock(&self.front);
+                if f.gate.next_epoch() > to {
+                    if f.wall.is_none() {
+                        f.clock = f.clock.max(to);
+                    }
+                    break;
                 }
-                break;
             }
-            let late = s.wall.is_some() && s.now() > next + s.core.setup().params.epoch;
-            if late {
-                s.late_epochs += 1;
-            }
-            s.accept(&Input::Epoch {
-                time_ms: next.millis(),
-            })?;
-            if s.wall.is_none() {
-                s.clock = next;
-            }
+            self.run_epoch()?;
             ran += 1;
-            let epochs = s.core.epochs;
-            drop(s);
-            self.epochs_tx.send_replace(epochs);
         }
         Ok(ran)
     }
@@ -405,15 +492,31 @@ struct EventsQuery {
 }
 
 async fn health(State(app): State<Arc<App>>) -> Response {
-    let s = app.lock();
+    let f = lock(&app.front);
     Json(json!({
         "status": "ok",
         "clock": match app.mode { ClockMode::Wall => "wall", ClockMode::Driven => "driven" },
-        "now_s": s.now().as_secs_f64(),
-        "next_epoch_s": s.core.next_epoch().as_secs_f64(),
-        "epochs": s.core.epochs,
+        "now_s": f.now().as_secs_f64(),
+        "next_epoch_s": f.gate.next_epoch().as_secs_f64(),
+        "epochs": f.gate.epochs(),
     }))
     .into_response()
+}
+
+/// Runs `f` on the engine (with every accepted input applied) off the async workers: the
+/// engine may be busy with an epoch.
+async fn with_engine<R: Send + 'static>(
+    app: &Arc<App>,
+    f: impl FnOnce(&Core) -> R + Send + 'static,
+) -> Result<R, ApiError> {
+    let app = app.clone();
+    tokio::task::spawn_blocking(move || {
+        let mut engine = lock(&app.engine);
+        app.apply_queue(&mut engine);
+        f(&engine)
+    })
+    .await
+    .map_err(|e| ApiError::internal(e.to_string()))
 }
 
 async fn put_vehicle(
@@ -425,8 +528,7 @@ async fn put_vehicle(
     let r = put_vehicle_inner(&app, key, &headers, &bytes);
     app.count(
         "put_vehicle",
-        r.as_ref()
-            .map_or_else(|e| e.status, |_| StatusCode::CREATED),
+        r.as_ref().map_or_else(|e| e.status, |r| r.status()),
     );
     r
 }
@@ -458,31 +560,42 @@ fn put_vehicle_inner(
             "a vehicle joins empty: passengers on board at registration are not supported yet",
         ));
     }
-    let mut s = app.lock();
-    let node = s.core.setup().resolve("position", b.position)?;
+    let setup = app.setup;
+    let node = setup.resolve("position", b.position)?;
+    let known = lock(&app.front).gate.capacity_of(&key);
     // A known vehicle: a position report (the model follows it if it disagrees).
-    if let Some(cap) = s.core.vehicle_capacity(&key) {
-        if cap != b.capacity {
+    let (input, status) = match known {
+        Some(cap) if cap != b.capacity => {
             return Err(ApiError::new(
                 409,
                 "capacity",
                 format!("vehicle {key} has {cap} seats; capacity cannot change"),
-            ));
+            ))
         }
-        s.accept(&Input::Position {
-            key: key.clone(),
-            node: node.0,
-        })?;
-        let plan = s.core.vehicle_plan(&key);
-        return Ok((StatusCode::OK, Json(plan)).into_response());
-    }
-    s.accept(&Input::Vehicle {
-        key: key.clone(),
-        node: node.0,
-        capacity: b.capacity,
-    })?;
-    let plan = s.core.vehicle_plan(&key);
-    Ok((StatusCode::CREATED, Json(plan)).into_response())
+        Some(_) => (
+            Input::Position {
+                key: key.clone(),
+                node: node.0,
+            },
+            StatusCode::OK,
+        ),
+        None => (
+            Input::Vehicle {
+                key: key.clone(),
+                node: node.0,
+                capacity: b.capacity,
+            },
+            StatusCode::CREATED,
+        ),
+    };
+    app.accept(input)?;
+    let answer = json!({
+        "id": key,
+        "node": setup.net().external_id(node),
+        "capacity": b.capacity,
+        "accepted": if status == StatusCode::CREATED { "registered" } else { "position" },
+    });
+    Ok((status, Json(answer)).into_response())
 }
 
 async fn post_request(
@@ -493,8 +606,7 @@ async fn post_request(
     let r = post_request_inner(&app, &headers, &bytes);
     app.count(
         "post_request",
-        r.as_ref()
-            .map_or_else(|e| e.status, |_| StatusCode::CREATED),
+        r.as_ref().map_or_else(|e| e.status, |r| r.status()),
     );
     r
 }
@@ -502,8 +614,7 @@ async fn post_request(
 fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<Response, ApiError> {
     let (_, owner) = app.auth(headers, &[Role::Requests])?;
     let b: RequestBody = body(bytes)?;
-    let mut s = app.lock();
-    let setup = s.core.setup();
+    let setup = app.setup;
     let origin = setup.resolve("origin", b.origin)?;
     let destination = setup.resolve("destination", b.destination)?;
     let seats = b.seats.unwrap_or(1);
@@ -522,26 +633,28 @@ fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<R
             "only single-seat requests are supported: the dispatcher counts one passenger per request",
         ));
     }
-    let time = match &b.time {
-        Some(t) => t.resolve("time")?,
-        None => {
-            let after_last_epoch = s
-                .core
+    let given = b.time.as_ref().map(|t| t.resolve("time")).transpose()?;
+    let view = {
+        let mut f = lock(&app.front);
+        let time = given.unwrap_or_else(|| {
+            let after_last_epoch = f
+                .gate
                 .last_epoch_time()
                 .map_or(Seconds::from_millis(0), |t| t + Seconds::from_millis(1));
-            s.now().max(after_last_epoch)
-        }
+            f.now().max(after_last_epoch)
+        });
+        let id = f
+            .accept(Input::Request {
+                origin: origin.0,
+                destination: destination.0,
+                time_ms: time.millis(),
+                external_id: b.external_id,
+                owner: Some(owner),
+            })?
+            .ok_or_else(|| ApiError::internal("no id".into()))?;
+        f.gate.waiting_view(id)
     };
-    let id = s
-        .accept(&Input::Request {
-            origin: origin.0,
-            destination: destination.0,
-            time_ms: time.millis(),
-            external_id: b.external_id,
-            owner: Some(owner),
-        })?
-        .ok_or_else(|| ApiError::internal("no id".into()))?;
-    let view = s.core.request_view(id);
+    app.apply_queue_if_idle();
     Ok((StatusCode::CREATED, Json(view)).into_response())
 }
 
@@ -554,13 +667,18 @@ async fn get_request(
     let id: u32 = id
         .parse()
         .map_err(|_| ApiError::new(422, "id", format!("`{id}` is not a request id")))?;
-    let s = app.lock();
     let unknown = || ApiError::new(404, "id", format!("no request {id}"));
-    if role == Role::Requests && s.core.owner(id) != Some(owner.as_str()) {
-        // Another token's request answers like an unknown one: nothing is revealed.
-        return Err(unknown());
+    {
+        let f = lock(&app.front);
+        let logged = f.gate.request(id).ok_or_else(unknown)?;
+        if role == Role::Requests && logged.owner.as_deref() != Some(owner.as_str()) {
+            // Another token's request answers like an unknown one: nothing is revealed.
+            return Err(unknown());
+        }
     }
-    let view = s.core.request_view(id).ok_or_else(unknown)?;
+    let view = with_engine(&app, move |core| core.request_view(id))
+        .await?
+        .ok_or_else(unknown)?;
     Ok(Json(view).into_response())
 }
 
@@ -570,10 +688,12 @@ async fn get_plan(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     app.auth(&headers, &[Role::Fleet, Role::Read])?;
-    let s = app.lock();
-    let plan = s
-        .core
-        .vehicle_plan(&key)
+    if lock(&app.front).gate.capacity_of(&key).is_none() {
+        return Err(ApiError::new(404, "id", format!("no vehicle {key}")));
+    }
+    let k = key.clone();
+    let plan = with_engine(&app, move |core| core.vehicle_plan(&k))
+        .await?
         .ok_or_else(|| ApiError::new(404, "id", format!("no vehicle {key}")))?;
     Ok(Json(plan).into_response())
 }
@@ -594,12 +714,12 @@ async fn post_clock(
     let b: ClockBody = body(&bytes)?;
     let to = b.to.resolve("to")?;
     {
-        let s = app.lock();
-        if to < s.clock {
+        let f = lock(&app.front);
+        if to < f.clock {
             return Err(ApiError::new(
                 422,
                 "to",
-                format!("the clock is at {} s already", s.clock.as_secs_f64()),
+                format!("the clock is at {} s already", f.clock.as_secs_f64()),
             ));
         }
     }
@@ -607,12 +727,16 @@ async fn post_clock(
     let ran = tokio::task::spawn_blocking(move || app2.run_epochs_until(to))
         .await
         .map_err(|e| ApiError::internal(e.to_string()))??;
-    let s = app.lock();
+    let (now, next) = {
+        let f = lock(&app.front);
+        (f.clock, f.gate.next_epoch())
+    };
+    let last = lock(&app.stats).last;
     Ok(Json(json!({
         "epochs_run": ran,
-        "now_s": s.clock.as_secs_f64(),
-        "next_epoch_s": s.core.next_epoch().as_secs_f64(),
-        "last_epoch": s.core.last_epoch,
+        "now_s": now.as_secs_f64(),
+        "next_epoch_s": next.as_secs_f64(),
+        "last_epoch": last,
     }))
     .into_response())
 }
@@ -633,21 +757,17 @@ async fn events(
         (app.clone(), rx, after),
         |(app, mut rx, after)| async move {
             loop {
-                let batch: Vec<Event> = {
-                    let s = app.lock();
-                    s.core
-                        .events
-                        .iter()
-                        .skip(after as usize)
-                        .take(1000)
-                        .map(|e| {
-                            Event::default()
-                                .id(e.seq.to_string())
-                                .event("plan")
-                                .data(serde_json::to_string(e).unwrap_or_default())
-                        })
-                        .collect()
-                };
+                let batch: Vec<Event> = lock(&app.events)
+                    .iter()
+                    .skip(after as usize)
+                    .take(1000)
+                    .map(|e| {
+                        Event::default()
+                            .id(e.seq.to_string())
+                            .event("plan")
+                            .data(serde_json::to_string(e).unwrap_or_default())
+                    })
+                    .collect();
                 if !batch.is_empty() {
                     let n = batch.len() as u64;
                     let items: Vec<Result<Event, Infallible>> = batch.into_iter().map(Ok).collect();
@@ -671,7 +791,7 @@ async fn requests_csv(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     app.auth(&headers, &[Role::Read])?;
-    let records = app.lock().core.records();
+    let records = with_engine(&app, |core| core.records()).await?;
     let bytes =
         ridepool_sim::output::csv_bytes(&records).map_err(|e| ApiError::internal(e.to_string()))?;
     Ok(([(header::CONTENT_TYPE, "text/csv")], bytes).into_response())
@@ -679,93 +799,101 @@ async fn requests_csv(
 
 async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Response, ApiError> {
     app.auth(&headers, &[Role::Read])?;
+    let st = *lock(&app.stats);
+    let (epochs, requests, vehicles, records, queued) = {
+        let f = lock(&app.front);
+        (
+            f.gate.epochs(),
+            f.gate.requests(),
+            f.gate.vehicles(),
+            f.log.len(),
+            f.queue.len(),
+        )
+    };
     let mut out = String::new();
-    {
-        let s = app.lock();
-        let e = s.core.last_epoch.unwrap_or_default();
-        let line = |out: &mut String, name: &str, help: &str, kind: &str, v: f64| {
-            out.push_str(&format!(
-                "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {v}\n"
-            ));
-        };
-        line(
-            &mut out,
-            "ridepool_epochs_total",
-            "Epochs run.",
-            "counter",
-            s.core.epochs as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_epoch_compute_seconds_sum",
-            "Dispatch time of all epochs.",
-            "counter",
-            s.epoch_sum_s,
-        );
-        line(
-            &mut out,
-            "ridepool_epoch_compute_seconds_max",
-            "Longest epoch dispatch time.",
-            "gauge",
-            s.epoch_max_s,
-        );
-        line(
-            &mut out,
-            "ridepool_epoch_compute_seconds_last",
-            "Last epoch's dispatch time.",
-            "gauge",
-            e.compute_s,
-        );
-        line(
-            &mut out,
-            "ridepool_epochs_late_total",
-            "Wall-clock epochs that started more than one epoch late.",
-            "counter",
-            s.late_epochs as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_pool_requests",
-            "Requests in the pool at the last epoch.",
-            "gauge",
-            e.pool as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_requests_total",
-            "Requests accepted.",
-            "counter",
-            s.core.known_requests() as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_vehicles",
-            "Vehicles registered.",
-            "gauge",
-            s.core.vehicles() as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_audit_violations",
-            "Auditor violations (0 when the auditor is off).",
-            "counter",
-            e.audit_violations as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_relocations_total",
-            "Position reports that moved a vehicle in the model.",
-            "counter",
-            s.core.relocations as f64,
-        );
-        line(
-            &mut out,
-            "ridepool_log_records",
-            "Records in the event log.",
-            "counter",
-            s.log.len() as f64,
-        );
-    }
+    let mut line = |name: &str, help: &str, kind: &str, v: f64| {
+        out.push_str(&format!(
+            "# HELP {name} {help}\n# TYPE {name} {kind}\n{name} {v}\n"
+        ));
+    };
+    line(
+        "ridepool_epochs_total",
+        "Epochs run.",
+        "counter",
+        epochs as f64,
+    );
+    line(
+        "ridepool_epoch_compute_seconds_sum",
+        "Dispatch time of all epochs.",
+        "counter",
+        st.epoch_sum_s,
+    );
+    line(
+        "ridepool_epoch_compute_seconds_max",
+        "Longest epoch dispatch time.",
+        "gauge",
+        st.epoch_max_s,
+    );
+    line(
+        "ridepool_epoch_compute_seconds_last",
+        "Last epoch's dispatch time.",
+        "gauge",
+        st.last.compute_s,
+    );
+    line(
+        "ridepool_epochs_late_total",
+        "Wall-clock epochs that started more than one epoch late.",
+        "counter",
+        st.late_epochs as f64,
+    );
+    line(
+        "ridepool_pool_requests",
+        "Requests in the pool at the last epoch.",
+        "gauge",
+        st.last.pool as f64,
+    );
+    line(
+        "ridepool_open_requests",
+        "Requests not yet ended after the last epoch.",
+        "gauge",
+        st.last.open as f64,
+    );
+    line(
+        "ridepool_requests_total",
+        "Requests accepted.",
+        "counter",
+        requests as f64,
+    );
+    line(
+        "ridepool_vehicles",
+        "Vehicles registered.",
+        "gauge",
+        vehicles as f64,
+    );
+    line(
+        "ridepool_audit_violations",
+        "Auditor violations (0 when the auditor is off).",
+        "counter",
+        st.last.audit_violations as f64,
+    );
+    line(
+        "ridepool_relocations_total",
+        "Position reports that moved a vehicle in the model.",
+        "counter",
+        st.relocations as f64,
+    );
+    line(
+        "ridepool_log_records",
+        "Records in the event log.",
+        "counter",
+        records as f64,
+    );
+    line(
+        "ridepool_queued_inputs",
+        "Accepted inputs waiting for a running epoch to end.",
+        "gauge",
+        queued as f64,
+    );
     out.push_str("# HELP ridepool_http_responses_total HTTP responses by route and status.\n# TYPE ridepool_http_responses_total counter\n");
     if let Ok(m) = app.http.lock() {
         let mut rows: Vec<_> = m.iter().collect();
@@ -812,8 +940,8 @@ pub async fn serve(
         tokio::spawn(async move {
             loop {
                 let (now, next) = {
-                    let s = app.lock();
-                    (s.now(), s.core.next_epoch())
+                    let f = lock(&app.front);
+                    (f.now(), f.gate.next_epoch())
                 };
                 if now < next {
                     let wait = (next - now).millis().max(1) as u64;

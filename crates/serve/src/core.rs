@@ -80,7 +80,7 @@ pub struct Refusal {
 }
 
 impl Refusal {
-    fn new(status: u16, field: &str, reason: impl Into<String>) -> Self {
+    pub(crate) fn new(status: u16, field: &str, reason: impl Into<String>) -> Self {
         Refusal {
             field: field.into(),
             reason: reason.into(),
@@ -261,7 +261,6 @@ pub struct Core {
     keys: Vec<String>,
     by_key: HashMap<String, VehicleId>,
     plans: Vec<Vec<(StopKind, RequestId)>>,
-    owners: Vec<Option<String>>,
     /// Position reports that moved a vehicle in the model (it was not where the model had it).
     pub relocations: u64,
     /// Epochs run.
@@ -270,7 +269,6 @@ pub struct Core {
     pub events: Vec<PlanEvent>,
     /// The last epoch.
     pub last_epoch: Option<EpochFacts>,
-    started: bool,
 }
 
 impl Core {
@@ -295,12 +293,10 @@ impl Core {
             keys: Vec::new(),
             by_key: HashMap::new(),
             plans: Vec::new(),
-            owners: Vec::new(),
             relocations: 0,
             epochs: 0,
             events: Vec::new(),
             last_epoch: None,
-            started: false,
         }
     }
 
@@ -334,139 +330,18 @@ impl Core {
         self.lp.pool().count()
     }
 
-    /// Whether the input may be applied; the refusal names the field.
-    pub fn check(&self, input: &Input) -> Result<(), Refusal> {
-        let nodes = self.setup.net().num_nodes() as u32;
-        match input {
-            Input::Start { .. } if self.started => {
-                Err(Refusal::new(409, "start", "the service has started"))
-            }
-            Input::Start { .. } => Ok(()),
-            Input::Vehicle {
-                key,
-                node,
-                capacity,
-            } => {
-                if self.by_key.contains_key(key) {
-                    return Err(Refusal::new(
-                        409,
-                        "id",
-                        format!("vehicle {key} is registered"),
-                    ));
-                }
-                if *node >= nodes {
-                    return Err(Refusal::new(422, "position", "not a node"));
-                }
-                if *capacity == 0 || *capacity > self.setup.max_capacity {
-                    return Err(Refusal::new(
-                        422,
-                        "capacity",
-                        format!("must be in 1..={}", self.setup.max_capacity),
-                    ));
-                }
-                Ok(())
-            }
-            Input::Position { key, node } => {
-                if !self.by_key.contains_key(key) {
-                    return Err(Refusal::new(404, "id", format!("no vehicle {key}")));
-                }
-                if *node >= nodes {
-                    return Err(Refusal::new(422, "position", "not a node"));
-                }
-                Ok(())
-            }
-            Input::Request {
-                origin,
-                destination,
-                time_ms,
-                ..
-            } => {
-                if *origin >= nodes {
-                    return Err(Refusal::new(422, "origin", "not a node"));
-                }
-                if *destination >= nodes {
-                    return Err(Refusal::new(422, "destination", "not a node"));
-                }
-                if origin == destination {
-                    return Err(Refusal::new(
-                        422,
-                        "destination",
-                        "is the origin's node (nothing to drive)",
-                    ));
-                }
-                let t = Seconds::from_millis(*time_ms);
-                if let Some(ran) = self.last_epoch_time() {
-                    if t <= ran {
-                        return Err(Refusal::new(
-                            422,
-                            "time",
-                            format!("the epoch at {} s already ran", ran.as_secs_f64()),
-                        ));
-                    }
-                }
-                if t > self.next_epoch() + self.setup.params.epoch {
-                    return Err(Refusal::new(
-                        422,
-                        "time",
-                        "more than one epoch ahead (pre-booking is not supported)",
-                    ));
-                }
-                if self
-                    .setup
-                    .oracle()
-                    .tt(NodeId(*origin), NodeId(*destination))
-                    .is_infinite()
-                {
-                    return Err(Refusal::new(
-                        422,
-                        "destination",
-                        "unreachable from the origin",
-                    ));
-                }
-                if let Some(last) = self.last_request_time() {
-                    if t < last {
-                        return Err(Refusal::new(
-                            422,
-                            "time",
-                            format!(
-                                "before the last request's ({} s): requests are taken in time order",
-                                last.as_secs_f64()
-                            ),
-                        ));
-                    }
-                }
-                Ok(())
-            }
-            Input::Epoch { time_ms } => {
-                if Seconds::from_millis(*time_ms) != self.next_epoch() {
-                    return Err(Refusal::new(409, "time", "not the next epoch's time"));
-                }
-                Ok(())
-            }
-        }
-    }
-
-    fn last_request_time(&self) -> Option<Seconds> {
-        let n = self.known_requests();
-        n.checked_sub(1)
-            .and_then(|i| self.lp.request(RequestId(i as u32)))
-            .map(|r| r.time)
-    }
-
     /// Requests known (ids are `0..n`).
     pub fn known_requests(&self) -> usize {
         self.lp.request_count()
     }
 
-    /// Applies a checked input; returns the request id for a request.
+    /// Applies an accepted input; returns the request id for a request.
+    /// (The [`crate::gate::Gate`] decides what is accepted; an input it let through that the
+    /// loop still refuses is a bug, reported as a refusal rather than a panic.)
     pub fn apply(&mut self, input: &Input) -> Result<Option<u32>, Refusal> {
-        self.check(input)?;
         let internal = |e: ridepool_sim::LiveError| Refusal::new(422, "input", e.to_string());
         match input {
-            Input::Start { .. } => {
-                self.started = true;
-                Ok(None)
-            }
+            Input::Start { .. } => Ok(None),
             Input::Vehicle {
                 key,
                 node,
@@ -493,7 +368,7 @@ impl Core {
                 destination,
                 time_ms,
                 external_id,
-                owner,
+                ..
             } => {
                 let id = self
                     .lp
@@ -504,7 +379,6 @@ impl Core {
                         *external_id,
                     )
                     .map_err(internal)?;
-                self.owners.push(owner.clone());
                 Ok(Some(id.0))
             }
             Input::Epoch { .. } => {
@@ -563,11 +437,6 @@ impl Core {
                 })
             })
             .collect()
-    }
-
-    /// Who submitted a request (the digest of its token), if anyone recorded.
-    pub fn owner(&self, id: u32) -> Option<&str> {
-        self.owners.get(id as usize)?.as_deref()
     }
 
     /// A vehicle's capacity (`None` for an unknown key).

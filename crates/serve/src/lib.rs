@@ -19,6 +19,7 @@
 
 pub mod api;
 pub mod core;
+pub mod gate;
 pub mod log;
 pub mod replay;
 pub mod tokens;

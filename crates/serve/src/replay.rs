@@ -3,12 +3,15 @@
 //! log and write the simulator's outputs, so a live day can be studied like a simulated one).
 
 use crate::core::{Core, Input, Setup};
+use crate::gate::Gate;
 use crate::ServeError;
 use ridepool_network::Seconds;
 use std::path::Path;
 
 /// A state rebuilt from a log.
 pub struct Restored {
+    /// The facts of the logged inputs.
+    pub gate: Gate,
     /// The state after the last record.
     pub core: Core,
     /// The first epoch's time.
@@ -55,10 +58,14 @@ pub fn rebuild(
         Some(_) => return Err(fail(0, "the first record is not `start`".into())),
     };
     let mut core = Core::new(setup, start);
+    let mut gate = Gate::new(setup, start);
     for (i, input) in inputs.iter().enumerate() {
+        gate.check(input).map_err(|e| fail(i, e.to_string()))?;
+        gate.note(input);
         core.apply(input).map_err(|e| fail(i, e.to_string()))?;
     }
     Ok(Some(Restored {
+        gate,
         core,
         start,
         wall,
