@@ -255,6 +255,74 @@ fn endpoints_answer_and_refuse_clearly() {
         "{st}"
     );
     let vehicle = st["vehicle"].as_str().expect("vehicle").to_string();
+    // The vehicle reports the pickup (and then the drop-off); the model follows or agrees.
+    let other = if vehicle == "car-1" { "car-2" } else { "car-1" };
+    let pickup = format!(r#"{{"kind": "pickup", "request": {id}}}"#);
+    let (code, e) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{other}/events")),
+        FLEET,
+        Some(&pickup),
+    );
+    assert_eq!(
+        (code, field(&e)),
+        (409, "request"),
+        "another vehicle's pickup: {e}"
+    );
+    let (code, e) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        REQUESTS,
+        Some(&pickup),
+    );
+    assert_eq!((code, field(&e)), (403, "authorization"));
+    let (code, e) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        FLEET,
+        Some(r#"{"kind": "beam", "request": 0}"#),
+    );
+    assert_eq!((code, field(&e)), (422, "kind"), "{e}");
+    let (code, e) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        FLEET,
+        Some(r#"{"kind": "pickup", "request": 999}"#),
+    );
+    assert_eq!((code, field(&e)), (404, "request"));
+    let (code, r) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        FLEET,
+        Some(&pickup),
+    );
+    assert_eq!(code, 200, "{r}");
+    let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
+    assert!(
+        matches!(st["status"].as_str(), Some("picked_up" | "dropped_off")),
+        "{st}"
+    );
+    let dropoff = format!(r#"{{"kind": "dropoff", "request": {id}}}"#);
+    let (code, r) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        FLEET,
+        Some(&dropoff),
+    );
+    assert_eq!(code, 200, "{r}");
+    let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
+    assert_eq!(st["status"].as_str(), Some("dropped_off"), "{st}");
+    let (code, r) = call(
+        "POST",
+        &u(&format!("/v1/vehicles/{vehicle}/events")),
+        FLEET,
+        Some(&dropoff),
+    );
+    assert_eq!(
+        (code, r["model"].as_str()),
+        (200, Some("agreed")),
+        "a repeated report agrees"
+    );
     let (code, e) = call("POST", &u("/v1/clock"), FLEET, Some(r#"{"to": 10}"#));
     assert_eq!((code, field(&e)), (422, "to"));
     let (code, e) = call(

@@ -105,6 +105,7 @@ struct Stats {
     epoch_max_s: f64,
     late_epochs: u64,
     relocations: u64,
+    stops_followed: u64,
     applied: u64,
 }
 
@@ -297,6 +298,38 @@ impl App {
         let mut st = lock(&self.stats);
         st.applied += n;
         st.relocations = engine.relocations;
+        st.stops_followed = engine.stops_followed;
+    }
+
+    /// A stop report: checked against the model itself (so it waits for a running epoch),
+    /// with every earlier input applied first, then logged and applied at once, all under
+    /// both locks so that log order stays apply order. Returns whether the model followed it
+    /// (`false`: it had made that stop already).
+    fn report(&self, input: Input) -> Result<bool, ApiError> {
+        let Input::Report {
+            key,
+            request,
+            pickup,
+        } = &input
+        else {
+            return Err(ApiError::internal("not a report".into()));
+        };
+        let mut engine = lock(&self.engine);
+        let mut f = lock(&self.front);
+        for earlier in std::mem::take(&mut f.queue) {
+            if let Err(e) = engine.apply(&earlier) {
+                eprintln!("error: applying an accepted input failed: {e}");
+            }
+        }
+        f.gate.check(&input)?;
+        engine.check_report(key, *request, *pickup)?;
+        let before = engine.stops_followed;
+        f.accept(input)?;
+        for now in std::mem::take(&mut f.queue) {
+            engine.apply(&now)?;
+        }
+        lock(&self.stats).stops_followed = engine.stops_followed;
+        Ok(engine.stops_followed > before)
     }
 
     /// Runs the next epoch: logs it and takes the queue under the front lock, then applies the
@@ -481,6 +514,20 @@ struct RequestBody {
 }
 
 #[derive(Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum StopKind {
+    Pickup,
+    Dropoff,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ReportBody {
+    kind: StopKind,
+    request: u32,
+}
+
+#[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ClockBody {
     to: TimeOfDay,
@@ -596,6 +643,33 @@ fn put_vehicle_inner(
         "accepted": if status == StatusCode::CREATED { "registered" } else { "position" },
     });
     Ok((status, Json(answer)).into_response())
+}
+
+async fn post_report(
+    State(app): State<Arc<App>>,
+    Path(key): Path<String>,
+    headers: HeaderMap,
+    bytes: Bytes,
+) -> Result<Response, ApiError> {
+    app.auth(&headers, &[Role::Fleet])?;
+    let b: ReportBody = body(&bytes)?;
+    let pickup = matches!(b.kind, StopKind::Pickup);
+    let input = Input::Report {
+        key: key.clone(),
+        request: b.request,
+        pickup,
+    };
+    let a = app.clone();
+    let followed = tokio::task::spawn_blocking(move || a.report(input))
+        .await
+        .map_err(|e| ApiError::internal(e.to_string()))??;
+    Ok(Json(json!({
+        "vehicle": key,
+        "request": b.request,
+        "kind": if pickup { "pickup" } else { "dropoff" },
+        "model": if followed { "followed" } else { "agreed" },
+    }))
+    .into_response())
 }
 
 async fn post_request(
@@ -883,6 +957,12 @@ async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Resp
         st.relocations as f64,
     );
     line(
+        "ridepool_stop_reports_followed_total",
+        "Pickup and drop-off reports that the model had not made yet and followed.",
+        "counter",
+        st.stops_followed as f64,
+    );
+    line(
         "ridepool_log_records",
         "Records in the event log.",
         "counter",
@@ -918,6 +998,7 @@ pub fn router(app: Arc<App>) -> Router {
         .route("/v1/health", get(health))
         .route("/v1/vehicles/{id}", put(put_vehicle))
         .route("/v1/vehicles/{id}/plan", get(get_plan))
+        .route("/v1/vehicles/{id}/events", post(post_report))
         .route("/v1/requests", post(post_request))
         .route("/v1/requests/{id}", get(get_request))
         .route("/v1/export/requests.csv", get(requests_csv))

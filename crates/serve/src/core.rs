@@ -47,6 +47,15 @@ pub enum Input {
         /// The node it is at (dense index).
         node: u32,
     },
+    /// A registered vehicle reports a stop it made.
+    Report {
+        /// The operator's id for the vehicle.
+        key: String,
+        /// The request.
+        request: u32,
+        /// `true`: picked up; `false`: dropped off.
+        pickup: bool,
+    },
     /// A ride request.
     Request {
         /// Origin node (dense index).
@@ -263,6 +272,8 @@ pub struct Core {
     plans: Vec<Vec<(StopKind, RequestId)>>,
     /// Position reports that moved a vehicle in the model (it was not where the model had it).
     pub relocations: u64,
+    /// Stop reports the model followed (it had not made that stop yet).
+    pub stops_followed: u64,
     /// Epochs run.
     pub epochs: u64,
     /// Plan events (all of them: a client resumes from any sequence number).
@@ -294,6 +305,7 @@ impl Core {
             by_key: HashMap::new(),
             plans: Vec::new(),
             relocations: 0,
+            stops_followed: 0,
             epochs: 0,
             events: Vec::new(),
             last_epoch: None,
@@ -360,6 +372,21 @@ impl Core {
                 let v = self.by_key[key];
                 if self.lp.relocate(v, NodeId(*node)).map_err(internal)? {
                     self.relocations += 1;
+                }
+                Ok(None)
+            }
+            Input::Report {
+                key,
+                request,
+                pickup,
+            } => {
+                let v = self.by_key[key];
+                if self
+                    .lp
+                    .report_stop(v, RequestId(*request), *pickup)
+                    .map_err(|e| Refusal::new(409, "request", e.to_string()))?
+                {
+                    self.stops_followed += 1;
                 }
                 Ok(None)
             }
@@ -437,6 +464,38 @@ impl Core {
                 })
             })
             .collect()
+    }
+
+    /// Whether a stop report can be applied now (the request is this vehicle's to pick up or
+    /// drop off, or the model already made that stop); the refusal names the field.
+    pub fn check_report(&self, key: &str, request: u32, pickup: bool) -> Result<(), Refusal> {
+        let v = *self
+            .by_key
+            .get(key)
+            .ok_or_else(|| Refusal::new(404, "id", format!("no vehicle {key}")))?;
+        let status = self
+            .lp
+            .request_status(RequestId(request))
+            .ok_or_else(|| Refusal::new(404, "request", format!("no request {request}")))?;
+        let ok = match (pickup, status) {
+            (true, RequestStatus::Assigned(w))
+            | (true, RequestStatus::Onboard { vehicle: w, .. }) => w == v,
+            (false, RequestStatus::Onboard { vehicle: w, .. }) => w == v,
+            (_, RequestStatus::Served { vehicle: w, .. }) => w == v,
+            _ => false,
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(Refusal::new(
+                409,
+                "request",
+                format!(
+                    "request {request} is not {} vehicle {key}",
+                    if pickup { "assigned to" } else { "on board" }
+                ),
+            ))
+        }
     }
 
     /// A vehicle's capacity (`None` for an unknown key).

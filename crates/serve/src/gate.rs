@@ -127,6 +127,19 @@ impl Gate {
                 }
                 Ok(())
             }
+            Input::Report { key, request, .. } => {
+                if !self.capacity_of.contains_key(key) {
+                    return Err(Refusal::new(404, "id", format!("no vehicle {key}")));
+                }
+                if *request as usize >= self.requests.len() {
+                    return Err(Refusal::new(
+                        404,
+                        "request",
+                        format!("no request {request}"),
+                    ));
+                }
+                Ok(())
+            }
             Input::Request {
                 origin,
                 destination,
@@ -205,7 +218,7 @@ impl Gate {
             Input::Vehicle { key, capacity, .. } => {
                 self.capacity_of.insert(key.clone(), *capacity);
             }
-            Input::Position { .. } => {}
+            Input::Position { .. } | Input::Report { .. } => {}
             Input::Request {
                 origin,
                 destination,

@@ -78,6 +78,13 @@ pub enum LiveError {
     /// No such vehicle.
     #[error("no such vehicle")]
     UnknownVehicle,
+    /// No such request.
+    #[error("no such request")]
+    UnknownRequest,
+    /// A stop report for a request that is not assigned to (pickup) or on board (drop-off)
+    /// this vehicle.
+    #[error("the request is not assigned to this vehicle (pickup) or on board it (drop-off)")]
+    NotThisVehiclesStop,
     /// Trajectories are recorded for a fixed fleet.
     #[error("the fleet is fixed while trajectories are recorded")]
     FixedFleet,
@@ -425,6 +432,84 @@ impl<'a> EpochLoop<'a> {
             a.relocate(v, node, t);
         }
         Ok(true)
+    }
+
+    /// Live use: the vehicle reports that it picked `r` up (`pickup`) or dropped it off. A
+    /// report the model already agrees with changes nothing (`Ok(false)`). Otherwise the model
+    /// follows it: the vehicle is placed at the request's origin (destination) now and the
+    /// stop is performed as an event the metrics and the auditor see (a late pickup is a
+    /// violation like any other); its path is dropped for the next epoch to re-plan. Refused
+    /// when the request is not this vehicle's to pick up (assigned to it) or to drop off (on
+    /// board).
+    pub fn report_stop(
+        &mut self,
+        v: VehicleId,
+        r: RequestId,
+        pickup: bool,
+    ) -> Result<bool, LiveError> {
+        let s = self.state.get(r.idx()).ok_or(LiveError::UnknownRequest)?;
+        if v.idx() >= self.fleet.len() {
+            return Err(LiveError::UnknownVehicle);
+        }
+        let q = &self.requests[r.idx()];
+        let (node, event) = match (pickup, s.phase) {
+            // Already done in the model: it agrees.
+            (true, Phase::Onboard(w)) if w == v => return Ok(false),
+            (_, Phase::Served) if s.vehicle == Some(v) => return Ok(false),
+            (true, Phase::Assigned(w)) if w == v => (
+                q.origin,
+                Event::Pickup {
+                    vehicle: v,
+                    request: r,
+                    node: q.origin,
+                    time: self.t,
+                },
+            ),
+            (false, Phase::Onboard(w)) if w == v => (
+                q.destination,
+                Event::Dropoff {
+                    vehicle: v,
+                    request: r,
+                    node: q.destination,
+                    time: self.t,
+                },
+            ),
+            _ => return Err(LiveError::NotThisVehiclesStop),
+        };
+        let passenger = Table {
+            requests: &self.requests,
+            state: &self.state,
+            delta: self.p.limits.max_delay,
+        }
+        .passenger(r);
+        let veh = &mut self.fleet[v.idx()];
+        veh.pos = node;
+        veh.pos_time = self.t;
+        veh.plan.clear();
+        veh.rebalancing = false;
+        if pickup {
+            veh.assigned.retain(|&x| x != r);
+            veh.onboard.push(passenger);
+        } else {
+            veh.onboard.retain(|p| p.request != r);
+        }
+        if let Some(a) = self.auditor.as_mut() {
+            a.relocate(v, node, self.t);
+        }
+        self.absorb(vec![event]);
+        Ok(true)
+    }
+
+    /// Accounts and audits events that happened outside an epoch's drive (reports), and adds
+    /// them to the epoch's events.
+    fn absorb(&mut self, events: Vec<Event>) {
+        let epoch_events = std::mem::replace(&mut self.events, events);
+        self.account_events();
+        if let Some(a) = self.auditor.as_mut() {
+            a.check(&self.events);
+        }
+        let outside = std::mem::replace(&mut self.events, epoch_events);
+        self.events.extend(outside);
     }
 
     fn net_nodes(&self) -> usize {

@@ -201,3 +201,66 @@ fn reported_positions_move_the_model_and_nobody_is_lost() {
         );
     }
 }
+
+#[test]
+fn reported_pickups_and_dropoffs_are_followed_and_audited() {
+    use ridepool_dispatch::VehicleId;
+    use ridepool_sim::engine::RequestStatus as St;
+    let s = scenario();
+    let inputs = load::load(&s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
+    let (mut picked, mut dropped) = (Vec::new(), 0);
+    while !lp.all_ended() && !lp.overran() {
+        lp.step();
+        // Every epoch one vehicle reports an early pickup, another an early drop-off.
+        let assigned = lp
+            .vehicles()
+            .iter()
+            .find_map(|v| v.assigned.first().map(|&r| (v.id, r)));
+        if let Some((v, r)) = assigned {
+            assert_eq!(
+                lp.report_stop(VehicleId(v.0 + 1), r, true),
+                Err(LiveError::NotThisVehiclesStop)
+            );
+            assert_eq!(
+                lp.report_stop(v, r, false),
+                Err(LiveError::NotThisVehiclesStop)
+            );
+            assert_eq!(lp.report_stop(v, r, true), Ok(true));
+            assert!(
+                matches!(lp.request_status(r), Some(St::Onboard { vehicle, .. }) if vehicle == v)
+            );
+            assert_eq!(lp.vehicles()[v.idx()].pos, lp.request(r).expect("r").origin);
+            // Reporting it again agrees with the model.
+            assert_eq!(lp.report_stop(v, r, true), Ok(false));
+            picked.push((v, r));
+        }
+        let onboard = lp
+            .vehicles()
+            .iter()
+            .find_map(|v| v.onboard.first().map(|p| (v.id, p.request)));
+        if let Some((v, r)) = onboard {
+            assert_eq!(lp.report_stop(v, r, false), Ok(true));
+            assert!(
+                matches!(lp.request_status(r), Some(St::Served { vehicle, .. }) if vehicle == v)
+            );
+            assert_eq!(lp.report_stop(v, r, false), Ok(false));
+            dropped += 1;
+        }
+    }
+    assert!(
+        picked.len() > 5 && dropped > 5,
+        "{} {dropped}",
+        picked.len()
+    );
+    let res = lp.finish(true, Instant::now());
+    // Early stops keep every promise: the auditor finds nothing.
+    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
+    for (v, r) in picked {
+        let rec = &res.requests[r.idx()];
+        assert_eq!(rec.vehicle, Some(v.0), "picked up by the reporting vehicle");
+        assert!(rec.dropoff_s.is_some(), "and delivered");
+    }
+}
