@@ -653,3 +653,160 @@ fn requests_are_accepted_while_an_epoch_computes() {
     drop(srv); // the epoch need not finish
     let _ = clock.join();
 }
+
+fn metric(url: &str, name: &str) -> f64 {
+    let text = ureq::get(&format!("{url}/metrics"))
+        .set("Authorization", &format!("Bearer {READ}"))
+        .call()
+        .expect("metrics")
+        .into_string()
+        .expect("text");
+    text.lines()
+        .find_map(|l| l.strip_prefix(&format!("{name} ")))
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("{name} not in {text}"))
+}
+
+/// The first `n` server-sent events after `after` (as `id`/`data` pairs).
+fn sse(
+    url: &str,
+    after: Option<u64>,
+    last_event_id: Option<u64>,
+    n: usize,
+) -> Vec<(String, String)> {
+    let mut req = ureq::get(&format!(
+        "{url}/v1/events{}",
+        after.map_or(String::new(), |a| format!("?after={a}"))
+    ))
+    .set("Authorization", &format!("Bearer {READ}"));
+    if let Some(id) = last_event_id {
+        req = req.set("Last-Event-ID", &id.to_string());
+    }
+    let mut lines = BufReader::new(req.call().expect("events").into_reader()).lines();
+    let mut out = Vec::new();
+    let mut id = String::new();
+    while out.len() < n {
+        let l = lines.next().expect("line").expect("read");
+        if let Some(v) = l.strip_prefix("id: ") {
+            id = v.to_string();
+        } else if let Some(v) = l.strip_prefix("data: ") {
+            out.push((id.clone(), v.to_string()));
+        }
+    }
+    out
+}
+
+/// A restart on the same data directory gives the same state: requests, plans, plan events
+/// with their sequence numbers; the event stream resumes from a sequence number.
+#[test]
+fn a_restart_restores_plans_and_event_sequence_numbers() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let data = dir.path().join("data");
+    let srv = start(dir.path(), &data, &[]);
+    let u = |p: &str| format!("{}{p}", srv.url);
+    for v in 0..10 {
+        let body = format!(r#"{{"position": {{"node": {}}}, "capacity": 4}}"#, v * 37);
+        assert_eq!(
+            call("PUT", &u(&format!("/v1/vehicles/v{v}")), FLEET, Some(&body)).0,
+            201
+        );
+    }
+    for k in 0..30u64 {
+        let body = format!(
+            r#"{{"origin": {{"node": {}}}, "destination": {{"node": {}}}}}"#,
+            (k * 31) % 397,
+            (k * 17 + 200) % 397
+        );
+        call("POST", &u("/v1/requests"), REQUESTS, Some(&body));
+    }
+    let (_, h) = call("GET", &u("/v1/health"), "", None);
+    let t0 = h["next_epoch_s"].as_f64().expect("t");
+    let (code, _) = call(
+        "POST",
+        &u("/v1/clock"),
+        FLEET,
+        Some(&format!(r#"{{"to": {}}}"#, t0 + 90.0)),
+    );
+    assert_eq!(code, 200);
+    let n = metric(&srv.url, "ridepool_plan_events_total") as usize;
+    assert!(n >= 3, "{n} plan events");
+    let events = sse(&srv.url, Some(0), None, n);
+    assert_eq!(events[0].0, "1");
+    assert_eq!(events[n - 1].0, n.to_string());
+    // Resuming: after=k and Last-Event-ID: k both start at k + 1.
+    assert_eq!(sse(&srv.url, Some(1), None, 1)[0], events[1]);
+    assert_eq!(sse(&srv.url, None, Some(2), 1)[0], events[2]);
+    let plans: Vec<serde_json::Value> = (0..10)
+        .map(|v| call("GET", &u(&format!("/v1/vehicles/v{v}/plan")), READ, None).1)
+        .collect();
+    let csv = |url: &str| {
+        ureq::get(&format!("{url}/v1/export/requests.csv"))
+            .set("Authorization", &format!("Bearer {READ}"))
+            .call()
+            .expect("csv")
+            .into_string()
+            .expect("text")
+    };
+    let before = csv(&srv.url);
+    drop(srv);
+    let srv = start(dir.path(), &data, &[]);
+    assert_eq!(csv(&srv.url), before);
+    for (v, p) in plans.iter().enumerate() {
+        let (_, q) = call(
+            "GET",
+            &format!("{}/v1/vehicles/v{v}/plan", srv.url),
+            READ,
+            None,
+        );
+        assert_eq!(&q, p, "plan of v{v}");
+    }
+    assert_eq!(metric(&srv.url, "ridepool_plan_events_total") as usize, n);
+    assert_eq!(sse(&srv.url, Some(0), None, n), events);
+    let (_, h) = call("GET", &format!("{}/v1/health", srv.url), "", None);
+    assert_eq!(h["next_epoch_s"].as_f64(), Some(t0 + 120.0));
+}
+
+/// The wall clock runs epochs by itself.
+#[test]
+fn the_wall_clock_runs_epochs_on_time() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let scenario = dir.path().join("s.toml");
+    std::fs::write(&scenario, "epoch_s = 1\n").expect("scenario");
+    let mut child = Command::new(bin())
+        .args(["serve", "--listen", "127.0.0.1:0", "--tokens"])
+        .arg(tokens(dir.path()))
+        .arg("--data")
+        .arg(dir.path().join("data"))
+        .arg("--config")
+        .arg(&scenario)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let mut line = String::new();
+    BufReader::new(child.stdout.take().expect("stdout"))
+        .read_line(&mut line)
+        .expect("read");
+    let srv = Server {
+        url: line
+            .trim()
+            .trim_start_matches("ridepool serve: listening on ")
+            .to_string(),
+        child,
+    };
+    std::thread::sleep(std::time::Duration::from_millis(3500));
+    let (_, h) = call("GET", &format!("{}/v1/health", srv.url), "", None);
+    assert_eq!(h["clock"].as_str(), Some("wall"));
+    let epochs = h["epochs"].as_u64().expect("epochs");
+    assert!(
+        (2..=5).contains(&epochs),
+        "{epochs} epochs in 3.5 s of 1 s epochs"
+    );
+    let (code, e) = call(
+        "POST",
+        &format!("{}/v1/clock", srv.url),
+        FLEET,
+        Some(r#"{"to": 1}"#),
+    );
+    assert_eq!((code, field(&e)), (409, "clock"));
+}

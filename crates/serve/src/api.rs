@@ -963,6 +963,12 @@ async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Resp
         st.stops_followed as f64,
     );
     line(
+        "ridepool_plan_events_total",
+        "Plan events (sequence numbers issued).",
+        "counter",
+        lock(&app.events).len() as f64,
+    );
+    line(
         "ridepool_log_records",
         "Records in the event log.",
         "counter",
