@@ -255,6 +255,7 @@ fn endpoints_answer_and_refuse_clearly() {
         "{st}"
     );
     let vehicle = st["vehicle"].as_str().expect("vehicle").to_string();
+    let mut onboard_checked = false;
     // The vehicle reports the pickup (and then the drop-off); the model follows or agrees.
     let other = if vehicle == "car-1" { "car-2" } else { "car-1" };
     let pickup = format!(r#"{{"kind": "pickup", "request": {id}}}"#);
@@ -302,6 +303,39 @@ fn endpoints_answer_and_refuse_clearly() {
         matches!(st["status"].as_str(), Some("picked_up" | "dropped_off")),
         "{st}"
     );
+    if st["status"] == "picked_up" {
+        // The operator's view of who is on board is checked against the model's.
+        let node = call(
+            "GET",
+            &u(&format!("/v1/vehicles/{vehicle}/plan")),
+            READ,
+            None,
+        )
+        .1["node"]
+            .as_i64()
+            .expect("node");
+        let wrong = format!(r#"{{"position": {{"node": {node}}}, "capacity": 4, "onboard": []}}"#);
+        let (code, e) = call(
+            "PUT",
+            &u(&format!("/v1/vehicles/{vehicle}")),
+            FLEET,
+            Some(&wrong),
+        );
+        assert_eq!((code, field(&e)), (409, "onboard"), "{e}");
+        let right =
+            format!(r#"{{"position": {{"node": {node}}}, "capacity": 4, "onboard": [{id}]}}"#);
+        assert_eq!(
+            call(
+                "PUT",
+                &u(&format!("/v1/vehicles/{vehicle}")),
+                FLEET,
+                Some(&right)
+            )
+            .0,
+            200
+        );
+        onboard_checked = true;
+    }
     let dropoff = format!(r#"{{"kind": "dropoff", "request": {id}}}"#);
     let (code, r) = call(
         "POST",
@@ -322,6 +356,11 @@ fn endpoints_answer_and_refuse_clearly() {
         (code, r["model"].as_str()),
         (200, Some("agreed")),
         "a repeated report agrees"
+    );
+    // (Deterministic: the driven clock and the inputs fix where the passenger is.)
+    assert!(
+        onboard_checked,
+        "the pickup report left the passenger on board"
     );
     let (code, e) = call("POST", &u("/v1/clock"), FLEET, Some(r#"{"to": 10}"#));
     assert_eq!((code, field(&e)), (422, "to"));

@@ -497,7 +497,7 @@ struct VehicleBody {
     position: Place,
     capacity: u8,
     #[serde(default)]
-    onboard: Vec<u32>,
+    onboard: Option<Vec<u32>>,
 }
 
 #[derive(Deserialize)]
@@ -572,7 +572,7 @@ async fn put_vehicle(
     headers: HeaderMap,
     bytes: Bytes,
 ) -> Result<Response, ApiError> {
-    let r = put_vehicle_inner(&app, key, &headers, &bytes);
+    let r = put_vehicle_checked(&app, key, &headers, &bytes).await;
     app.count(
         "put_vehicle",
         r.as_ref().map_or_else(|e| e.status, |r| r.status()),
@@ -580,13 +580,48 @@ async fn put_vehicle(
     r
 }
 
-fn put_vehicle_inner(
-    app: &App,
+/// The operator's view of who is on board is compared with the model's (a registered
+/// vehicle; at registration it must be empty): a difference is a 409 that lists the model's
+/// passengers, so the operator reports the missing pickups or drop-offs.
+async fn put_vehicle_checked(
+    app: &Arc<App>,
     key: String,
     headers: &HeaderMap,
     bytes: &Bytes,
 ) -> Result<Response, ApiError> {
     app.auth(headers, &[Role::Fleet])?;
+    let b: VehicleBody = body(bytes)?;
+    let known = lock(&app.front).gate.capacity_of(&key).is_some();
+    match (&b.onboard, known) {
+        (Some(list), false) if !list.is_empty() => {
+            return Err(ApiError::new(
+                422,
+                "onboard",
+                "a vehicle joins empty: passengers on board at registration are not supported",
+            ))
+        }
+        (Some(list), true) => {
+            let mut theirs = list.clone();
+            theirs.sort_unstable();
+            let k = key.clone();
+            let ours = with_engine(app, move |core| core.onboard_of(&k)).await?;
+            if ours.as_ref() != Some(&theirs) {
+                return Err(ApiError::new(
+                    409,
+                    "onboard",
+                    format!(
+                        "the model has {:?} on board vehicle {key}: report pickups and drop-offs at /v1/vehicles/{key}/events",
+                        ours.unwrap_or_default()
+                    ),
+                ));
+            }
+        }
+        _ => {}
+    }
+    put_vehicle_inner(app, key, b)
+}
+
+fn put_vehicle_inner(app: &App, key: String, b: VehicleBody) -> Result<Response, ApiError> {
     if key.is_empty()
         || key.len() > 64
         || !key
@@ -597,14 +632,6 @@ fn put_vehicle_inner(
             422,
             "id",
             "1 to 64 characters of A-Z a-z 0-9 - _ .",
-        ));
-    }
-    let b: VehicleBody = body(bytes)?;
-    if !b.onboard.is_empty() {
-        return Err(ApiError::new(
-            422,
-            "onboard",
-            "a vehicle joins empty: passengers on board at registration are not supported yet",
         ));
     }
     let setup = app.setup;

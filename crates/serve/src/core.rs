@@ -498,6 +498,18 @@ impl Core {
         }
     }
 
+    /// The requests on board a vehicle, ascending (`None` for an unknown key).
+    pub fn onboard_of(&self, key: &str) -> Option<Vec<u32>> {
+        let v = self.by_key.get(key)?;
+        let mut on: Vec<u32> = self.lp.vehicles()[v.idx()]
+            .onboard
+            .iter()
+            .map(|p| p.request.0)
+            .collect();
+        on.sort_unstable();
+        Some(on)
+    }
+
     /// A vehicle's capacity (`None` for an unknown key).
     pub fn vehicle_capacity(&self, key: &str) -> Option<u8> {
         let v = self.by_key.get(key)?;
