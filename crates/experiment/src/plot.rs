@@ -75,6 +75,7 @@ fn draw<DB: DrawingBackend>(
     title: &str,
     panels: &[Panel],
     cols: usize,
+    key: Option<&[String]>,
 ) -> Result<(), String>
 where
     DB::ErrorType: 'static,
@@ -82,6 +83,27 @@ where
     let e = |x: &dyn std::fmt::Display| x.to_string();
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let root = root.titled(title, ("sans-serif", 22)).map_err(|x| e(&x))?;
+    // A shared key: one line of coloured samples under the title instead of a legend in
+    // every panel (which would cover the data).
+    let root = match key {
+        Some(labels) => {
+            let (band, rest) = root.split_vertically(28);
+            let mut x = 12i32;
+            for (i, label) in labels.iter().enumerate() {
+                let c = colour(i);
+                band.draw(&PathElement::new(
+                    vec![(x, 14), (x + 22, 14)],
+                    c.stroke_width(3),
+                ))
+                .map_err(|x| e(&x))?;
+                band.draw(&Text::new(label.clone(), (x + 28, 7), ("sans-serif", 14)))
+                    .map_err(|x| e(&x))?;
+                x += 40 + 8 * label.chars().count() as i32;
+            }
+            rest
+        }
+        None => root,
+    };
     let rows = panels.len().div_ceil(cols.max(1));
     let areas = root.split_evenly((rows.max(1), cols.max(1)));
     for (panel, area) in panels.iter().zip(areas) {
@@ -165,7 +187,7 @@ where
                     .map_err(|x| e(&x))?;
             }
         }
-        if panel.series.len() > 1 {
+        if panel.series.len() > 1 && key.is_none() {
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))
@@ -185,6 +207,18 @@ pub fn figure(
     panels: &[Panel],
     cols: usize,
 ) -> Result<Vec<PathBuf>, ReportError> {
+    figure_keyed(stem, title, panels, cols, None)
+}
+
+/// [`figure`] with one key for all panels under the title (series `i` of every panel is
+/// `key[i]`) instead of a legend per panel.
+pub fn figure_keyed(
+    stem: &Path,
+    title: &str,
+    panels: &[Panel],
+    cols: usize,
+    key: Option<&[String]>,
+) -> Result<Vec<PathBuf>, ReportError> {
     let fail = |problem: String| ReportError::Figure {
         path: stem.into(),
         problem,
@@ -196,7 +230,10 @@ pub fn figure(
         ));
     }
     let rows = panels.len().div_ceil(cols.max(1)).max(1) as u32;
-    let size = (480 * cols.max(1) as u32, 360 * rows + 40);
+    let size = (
+        480 * cols.max(1) as u32,
+        360 * rows + 40 + if key.is_some() { 28 } else { 0 },
+    );
     let svg = stem.with_extension("svg");
     let png = stem.with_extension("png");
     draw(
@@ -204,6 +241,7 @@ pub fn figure(
         title,
         panels,
         cols,
+        key,
     )
     .map_err(fail)?;
     draw(
@@ -211,6 +249,7 @@ pub fn figure(
         title,
         panels,
         cols,
+        key,
     )
     .map_err(fail)?;
     Ok(vec![svg, png])

@@ -9,7 +9,7 @@
 
 use crate::error::ReportError;
 use crate::grid::CellOutcome;
-use crate::plot::{figure, Panel, Series};
+use crate::plot::{figure_keyed, Panel, Series};
 use crate::report::opt;
 use ridepool_sim::Summary;
 use std::collections::BTreeMap;
@@ -126,7 +126,7 @@ fn base_value(base: &CellOutcome, factor: &str) -> String {
     let Some(p) = &base.cell.sweep else {
         return String::new();
     };
-    factor
+    let shown = factor
         .split(',')
         .map(|k| {
             p.at.iter()
@@ -134,7 +134,13 @@ fn base_value(base: &CellOutcome, factor: &str) -> String {
                 .map_or("", |(_, v)| v.as_str())
         })
         .collect::<Vec<_>>()
-        .join(",")
+        .join(",");
+    // A key the scenario leaves to its method's preset (e.g. `techniques.rebalancer`).
+    if shown.is_empty() {
+        "(method's own)".to_string()
+    } else {
+        shown
+    }
 }
 
 /// The Markdown section (and the figures `sensitivity_<factor>.svg/png` in `out`); empty when
@@ -183,7 +189,8 @@ fn spread_table(lines: &Lines<'_>) -> String {
             };
             let _ = writeln!(
                 md,
-                "| `{factor}` | {setting} | {} | {} | {} | {} | {} | {} | {} |",
+                "| `{factor}` | {} | {} | {} | {} | {} | {} | {} | {} |",
+                short_label(setting),
                 sorted(points)
                     .iter()
                     .map(|p| p.shown.clone())
@@ -225,8 +232,10 @@ fn factor_table(settings: &BTreeMap<String, Vec<Point<'_>>>) -> String {
             let mark = if p.is_base { " (base)" } else { "" };
             let _ = write!(
                 md,
-                "| {setting} | {}{mark} | {} |",
-                p.shown, s.audit_violations
+                "| {} | {}{mark} | {} |",
+                short_label(setting),
+                p.shown,
+                s.audit_violations
             );
             for m in &METRICS {
                 let v = (m.value)(s);
@@ -244,8 +253,34 @@ fn factor_table(settings: &BTreeMap<String, Vec<Point<'_>>>) -> String {
     md
 }
 
-/// `sensitivity_<factor>`: one panel per metric, x = the factor's value, one line per
-/// setting; `None` if the factor's values are not numbers.
+/// A setting's label for a figure key: `07:00-08:30, 3000 veh, Ω/Δ 300/600` for
+/// `window=07:00-08:30 vehicles=3000 max_wait_s=300 max_delay_s=600` (other keys as written).
+fn short_label(setting: &str) -> String {
+    let mut parts = Vec::new();
+    let mut wait = None;
+    for kv in setting.split(' ') {
+        match kv.split_once('=') {
+            Some(("window", v)) => parts.push(v.to_string()),
+            Some(("vehicles", v)) => parts.push(format!("{v} veh")),
+            Some(("capacity", v)) => parts.push(format!("cap {v}")),
+            Some(("method", v)) => parts.push(v.to_string()),
+            Some(("max_wait_s", v)) => wait = Some(v.to_string()),
+            Some(("max_delay_s", v)) => {
+                parts.push(format!("Ω/Δ {}/{v}", wait.take().unwrap_or_default()))
+            }
+            _ => parts.push(kv.to_string()),
+        }
+    }
+    if let Some(w) = wait {
+        parts.push(format!("Ω {w}"));
+    }
+    parts.join(", ")
+}
+
+/// `sensitivity_<factor>`: one panel per metric, x = the factor's value, y = the change
+/// against the setting's base point (so settings of very different levels share an axis and
+/// every line passes through 0 at the paper's value), one line per setting; `None` if the
+/// factor's values are not numbers.
 fn factor_figure(
     out: &Path,
     factor: &str,
@@ -258,28 +293,49 @@ fn factor_figure(
     let panels: Vec<Panel> = METRICS
         .iter()
         .map(|m| Panel {
-            title: m.name.to_string(),
+            title: format!("{} − base", m.name),
             x_label: short.to_string(),
-            y_label: m.axis.to_string(),
+            y_label: format!("change, {}", m.axis),
             clock: false,
             series: settings
                 .iter()
-                .map(|(setting, points)| Series {
-                    label: setting.clone(),
-                    points: sorted(points)
+                .map(|(setting, points)| {
+                    let base = points
                         .iter()
-                        .filter_map(|p| Some((p.x?, (m.value)(&p.outcome.summary)?)))
-                        .collect(),
+                        .find(|p| p.is_base)
+                        .and_then(|p| (m.value)(&p.outcome.summary));
+                    Series {
+                        label: setting.clone(),
+                        points: sorted(points)
+                            .iter()
+                            .filter_map(|p| Some((p.x?, (m.value)(&p.outcome.summary)? - base?)))
+                            .collect(),
+                    }
                 })
                 .collect(),
         })
         .collect();
+    let key: Vec<String> = settings.keys().map(|s| short_label(s)).collect();
     let stem = format!("sensitivity_{}", factor.replace(['.', ','], "_"));
-    figure(
+    figure_keyed(
         &out.join(&stem),
-        &format!("Sensitivity to {factor}"),
+        &format!("Sensitivity to {factor} (change against each setting's base point)"),
         &panels,
-        3,
+        4,
+        Some(&key),
     )?;
     Ok(Some(stem))
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn settings_get_short_labels() {
+        assert_eq!(
+            super::short_label("window=07:00-08:30 vehicles=3000 max_wait_s=300 max_delay_s=600"),
+            "07:00-08:30, 3000 veh, Ω/Δ 300/600"
+        );
+        assert_eq!(super::short_label("base"), "base");
+        assert_eq!(super::short_label("seed=2 max_wait_s=60"), "seed=2, Ω 60");
+    }
 }

@@ -102,8 +102,8 @@ fn a_sweep_runs_and_reports_each_factor() {
     assert!(md.contains("## Sensitivity (one factor at a time)"), "{md}");
     assert!(md.contains("### `dispatch.one_to_one.gamma`"));
     assert!(md.contains("### `techniques.rebalancer`"));
-    assert!(md.contains("| max_wait_s=300 | 3.0 (base) |"), "{md}");
-    assert!(md.contains("| max_wait_s=300 | none |"), "{md}");
+    assert!(md.contains("| Ω 300 | 3.0 (base) |"), "{md}");
+    assert!(md.contains("| Ω 300 | none |"), "{md}");
     if ridepool_experiment::plot::fonts_ready() {
         assert!(out
             .join("sensitivity_dispatch_one_to_one_gamma.svg")
