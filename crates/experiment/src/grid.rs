@@ -156,10 +156,8 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
         Some(_) => return Err(ferr("`grid` must be a table".into())),
         None => Table::new(),
     };
-    for k in doc.keys() {
-        if k == "sweep" && !doc.contains_key("base") {
-            return Err(ferr("a [sweep] needs a [base] to vary around".into()));
-        }
+    if doc.contains_key("sweep") && !doc.contains_key("base") {
+        return Err(ferr("a [sweep] needs a [base] to vary around".into()));
     }
     let grid = axes(path, &grid)?;
     let sweep = match doc.get("sweep") {
@@ -204,11 +202,7 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
         let label = if values.is_empty() {
             "base".to_string()
         } else {
-            values
-                .iter()
-                .map(|(k, v)| format!("{k}={v}"))
-                .collect::<Vec<_>>()
-                .join(" ")
+            shown_pairs(&values)
         };
         let base_text = scenario_toml(&setting.scenario);
         let point = |scenario: &Scenario, factor: Option<(String, String)>| SweepPoint {
@@ -229,24 +223,19 @@ pub fn read(path: &Path) -> Result<Vec<Cell>, GridError> {
             for tuple in tuples {
                 let mut t = table.clone();
                 let mut vals = values.clone();
-                let mut varied = Vec::new();
                 for (n, v) in names.iter().zip(tuple) {
                     set_path(&mut t, n, v.clone());
                     vals.push((n.clone(), show(v)));
-                    varied.push((n.clone(), show(v)));
                 }
+                let shown: Vec<String> = vals[values.len()..]
+                    .iter()
+                    .map(|(_, v)| v.clone())
+                    .collect();
                 let mut cell = build(path, &t, vals)?;
                 if scenario_toml(&cell.scenario) == base_text {
                     continue;
                 }
-                let factor = (
-                    names.join(","),
-                    varied
-                        .iter()
-                        .map(|(_, v)| v.clone())
-                        .collect::<Vec<_>>()
-                        .join(","),
-                );
+                let factor = (names.join(","), shown.join(","));
                 cell.sweep = Some(point(&cell.scenario, Some(factor)));
                 cells.push(cell);
             }
@@ -300,11 +289,7 @@ fn build(path: &Path, table: &Table, values: Vec<(String, String)>) -> Result<Ce
         path: path.to_path_buf(),
         problem: p,
     };
-    let shown = values
-        .iter()
-        .map(|(k, v)| format!("{k}={v}"))
-        .collect::<Vec<_>>()
-        .join(" ");
+    let shown = shown_pairs(&values);
     let text = toml::to_string(table).map_err(|e| ferr(e.to_string()))?;
     let mut scenario =
         Scenario::from_toml(&text).map_err(|p| ferr(format!("cell {shown}: {p}")))?;
@@ -322,6 +307,15 @@ fn build(path: &Path, table: &Table, values: Vec<(String, String)>) -> Result<Ce
     })
 }
 
+/// `key=value` pairs as a reader sees them, space-separated (setting labels, error messages).
+fn shown_pairs(values: &[(String, String)]) -> String {
+    values
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// A folder name from `key=value` pairs (`base` when there are none).
 fn join_name(values: &[(String, String)]) -> String {
     if values.is_empty() {
@@ -334,7 +328,8 @@ fn join_name(values: &[(String, String)]) -> String {
         .join("_")
 }
 
-fn scenario_toml(s: &Scenario) -> String {
+/// A scenario's TOML text: what a cell's `scenario.toml` holds and what `resume` compares.
+pub(crate) fn scenario_toml(s: &Scenario) -> String {
     toml::to_string(s).unwrap_or_default()
 }
 

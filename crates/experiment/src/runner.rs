@@ -47,7 +47,7 @@ fn finished_summary(dir: &Path) -> Option<Summary> {
 }
 
 fn scenario_text(cell: &Cell) -> String {
-    toml::to_string(&cell.scenario).unwrap_or_default()
+    crate::grid::scenario_toml(&cell.scenario)
 }
 
 /// A finished cell `resume` may reuse: its summary, if its stored scenario is this cell's.

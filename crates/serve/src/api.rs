@@ -1,8 +1,9 @@
-//! The HTTP API (`/v1`, JSON; documented in `docs/serve-openapi.yaml`).
+//! The HTTP API (`/v1`, JSON; documented in `docs/serve-openapi.json`).
 //!
-//! Every mutating call takes the service lock, checks the input against the state
-//! ([`Core::check`]), appends it to the event log and `fsync`s it, applies it, and only then
-//! answers 2xx: an acknowledged input is on disk, and log order is apply order. Bad input is
+//! Every mutating call checks the input against the facts of the logged inputs
+//! ([`Gate::check`]), appends it to the event log and `fsync`s it, and only then answers 2xx:
+//! an acknowledged input is on disk. It is applied to the engine in log order, at once or
+//! when the running epoch ends. Bad input is
 //! a 4xx whose body names the field: `{"error": {"field": "origin", "reason": "…"}}`.
 //!
 //! Security: a bearer token from the tokens file on every call but `/v1/health` (401 without a
@@ -106,7 +107,17 @@ struct Stats {
     late_epochs: u64,
     relocations: u64,
     stops_followed: u64,
-    applied: u64,
+}
+
+/// Applies accepted inputs to the engine in order. The gate accepted them, so the loop should
+/// too: a refusal here is a bug, reported, not a client error.
+fn apply_inputs(engine: &mut Core, inputs: &[Input]) {
+    for input in inputs {
+        if let Err(e) = engine.apply(input) {
+            tracing::error!("applying an accepted input failed: {e}");
+            eprintln!("error: applying an accepted input failed: {e}");
+        }
+    }
 }
 
 fn unix_ms() -> i64 {
@@ -287,16 +298,13 @@ impl App {
     /// Applies every queued input, in order (the caller holds the engine).
     fn apply_queue(&self, engine: &mut Core) {
         let queue = std::mem::take(&mut lock(&self.front).queue);
-        let n = queue.len() as u64;
-        for input in &queue {
-            if let Err(e) = engine.apply(input) {
-                // The gate accepted it, so the loop should too: a bug, not a client error.
-                tracing::error!("applying an accepted input failed: {e}");
-                eprintln!("error: applying an accepted input failed: {e}");
-            }
-        }
+        apply_inputs(engine, &queue);
+        self.publish_counts(engine);
+    }
+
+    /// Copies the engine's report counters to the figures /metrics reads.
+    fn publish_counts(&self, engine: &Core) {
         let mut st = lock(&self.stats);
-        st.applied += n;
         st.relocations = engine.relocations;
         st.stops_followed = engine.stops_followed;
     }
@@ -316,19 +324,14 @@ impl App {
         };
         let mut engine = lock(&self.engine);
         let mut f = lock(&self.front);
-        for earlier in std::mem::take(&mut f.queue) {
-            if let Err(e) = engine.apply(&earlier) {
-                eprintln!("error: applying an accepted input failed: {e}");
-            }
-        }
-        f.gate.check(&input)?;
+        apply_inputs(&mut engine, &std::mem::take(&mut f.queue));
         engine.check_report(key, *request, *pickup)?;
         let before = engine.stops_followed;
         f.accept(input)?;
         for now in std::mem::take(&mut f.queue) {
             engine.apply(&now)?;
         }
-        lock(&self.stats).stops_followed = engine.stops_followed;
+        self.publish_counts(&engine);
         Ok(engine.stops_followed > before)
     }
 
@@ -350,12 +353,7 @@ impl App {
             (std::mem::take(&mut f.queue), late)
         };
         let first_event = engine.events.len();
-        for input in &before {
-            if let Err(e) = engine.apply(input) {
-                tracing::error!("applying an accepted input failed: {e}");
-                eprintln!("error: applying an accepted input failed: {e}");
-            }
-        }
+        apply_inputs(&mut engine, &before);
         {
             let mut st = lock(&self.stats);
             if let Some(e) = engine.last_epoch {
@@ -364,7 +362,6 @@ impl App {
                 st.epoch_max_s = st.epoch_max_s.max(e.compute_s);
             }
             st.late_epochs += u64::from(late);
-            st.applied += before.len() as u64;
         }
         lock(&self.events).extend_from_slice(&engine.events[first_event..]);
         let epochs = engine.epochs;
@@ -405,10 +402,7 @@ impl App {
     }
 
     fn take_rate(&self, id: TokenId) -> Result<(), ApiError> {
-        let mut b = self
-            .buckets
-            .lock()
-            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        let mut b = lock(&self.buckets);
         let now = Instant::now();
         let (level, last) = b.entry(id).or_insert((self.limits.burst, now));
         *level = (*level + now.duration_since(*last).as_secs_f64() * self.limits.rate_per_s)
@@ -426,9 +420,9 @@ impl App {
     }
 
     fn count(&self, route: &'static str, status: StatusCode) {
-        if let Ok(mut m) = self.http.lock() {
-            *m.entry((route, status.as_u16())).or_default() += 1;
-        }
+        *lock(&self.http)
+            .entry((route, status.as_u16()))
+            .or_default() += 1;
     }
 
     /// Runs every epoch due at service time `to`; returns how many ran.
@@ -859,8 +853,9 @@ async fn events(
         |(app, mut rx, after)| async move {
             loop {
                 let batch: Vec<Event> = lock(&app.events)
+                    .get(after as usize..)
+                    .unwrap_or_default()
                     .iter()
-                    .skip(after as usize)
                     .take(1000)
                     .map(|e| {
                         Event::default()

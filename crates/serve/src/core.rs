@@ -1,6 +1,6 @@
 //! The service's state machine, without I/O: the inputs it accepts ([`Input`], exactly what the
-//! event log stores), the checks that decide whether an input is accepted ([`Core::check`]),
-//! and their effect ([`Core::apply`]) on an [`EpochLoop`] fed live. The state after a sequence
+//! event log stores; [`crate::gate::Gate`] decides which are accepted) and their effect
+//! ([`Core::apply`]) on an [`EpochLoop`] fed live. The state after a sequence
 //! of inputs depends on nothing else — not on wall time, threads or timing — so replaying the
 //! log rebuilds it exactly, and a driven run equals the simulator's.
 //!
@@ -8,7 +8,6 @@
 //! an epoch saw are exactly the requests logged before its record.
 
 use ridepool_demand::RequestId;
-use ridepool_dispatch::config::ServiceLimits;
 use ridepool_dispatch::{Dispatcher, StopKind, VehicleId};
 use ridepool_network::snap::{SnapReject, Snapper};
 use ridepool_network::{LatLon, NodeId, RoadNetwork, Seconds, TravelTimeOracle};
@@ -317,36 +316,6 @@ impl Core {
         self.setup
     }
 
-    /// The next epoch's time.
-    pub fn next_epoch(&self) -> Seconds {
-        self.lp.now()
-    }
-
-    /// The time of the last epoch run, if any.
-    pub fn last_epoch_time(&self) -> Option<Seconds> {
-        (self.epochs > 0).then(|| self.lp.now() - self.setup.params.epoch)
-    }
-
-    /// Service limits.
-    pub fn limits(&self) -> ServiceLimits {
-        self.setup.params.limits
-    }
-
-    /// Vehicles registered.
-    pub fn vehicles(&self) -> usize {
-        self.keys.len()
-    }
-
-    /// Requests in the pool (waiting or assigned, not on board).
-    pub fn pool(&self) -> usize {
-        self.lp.pool().count()
-    }
-
-    /// Requests known (ids are `0..n`).
-    pub fn known_requests(&self) -> usize {
-        self.lp.request_count()
-    }
-
     /// Applies an accepted input; returns the request id for a request.
     /// (The [`crate::gate::Gate`] decides what is accepted; an input it let through that the
     /// loop still refuses is a bug, reported as a refusal rather than a panic.)
@@ -510,12 +479,6 @@ impl Core {
         Some(on)
     }
 
-    /// A vehicle's capacity (`None` for an unknown key).
-    pub fn vehicle_capacity(&self, key: &str) -> Option<u8> {
-        let v = self.by_key.get(key)?;
-        Some(self.lp.vehicles()[v.idx()].capacity)
-    }
-
     /// A vehicle's plan (`None` for an unknown key).
     pub fn vehicle_plan(&self, key: &str) -> Option<serde_json::Value> {
         let &v = self.by_key.get(key)?;
@@ -536,7 +499,7 @@ impl Core {
         let r = self.lp.request(RequestId(id))?;
         let status = self.lp.request_status(RequestId(id))?;
         let net = self.setup.net();
-        let limits = self.limits();
+        let limits = self.setup.params.limits;
         let direct = self.setup.oracle().tt(r.origin, r.destination);
         let key = |v: VehicleId| self.keys.get(v.idx()).cloned().unwrap_or_default();
         let mut out = serde_json::json!({

@@ -176,18 +176,6 @@ impl Gate {
                         "more than one epoch ahead (pre-booking is not supported)",
                     ));
                 }
-                if self
-                    .setup
-                    .oracle()
-                    .tt(NodeId(*origin), NodeId(*destination))
-                    .is_infinite()
-                {
-                    return Err(Refusal::new(
-                        422,
-                        "destination",
-                        "unreachable from the origin",
-                    ));
-                }
                 if let Some(last) = self.last_request_time() {
                     if t < last {
                         return Err(Refusal::new(

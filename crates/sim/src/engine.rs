@@ -53,6 +53,20 @@ struct ReqState {
     rejected: Option<Seconds>,
 }
 
+impl ReqState {
+    /// A request whose time has not come, `direct` its shortest travel time.
+    fn future(direct: Seconds) -> Self {
+        ReqState {
+            phase: Phase::Future,
+            direct,
+            vehicle: None,
+            pickup: None,
+            dropoff: None,
+            rejected: None,
+        }
+    }
+}
+
 /// Why a live input ([`EpochLoop::submit`], [`EpochLoop::add_vehicle`]) was refused.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum LiveError {
@@ -273,14 +287,7 @@ impl<'a> EpochLoop<'a> {
         let state: Vec<ReqState> = inp
             .requests
             .iter()
-            .map(|r| ReqState {
-                phase: Phase::Future,
-                direct: inp.oracle.tt(r.origin, r.destination),
-                vehicle: None,
-                pickup: None,
-                dropoff: None,
-                rejected: None,
-            })
+            .map(|r| ReqState::future(inp.oracle.tt(r.origin, r.destination)))
             .collect();
         let fleet = inp
             .fleet_start
@@ -370,14 +377,7 @@ impl<'a> EpochLoop<'a> {
             date: None,
         };
         self.requests.to_mut().push(request);
-        self.state.push(ReqState {
-            phase: Phase::Future,
-            direct,
-            vehicle: None,
-            pickup: None,
-            dropoff: None,
-            rejected: None,
-        });
+        self.state.push(ReqState::future(direct));
         if let Some(a) = self.auditor.as_mut() {
             a.add_request(AuditRequest {
                 origin,
@@ -416,22 +416,25 @@ impl<'a> EpochLoop<'a> {
         if node.idx() >= self.net_nodes() {
             return Err(LiveError::UnknownNode);
         }
-        let t = self.t;
-        let veh = self
-            .fleet
-            .get_mut(v.idx())
-            .ok_or(LiveError::UnknownVehicle)?;
-        if node == veh.pos || node == veh.next_node(t).0 {
+        let veh = self.fleet.get(v.idx()).ok_or(LiveError::UnknownVehicle)?;
+        if node == veh.pos || node == veh.next_node(self.t).0 {
             return Ok(false);
         }
+        self.place(v, node);
+        Ok(true)
+    }
+
+    /// Puts vehicle `v` at `node` now (a reported fact, told to the auditor), its path and any
+    /// rebalancing trip dropped for the next epoch to re-plan.
+    fn place(&mut self, v: VehicleId, node: NodeId) {
+        let veh = &mut self.fleet[v.idx()];
         veh.pos = node;
-        veh.pos_time = t;
+        veh.pos_time = self.t;
         veh.plan.clear();
         veh.rebalancing = false;
         if let Some(a) = self.auditor.as_mut() {
-            a.relocate(v, node, t);
+            a.relocate(v, node, self.t);
         }
-        Ok(true)
     }
 
     /// Live use: the vehicle reports that it picked `r` up (`pickup`) or dropped it off. A
@@ -482,19 +485,13 @@ impl<'a> EpochLoop<'a> {
             delta: self.p.limits.max_delay,
         }
         .passenger(r);
+        self.place(v, node);
         let veh = &mut self.fleet[v.idx()];
-        veh.pos = node;
-        veh.pos_time = self.t;
-        veh.plan.clear();
-        veh.rebalancing = false;
         if pickup {
             veh.assigned.retain(|&x| x != r);
             veh.onboard.push(passenger);
         } else {
             veh.onboard.retain(|p| p.request != r);
-        }
-        if let Some(a) = self.auditor.as_mut() {
-            a.relocate(v, node, self.t);
         }
         self.absorb(vec![event]);
         Ok(true)
@@ -541,11 +538,6 @@ impl<'a> EpochLoop<'a> {
         self.auditor.as_ref().map_or(0, |a| a.total())
     }
 
-    /// Requests known (ids `0..n`).
-    pub fn request_count(&self) -> usize {
-        self.requests.len()
-    }
-
     /// Every request's record as it stands now (the rows `requests.csv` would have).
     pub fn records(&self) -> Vec<RequestRecord> {
         self.requests
@@ -558,11 +550,6 @@ impl<'a> EpochLoop<'a> {
     /// The request as known to the loop.
     pub fn request(&self, r: RequestId) -> Option<&Request> {
         self.requests.get(r.idx())
-    }
-
-    /// This epoch's events (after [`EpochLoop::step`]: what happened while driving to now).
-    pub fn events(&self) -> &[Event] {
-        &self.events
     }
 
     /// The epoch time.

@@ -270,13 +270,7 @@ impl CchOracle {
             .map(|r| (r, Arc::new(self.label(r))))
             .collect();
         for (r, label) in labels {
-            if let Ok(mut guard) = self.shared[r as usize % SHARDS].write() {
-                let (map, held) = &mut *guard;
-                *held += label.bytes();
-                self.shared_bytes
-                    .fetch_add(label.bytes(), Ordering::Relaxed);
-                map.insert(r, label);
-            }
+            self.share(r, label);
         }
     }
 
@@ -392,20 +386,26 @@ impl CchOracle {
             return l;
         }
         let label = Arc::new(self.label(r));
-        if let Ok(mut guard) = shard.write() {
+        self.share(r, label.clone());
+        label
+    }
+
+    /// Puts rank `r`'s label in its shard of the shared cache, emptying a shard that would
+    /// overflow its part of the budget first.
+    fn share(&self, r: u32, label: Arc<Label>) {
+        if let Ok(mut guard) = self.shared[r as usize % SHARDS].write() {
             let (map, held) = &mut *guard;
             if *held + label.bytes() > self.cache_budget / SHARDS {
                 map.clear();
                 self.shared_bytes.fetch_sub(*held, Ordering::Relaxed);
                 *held = 0;
             }
-            if map.insert(r, label.clone()).is_none() {
-                *held += label.bytes();
-                self.shared_bytes
-                    .fetch_add(label.bytes(), Ordering::Relaxed);
+            let bytes = label.bytes();
+            if map.insert(r, label).is_none() {
+                *held += bytes;
+                self.shared_bytes.fetch_add(bytes, Ordering::Relaxed);
             }
         }
-        label
     }
 
     /// Empties this thread's `cache` when it holds more than the budget (before a query, so
