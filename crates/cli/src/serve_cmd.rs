@@ -67,8 +67,22 @@ fn scenario(config: Option<&Path>, network: Option<&String>) -> Result<Scenario>
     Ok(s)
 }
 
+/// The service's own messages (a torn log record cut, a failed epoch) go to standard error
+/// through `tracing`; `RIDEPOOL_LOG` filters them (default `info`, e.g. `ridepool_serve=debug`).
+fn init_logging() {
+    let filter = tracing_subscriber::EnvFilter::try_from_env("RIDEPOOL_LOG")
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
+    // A second call (never made) would find a subscriber set and change nothing.
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_target(false)
+        .try_init();
+}
+
 /// Runs `serve` until Ctrl-C.
 pub fn run(args: ServeArgs, threads: usize) -> Result<()> {
+    init_logging();
     let mut s = scenario(args.config.as_deref(), args.network.as_ref())?;
     s.threads = threads;
     let tokens = Tokens::read(&args.tokens)?;
@@ -133,32 +147,6 @@ pub fn run(args: ServeArgs, threads: usize) -> Result<()> {
 }
 
 /// The first token of each role in a tokens file (plain text: the client side).
-fn client_tokens(path: &Path) -> Result<(String, String, String)> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut found: [Option<String>; 3] = [None, None, None];
-    for line in text.lines() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        let mut parts = line.split_whitespace();
-        if let (Some(role), Some(token)) = (parts.next(), parts.next()) {
-            let slot = match role {
-                "fleet" => 0,
-                "requests" => 1,
-                "read" => 2,
-                _ => continue,
-            };
-            found[slot].get_or_insert_with(|| token.to_string());
-        }
-    }
-    match found {
-        [Some(f), Some(r), Some(x)] => Ok((f, r, x)),
-        _ => bail!(
-            "{}: --via needs a fleet, a requests and a read token",
-            path.display()
-        ),
-    }
-}
-
 /// A JSON call; a 4xx/5xx answer becomes an error with the service's message.
 fn call(
     method: &str,
@@ -191,7 +179,11 @@ pub fn drive(
     tokens: &Path,
     out: &Path,
 ) -> Result<()> {
-    let (fleet, requests, read) = client_tokens(tokens)?;
+    let ridepool_serve::tokens::ClientTokens {
+        fleet,
+        requests,
+        read,
+    } = ridepool_serve::tokens::ClientTokens::read(tokens)?;
     let base = url.trim_end_matches('/');
     let health = call("GET", &format!("{base}/v1/health"), &read, None)?;
     if health["clock"] != "driven" {
@@ -237,6 +229,7 @@ pub fn drive(
                     "destination": {"node": net.external_id(r.destination)},
                     "time": r.time.as_secs_f64(),
                     "external_id": r.source_id,
+                    "seats": r.seats,
                 })),
             )?;
             if answer["id"].as_u64() != Some(u64::from(r.id.0)) {

@@ -849,3 +849,62 @@ fn the_wall_clock_runs_epochs_on_time() {
     );
     assert_eq!((code, field(&e)), (409, "clock"));
 }
+
+/// A party of three rides in the 4-seat car, not in the 2-seat car that stands beside it
+/// (registered first, so it would win a tie); a party of five exceeds every capacity.
+#[test]
+fn a_party_rides_where_its_seats_fit() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let srv = start(dir.path(), &dir.path().join("data"), &[]);
+    let u = |p: &str| format!("{}{p}", srv.url);
+    for (key, cap) in [("small", 2), ("big", 4)] {
+        let body = format!(r#"{{"position": {{"node": 12}}, "capacity": {cap}}}"#);
+        let put = call(
+            "PUT",
+            &u(&format!("/v1/vehicles/{key}")),
+            FLEET,
+            Some(&body),
+        );
+        assert_eq!(put.0, 201, "{}", put.1);
+    }
+    let (code, e) = call(
+        "POST",
+        &u("/v1/requests"),
+        REQUESTS,
+        Some(r#"{"origin": {"node": 12}, "destination": {"node": 300}, "seats": 5}"#),
+    );
+    assert_eq!((code, field(&e)), (422, "seats"), "{e}");
+    let (code, r) = call(
+        "POST",
+        &u("/v1/requests"),
+        REQUESTS,
+        Some(r#"{"origin": {"node": 12}, "destination": {"node": 300}, "seats": 3}"#),
+    );
+    assert_eq!((code, r["seats"].as_u64()), (201, Some(3)), "{r}");
+    let id = r["id"].as_u64().expect("id");
+    let (_, h) = call("GET", &u("/v1/health"), "", None);
+    let to = h["next_epoch_s"].as_f64().expect("t");
+    let (code, c) = call(
+        "POST",
+        &u("/v1/clock"),
+        FLEET,
+        Some(&format!(r#"{{"to": {to}}}"#)),
+    );
+    assert_eq!(code, 200, "{c}");
+    let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
+    // Both cars stand at the origin: the big one picks the party up at the epoch.
+    assert_eq!(
+        (
+            st["status"].as_str(),
+            st["vehicle"].as_str(),
+            st["seats"].as_u64()
+        ),
+        (Some("picked_up"), Some("big"), Some(3)),
+        "{st}"
+    );
+    let (_, plan) = call("GET", &u("/v1/vehicles/small/plan"), READ, None);
+    assert!(
+        plan["stops"].as_array().is_none_or(|s| s.is_empty()),
+        "{plan}"
+    );
+}

@@ -171,6 +171,7 @@ mod tests {
             origin_coord: None,
             destination_coord: None,
             date: None,
+            seats: 1,
         }
     }
 

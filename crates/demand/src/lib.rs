@@ -25,5 +25,5 @@ pub mod write;
 pub mod zones;
 
 pub use error::DemandError;
-pub use request::{Demand, DemandReport, DropReason, Request, RequestId};
+pub use request::{Demand, DemandReport, DropReason, Request, RequestId, MAX_SEATS};
 pub use window::TimeWindow;

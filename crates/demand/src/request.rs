@@ -42,7 +42,17 @@ pub struct Request {
     pub destination_coord: Option<LatLon>,
     /// The source's date column, when it has one (used to split history files into days).
     pub date: Option<String>,
+    /// Seats the party needs (1 unless the source has a `seats` column).
+    #[serde(default = "one_seat")]
+    pub seats: u8,
 }
+
+fn one_seat() -> u8 {
+    1
+}
+
+/// Most seats one request may ask for (the largest vehicle a scenario may have).
+pub const MAX_SEATS: u8 = 20;
 
 /// Why an input row did not become a request.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

@@ -137,6 +137,7 @@ pub(crate) fn draw_request(
         origin_coord: None,
         destination_coord: None,
         date: None,
+        seats: 1,
     })
 }
 

@@ -9,12 +9,17 @@
 //!   writes);
 //! * **mapped**: any CSV with a [`ColumnMap`] naming the columns.
 //!
+//! Any layout may carry a `seats` column (for **mapped**, the column `seats=COL` names): the
+//! seats the party needs, an integer in `1..=20`. Without one every request needs one seat.
+//! (TLC's `passenger_count` is not read as seats: it is the driver's entry, often 0, and the
+//! paper's studies count one seat per request; name it with `--columns` to use it.)
+//!
 //! Every data row is accounted for in the [`DemandReport`]: kept, or dropped with a reason.
 //! Malformed rows (wrong column count, unparsable or non-finite numbers, bad times) are errors
 //! naming file, line and field.
 
 use crate::error::{DemandError, Result};
-use crate::request::{Demand, DemandReport, DropReason, Request, RequestId};
+use crate::request::{Demand, DemandReport, DropReason, Request, RequestId, MAX_SEATS};
 use crate::window::{parse_time_of_day, TimeWindow};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -44,10 +49,13 @@ pub struct ColumnMap {
     /// Optional id column.
     #[serde(default)]
     pub id: Option<String>,
+    /// Optional seats column (default: a `seats` column if there is one).
+    #[serde(default)]
+    pub seats: Option<String>,
 }
 
 impl ColumnMap {
-    /// Parses `time=COL,plon=COL,plat=COL,dlon=COL,dlat=COL[,date=COL][,id=COL]`.
+    /// Parses `time=COL,plon=COL,plat=COL,dlon=COL,dlat=COL[,date=COL][,id=COL][,seats=COL]`.
     pub fn parse(s: &str) -> Result<Self> {
         let err = |p: String| DemandError::option("--columns", p);
         let mut m = ColumnMap {
@@ -58,6 +66,7 @@ impl ColumnMap {
             dropoff_lat: String::new(),
             date: None,
             id: None,
+            seats: None,
         };
         for part in s.split(',') {
             let (k, v) = part
@@ -72,9 +81,10 @@ impl ColumnMap {
                 "dlat" | "dropoff_lat" => m.dropoff_lat = v,
                 "date" => m.date = Some(v),
                 "id" => m.id = Some(v),
+                "seats" => m.seats = Some(v),
                 _ => {
                     return Err(err(format!(
-                        "unknown key `{k}` (time, plon, plat, dlon, dlat, date, id)"
+                        "unknown key `{k}` (time, plon, plat, dlon, dlat, date, id, seats)"
                     )))
                 }
             }
@@ -202,6 +212,29 @@ struct Cols {
     date: Option<usize>,
 }
 
+/// The seats column: the one `--columns` names, else a column called `seats`, if any.
+fn seats_column(path: &Path, headers: &[String], format: &TripFormat) -> Result<Option<usize>> {
+    match format {
+        TripFormat::Mapped(ColumnMap { seats: Some(c), .. }) => find(path, headers, c).map(Some),
+        _ => Ok(headers.iter().position(|h| h.eq_ignore_ascii_case("seats"))),
+    }
+}
+
+/// The seats of a row: 1 without a seats column, else an integer in `1..=MAX_SEATS`.
+fn row_seats(row: &Row<'_>, col: Option<usize>) -> Result<u8> {
+    let Some(i) = col else { return Ok(1) };
+    let text = row.str(i)?;
+    match text.trim().parse::<u8>() {
+        Ok(n) if (1..=MAX_SEATS).contains(&n) => Ok(n),
+        _ => Err(row
+            .error(
+                i,
+                format!("seats `{text}` is not an integer in 1..={MAX_SEATS}"),
+            )
+            .into()),
+    }
+}
+
 fn find(path: &Path, headers: &[String], name: &str) -> Result<usize> {
     headers
         .iter()
@@ -267,6 +300,7 @@ impl Importer<'_> {
         o: LatLon,
         d: LatLon,
         date: Option<String>,
+        seats: u8,
     ) {
         let snap = |p: LatLon, invalid, far| {
             if p.lat == 0.0 && p.lon == 0.0 {
@@ -295,6 +329,7 @@ impl Importer<'_> {
                 origin_coord: Some(o),
                 destination_coord: Some(d),
                 date,
+                seats,
             }),
         }
     }
@@ -388,6 +423,7 @@ pub fn read_trips(
                 .transpose()?,
         }),
     };
+    let seats_col = seats_column(path, &headers, &format)?;
     let mut data_row = 0u64;
     while let Some(row) = file.next_row(&names, ncols, ncols)? {
         data_row += 1;
@@ -406,6 +442,7 @@ pub fn read_trips(
                 let time = Seconds::from_secs_f64(t);
                 let o: i64 = row.parse(1)?;
                 let d: i64 = row.parse(2)?;
+                let seats = row_seats(&row, seats_col)?;
                 if !imp.admit(time) {
                     continue;
                 }
@@ -420,6 +457,7 @@ pub fn read_trips(
                         origin_coord: None,
                         destination_coord: None,
                         date: None,
+                        seats,
                     }),
                     _ => imp.report.drop_row(DropReason::NodeNotInNetwork),
                 }
@@ -438,10 +476,11 @@ pub fn read_trips(
                     Some(i) => Some(row.str(i)?.to_string()),
                     None => date_in_time,
                 };
+                let seats = row_seats(&row, seats_col)?;
                 if !imp.admit(time) {
                     continue;
                 }
-                imp.push_coords(source_id, time, o, d, date);
+                imp.push_coords(source_id, time, o, d, date, seats);
             }
         }
     }
@@ -469,6 +508,38 @@ mod tests {
         );
         assert_eq!(parse_time_field("-3"), None);
         assert_eq!(parse_time_field("soon"), None);
+    }
+
+    /// A `seats` column is read in any layout, written back by `write_node_csv`, and a bad
+    /// value is an error naming the line and the column.
+    #[test]
+    fn seats_column() {
+        let (net, _) =
+            ridepool_network::import::load("grid:3x3", &Default::default()).expect("grid");
+        let snapper = Snapper::new(&net, 250.0);
+        let dir = tempfile::tempdir().expect("tmp");
+        let read = |text: &str| {
+            let p = dir.path().join("t.csv");
+            std::fs::write(&p, text).expect("write");
+            read_trips(&p, &net, &snapper, &ImportOptions::default())
+        };
+        let d = read("time_s,origin,destination,seats\n10,0,4,3\n20,1,5,1\n").expect("read");
+        assert_eq!(
+            d.requests.iter().map(|r| r.seats).collect::<Vec<_>>(),
+            [3, 1]
+        );
+        let out = dir.path().join("out.csv");
+        crate::write::write_node_csv(&out, &d.requests, &net).expect("write");
+        let again = read(&std::fs::read_to_string(&out).expect("read")).expect("parse");
+        assert_eq!(again.requests, d.requests);
+        let singles = read("time_s,origin,destination\n10,0,4\n").expect("read");
+        assert_eq!(singles.requests[0].seats, 1);
+        for bad in ["0", "21", "two", "-1"] {
+            let e = read(&format!("time_s,origin,destination,seats\n10,0,4,{bad}\n"))
+                .expect_err(bad)
+                .to_string();
+            assert!(e.contains(":2") && e.contains("seats"), "{bad}: {e}");
+        }
     }
 
     #[test]

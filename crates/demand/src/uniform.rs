@@ -63,6 +63,7 @@ pub fn generate(net: &RoadNetwork, spec: &UniformDemand, window: TimeWindow, see
             origin_coord: None,
             destination_coord: None,
             date: None,
+            seats: 1,
         });
     }
     report.kept = out.len() as u64;

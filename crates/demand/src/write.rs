@@ -1,4 +1,5 @@
-//! Writing requests as the node-based CSV (`time_s,origin,destination`), atomically.
+//! Writing requests as the node-based CSV (`time_s,origin,destination`, and `seats` when any
+//! request needs more than one), atomically.
 
 use crate::error::{DemandError, Result};
 use crate::request::Request;
@@ -14,14 +15,23 @@ pub fn write_node_csv(path: &Path, requests: &[Request], net: &RoadNetwork) -> R
         problem: e.to_string(),
     };
     let mut body = String::with_capacity(requests.len() * 24 + 32);
-    body.push_str("time_s,origin,destination\n");
+    let with_seats = requests.iter().any(|r| r.seats != 1);
+    body.push_str(if with_seats {
+        "time_s,origin,destination,seats\n"
+    } else {
+        "time_s,origin,destination\n"
+    });
     for r in requests {
         body.push_str(&format!(
-            "{},{},{}\n",
+            "{},{},{}",
             r.time,
             net.external_id(r.origin),
             net.external_id(r.destination)
         ));
+        if with_seats {
+            body.push_str(&format!(",{}", r.seats));
+        }
+        body.push('\n');
     }
     let tmp = path.with_extension("csv.tmp");
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {

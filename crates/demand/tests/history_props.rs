@@ -21,7 +21,7 @@ proptest! {
         };
         let days: Vec<Vec<Request>> = days.iter().map(|d| d.iter().map(|&(t, o)| Request {
             id: RequestId(0), source_id: 0, time: Seconds::new(t), origin: NodeId(o),
-            destination: NodeId(0), origin_coord: None, destination_coord: None, date: None,
+            destination: NodeId(0), origin_coord: None, destination_coord: None, date: None, seats: 1,
         }).collect()).collect();
         let m = HistoryModel::build(days.iter().map(|d| d.as_slice()), clusters, Seconds::new(1800)).expect("model");
         for c in 0..3 {

@@ -47,6 +47,13 @@ pub struct Passenger {
     pub deadline: Seconds,
     /// Earliest possible drop-off `t_r + t*_r`; delay is measured from it.
     pub ideal_dropoff: Seconds,
+    /// Seats it occupies.
+    #[serde(default = "one_seat")]
+    pub seats: u8,
+}
+
+fn one_seat() -> u8 {
+    1
 }
 
 /// A vehicle as the planner sees it: at `node` at `time` (the next node it reaches, and when).
@@ -76,6 +83,11 @@ impl VehicleState {
     pub fn is_idle(&self) -> bool {
         self.onboard.is_empty() && self.assigned.is_empty()
     }
+
+    /// Seats its passengers occupy.
+    pub fn load(&self) -> u32 {
+        self.onboard.iter().map(|p| u32::from(p.seats)).sum()
+    }
 }
 
 /// A request waiting for pickup.
@@ -95,6 +107,9 @@ pub struct PoolRequest {
     pub pickup_deadline: Seconds,
     /// `t_r + t*_r + Δ`.
     pub dropoff_deadline: Seconds,
+    /// Seats the party needs.
+    #[serde(default = "one_seat")]
+    pub seats: u8,
     /// The vehicle it was assigned to in an earlier epoch (it must stay served).
     pub assigned_to: Option<VehicleId>,
 }

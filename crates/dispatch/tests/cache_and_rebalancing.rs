@@ -51,6 +51,7 @@ fn snapshot(o: &dyn TravelTimeOracle, now: Seconds, version: u64) -> Snapshot {
             direct,
             pickup_deadline: t + Seconds::new(200),
             dropoff_deadline: t + direct + Seconds::new(400),
+            seats: 1,
             assigned_to: None,
         }],
         travel_time_version: version,
@@ -106,6 +107,7 @@ fn random_input(o: &dyn TravelTimeOracle, rng: &mut Lcg, nv: usize, nr: usize) -
                 direct: Seconds::new(10),
                 pickup_deadline: now + Seconds::new(300),
                 dropoff_deadline: now + Seconds::new(900),
+                seats: 1,
                 assigned_to: None,
             }
         })
@@ -269,6 +271,7 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
         origin_coord: None,
         destination_coord: None,
         date: None,
+        seats: 1,
     };
     // Interval 0..300 s; both clusters see 3, 3, 2, 1 requests over four days:
     // P(3) = 1/2, P(2) = P(1) = 1/4, so p = [1, 0.75, 0.5]: two virtual requests each at

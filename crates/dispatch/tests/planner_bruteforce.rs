@@ -1,10 +1,11 @@
 //! The route planner against brute force over all stop orders: same feasibility and the same
-//! optimal cost, for both pruning strategies (proptest, fixed seed, 10,000 instances), and
-//! fewer search nodes with proactive pruning.
+//! optimal cost, for both pruning strategies (proptest, fixed seed, 10,000 instances, with
+//! one seat per request and with parties of several seats), and fewer search nodes with
+//! proactive pruning.
 
 mod common;
 
-use common::{brute_force, grid_oracle, request, vehicle, Lcg};
+use common::{brute_force, grid_oracle, request, seat_parties, vehicle, Lcg};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use ridepool_dispatch::config::{PlannerConfig, Pruning};
@@ -23,8 +24,7 @@ fn valid(
     reqs: &[&PoolRequest],
     r: &Route,
 ) -> Result<(), String> {
-    let (mut node, mut t, mut load, mut cost) =
-        (v.node, v.time, v.onboard.len() as i32, Seconds::ZERO);
+    let (mut node, mut t, mut load, mut cost) = (v.node, v.time, v.load() as i32, Seconds::ZERO);
     for s in &r.stops {
         t += o.tt(node, s.node);
         node = s.node;
@@ -40,24 +40,25 @@ fn valid(
                 if t > q.pickup_deadline {
                     return Err("late pickup".into());
                 }
-                load += 1;
+                load += i32::from(q.seats);
             }
             StopKind::Dropoff => {
-                let (deadline, ideal) = match v.onboard.iter().find(|p| p.request == s.request) {
-                    Some(p) => (p.deadline, p.ideal_dropoff),
-                    None => {
-                        let q = reqs
-                            .iter()
-                            .find(|q| q.id == s.request)
-                            .ok_or("unknown drop-off")?;
-                        (q.dropoff_deadline, q.time + q.direct)
-                    }
-                };
+                let (deadline, ideal, seats) =
+                    match v.onboard.iter().find(|p| p.request == s.request) {
+                        Some(p) => (p.deadline, p.ideal_dropoff, p.seats),
+                        None => {
+                            let q = reqs
+                                .iter()
+                                .find(|q| q.id == s.request)
+                                .ok_or("unknown drop-off")?;
+                            (q.dropoff_deadline, q.time + q.direct, q.seats)
+                        }
+                    };
                 if t > deadline {
                     return Err("late drop-off".into());
                 }
                 cost += t - ideal;
-                load -= 1;
+                load -= i32::from(seats);
             }
         }
         if load > v.capacity as i32 {
@@ -84,6 +85,42 @@ proptest! {
         let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][tight as usize];
         let v = vehicle(o, &mut rng, 0, now, cap, onboard);
         let reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
+        let refs: Vec<&PoolRequest> = reqs.iter().collect();
+        let want = brute_force(o, &v, &refs);
+        let mut results = Vec::new();
+        for (pruning, counter) in [(Pruning::AtArrival, &NODES_AT_ARRIVAL), (Pruning::LookAhead, &NODES_PROACTIVE)] {
+            let p = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12 }, pruning);
+            let mut nodes = 0;
+            let got = p.plan(&v, &refs, &mut nodes);
+            counter.fetch_add(nodes, Ordering::Relaxed);
+            prop_assert_eq!(got.as_ref().map(|r| r.cost), want, "{:?}", pruning);
+            if let Some(r) = &got {
+                prop_assert!(valid(o, &v, &refs, r).is_ok(), "{:?}: {:?}", pruning, valid(o, &v, &refs, r));
+            }
+            results.push(got);
+        }
+        // Same route, stop for stop, from both strategies.
+        prop_assert_eq!(&results[0], &results[1]);
+        // The insertion heuristic returns only valid routes, never cheaper than the optimum.
+        let ins = Planner::new(o, PlannerConfig { exhaustive_max_stops: 2 }, Pruning::AtArrival);
+        let mut nodes = 0;
+        if let Some(r) = ins.plan(&v, &refs, &mut nodes) {
+            prop_assert!(valid(o, &v, &refs, &r).is_ok());
+            prop_assert!(want.is_some_and(|w| r.cost >= w));
+        }
+    }
+
+    /// Parties of several seats: the load counts seats, so a party that does not fit with
+    /// the others on board must wait for a drop-off (or the trip is infeasible).
+    #[test]
+    fn multi_seat_parties_equal_brute_force(seed in any::<u64>(), cap in 2u8..=6, n_req in 0usize..=3, onboard in 0usize..=3, tight in 0u8..3) {
+        let o = grid_oracle_cached();
+        let mut rng = Lcg(seed);
+        let now = Seconds::new(10_000);
+        let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][tight as usize];
+        let mut v = vehicle(o, &mut rng, 0, now, cap, onboard);
+        let mut reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
+        seat_parties(&mut rng, &mut v, &mut reqs);
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
         let want = brute_force(o, &v, &refs);
         let mut results = Vec::new();
@@ -169,5 +206,38 @@ fn the_property_test_sees_both_feasible_and_infeasible_instances() {
     assert!(
         feasible > 50 && infeasible > 50,
         "feasible {feasible}, infeasible {infeasible}"
+    );
+}
+
+#[test]
+fn the_multi_seat_generator_makes_seats_bind() {
+    // Guards against parties too small to matter: in a good share of instances the seats make
+    // a feasible one-seat instance infeasible, or make its optimal route dearer (a party had
+    // to wait for a drop-off).
+    let o = grid_oracle_cached();
+    let mut rng = Lcg(11);
+    let now = Seconds::new(10_000);
+    let (mut infeasible, mut dearer, mut feasible) = (0, 0, 0);
+    for _ in 0..500 {
+        let mut v = vehicle(o, &mut rng, 0, now, 4, 3);
+        let mut reqs: Vec<PoolRequest> = (0..2)
+            .map(|k| request(o, &mut rng, k, now, 600, 1200))
+            .collect();
+        let single = {
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            brute_force(o, &v, &refs)
+        };
+        seat_parties(&mut rng, &mut v, &mut reqs);
+        let refs: Vec<&PoolRequest> = reqs.iter().collect();
+        match (single, brute_force(o, &v, &refs)) {
+            (Some(_), None) => infeasible += 1,
+            (Some(a), Some(b)) if b > a => dearer += 1,
+            (Some(_), Some(_)) => feasible += 1,
+            _ => {}
+        }
+    }
+    assert!(
+        infeasible > 25 && dearer > 10 && feasible > 25,
+        "made infeasible {infeasible}, dearer {dearer}, unchanged {feasible}"
     );
 }

@@ -51,19 +51,12 @@ fn main() {
         std::process::exit(2);
     }
     let url = args[1].trim_end_matches('/').to_string();
-    let text = std::fs::read_to_string(&args[2]).expect("tokens file");
-    let token = |role: &str| {
-        text.lines()
-            .filter_map(|l| {
-                let mut p = l.split_whitespace();
-                (p.next() == Some(role))
-                    .then(|| p.next().map(str::to_string))
-                    .flatten()
-            })
-            .next()
-            .unwrap_or_else(|| panic!("no {role} token"))
-    };
-    let (fleet, requests, read) = (token("fleet"), token("requests"), token("read"));
+    let ridepool_serve::tokens::ClientTokens {
+        fleet,
+        requests,
+        read,
+    } = ridepool_serve::tokens::ClientTokens::read(std::path::Path::new(&args[2]))
+        .unwrap_or_else(|e| panic!("{e}"));
     let (net, _) = ridepool_network::import::load(&args[3], &Default::default()).expect("network");
     let ids: Vec<i64> = (0..net.num_nodes())
         .map(|i| net.external_id(ridepool_network::NodeId(i as u32)))

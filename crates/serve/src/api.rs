@@ -115,7 +115,6 @@ fn apply_inputs(engine: &mut Core, inputs: &[Input]) {
     for input in inputs {
         if let Err(e) = engine.apply(input) {
             tracing::error!("applying an accepted input failed: {e}");
-            eprintln!("error: applying an accepted input failed: {e}");
         }
     }
 }
@@ -167,14 +166,7 @@ pub fn open(
     let log_path = data.join("events.log");
     if let Some(t) = &torn {
         tracing::warn!(
-            "{}: cut {} bytes at offset {} ({}); that input was never acknowledged",
-            log_path.display(),
-            t.bytes,
-            t.offset,
-            t.why
-        );
-        eprintln!(
-            "warning: {}: a torn last record ({} bytes at offset {}: {}) was cut; it was never acknowledged",
+            "{}: a torn last record ({} bytes at offset {}: {}) was cut; it was never acknowledged",
             log_path.display(),
             t.bytes,
             t.offset,
@@ -712,22 +704,8 @@ fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<R
     let setup = app.setup;
     let origin = setup.resolve("origin", b.origin)?;
     let destination = setup.resolve("destination", b.destination)?;
-    let seats = b.seats.unwrap_or(1);
-    let max = setup.max_capacity as u32;
-    if seats == 0 || seats > max {
-        return Err(ApiError::new(
-            422,
-            "seats",
-            format!("must be in 1..={max} (the largest capacity)"),
-        ));
-    }
-    if seats > 1 {
-        return Err(ApiError::new(
-            422,
-            "seats",
-            "only single-seat requests are supported: the dispatcher counts one passenger per request",
-        ));
-    }
+    // Larger than any capacity: the gate refuses it with its range.
+    let seats = u8::try_from(b.seats.unwrap_or(1)).unwrap_or(u8::MAX);
     let given = b.time.as_ref().map(|t| t.resolve("time")).transpose()?;
     let view = {
         let mut f = lock(&app.front);
@@ -745,6 +723,7 @@ fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<R
                 time_ms: time.millis(),
                 external_id: b.external_id,
                 owner: Some(owner),
+                seats,
             })?
             .ok_or_else(|| ApiError::internal("no id".into()))?;
         f.gate.waiting_view(id)
@@ -1061,7 +1040,6 @@ pub async fn serve(
                 let r = tokio::task::spawn_blocking(move || a.run_epochs_until(now)).await;
                 if let Ok(Err(e)) = r {
                     tracing::error!("epoch failed: {}", e.reason);
-                    eprintln!("error: epoch failed: {}", e.reason);
                     tokio::time::sleep(Duration::from_secs(1)).await;
                 }
             }

@@ -67,12 +67,19 @@ pub enum Input {
         external_id: Option<u64>,
         /// Digest of the token that submitted it (who may read it back).
         owner: Option<String>,
+        /// Seats the party needs.
+        #[serde(default = "one_seat")]
+        seats: u8,
     },
     /// An epoch runs at this time.
     Epoch {
         /// Epoch time, ms of the day.
         time_ms: i64,
     },
+}
+
+fn one_seat() -> u8 {
+    1
 }
 
 /// Why an input is refused: the field and the reason (an HTTP 4xx).
@@ -364,6 +371,7 @@ impl Core {
                 destination,
                 time_ms,
                 external_id,
+                seats,
                 ..
             } => {
                 let id = self
@@ -373,6 +381,7 @@ impl Core {
                         NodeId(*destination),
                         Seconds::from_millis(*time_ms),
                         *external_id,
+                        *seats,
                     )
                     .map_err(internal)?;
                 Ok(Some(id.0))
@@ -498,18 +507,20 @@ impl Core {
     pub fn request_view(&self, id: u32) -> Option<serde_json::Value> {
         let r = self.lp.request(RequestId(id))?;
         let status = self.lp.request_status(RequestId(id))?;
-        let net = self.setup.net();
-        let limits = self.setup.params.limits;
         let direct = self.setup.oracle().tt(r.origin, r.destination);
         let key = |v: VehicleId| self.keys.get(v.idx()).cloned().unwrap_or_default();
-        let mut out = serde_json::json!({
-            "id": id,
-            "origin": net.external_id(r.origin),
-            "destination": net.external_id(r.destination),
-            "time_s": r.time.as_secs_f64(),
-            "pickup_deadline_s": (r.time + limits.max_wait).as_secs_f64(),
-            "dropoff_deadline_s": (r.time + direct + limits.max_delay).as_secs_f64(),
-        });
+        let mut out = crate::gate::request_head(
+            self.setup,
+            id,
+            &crate::gate::Logged {
+                origin: r.origin,
+                destination: r.destination,
+                time: r.time,
+                direct,
+                seats: r.seats,
+                owner: None,
+            },
+        );
         let planned_pickup = |v: VehicleId| {
             self.plan_of(v)
                 .into_iter()

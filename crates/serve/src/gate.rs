@@ -19,6 +19,8 @@ pub struct Logged {
     pub time: Seconds,
     /// Shortest travel time origin → destination.
     pub direct: Seconds,
+    /// Seats the party needs.
+    pub seats: u8,
     /// Digest of the token that submitted it.
     pub owner: Option<String>,
 }
@@ -144,8 +146,19 @@ impl Gate {
                 origin,
                 destination,
                 time_ms,
+                seats,
                 ..
             } => {
+                if *seats == 0 || *seats > self.setup.max_capacity {
+                    return Err(Refusal::new(
+                        422,
+                        "seats",
+                        format!(
+                            "must be in 1..={} (the largest capacity a vehicle may have)",
+                            self.setup.max_capacity
+                        ),
+                    ));
+                }
                 if *origin >= nodes {
                     return Err(Refusal::new(422, "origin", "not a node"));
                 }
@@ -212,6 +225,7 @@ impl Gate {
                 destination,
                 time_ms,
                 owner,
+                seats,
                 ..
             } => {
                 let (o, d) = (NodeId(*origin), NodeId(*destination));
@@ -220,6 +234,7 @@ impl Gate {
                     destination: d,
                     time: Seconds::from_millis(*time_ms),
                     direct: self.setup.oracle().tt(o, d),
+                    seats: *seats,
                     owner: owner.clone(),
                 });
                 return Some(self.requests.len() as u32 - 1);
@@ -234,17 +249,23 @@ impl Gate {
 
     /// The answer about a request the loop has not seen yet (it waits for its first epoch).
     pub fn waiting_view(&self, id: u32) -> Option<serde_json::Value> {
-        let r = self.request(id)?;
-        let net = self.setup.net();
-        let limits = self.setup.params.limits;
-        Some(serde_json::json!({
-            "id": id,
-            "origin": net.external_id(r.origin),
-            "destination": net.external_id(r.destination),
-            "time_s": r.time.as_secs_f64(),
-            "pickup_deadline_s": (r.time + limits.max_wait).as_secs_f64(),
-            "dropoff_deadline_s": (r.time + r.direct + limits.max_delay).as_secs_f64(),
-            "status": "waiting",
-        }))
+        let mut view = request_head(self.setup, id, self.request(id)?);
+        view["status"] = "waiting".into();
+        Some(view)
     }
+}
+
+/// What every answer about a request starts with: its id, ends, time, seats and deadlines.
+pub(crate) fn request_head(setup: &Setup, id: u32, r: &Logged) -> serde_json::Value {
+    let net = setup.net();
+    let limits = setup.params.limits;
+    serde_json::json!({
+        "id": id,
+        "origin": net.external_id(r.origin),
+        "destination": net.external_id(r.destination),
+        "time_s": r.time.as_secs_f64(),
+        "seats": r.seats,
+        "pickup_deadline_s": (r.time + limits.max_wait).as_secs_f64(),
+        "dropoff_deadline_s": (r.time + r.direct + limits.max_delay).as_secs_f64(),
+    })
 }

@@ -43,6 +43,8 @@ pub struct AuditRequest {
     pub time: Seconds,
     /// `t*_r`.
     pub direct: Seconds,
+    /// Seats the party occupies.
+    pub seats: u8,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -86,6 +88,14 @@ impl<'a> Auditor<'a> {
             counts: BTreeMap::new(),
             first: Vec::new(),
         }
+    }
+
+    /// Seats the passengers on board vehicle index `v` occupy.
+    fn seats_taken(&self, v: usize) -> u32 {
+        self.onboard[v]
+            .iter()
+            .map(|r| u32::from(self.requests[r.idx()].seats))
+            .sum()
     }
 
     /// A request submitted live (it takes the next id).
@@ -197,13 +207,11 @@ impl<'a> Auditor<'a> {
                 format!("{vehicle} moves {from}->{to}: no such edge"),
             ),
         }
-        if load as usize != self.onboard[v].len() {
+        let seats = self.seats_taken(v);
+        if u32::from(load) != seats {
             self.flag(
                 Violation::Inconsistent,
-                format!(
-                    "{vehicle} reports load {load}, has {}",
-                    self.onboard[v].len()
-                ),
+                format!("{vehicle} reports load {load}, carries {seats} seats"),
             );
         }
         self.pos[v] = (to, arrive);
@@ -250,12 +258,12 @@ impl<'a> Auditor<'a> {
         }
         o.picked = Some((vehicle, time));
         self.onboard[v].push(request);
-        if self.onboard[v].len() > self.capacity[v] as usize {
+        let seats = self.seats_taken(v);
+        if seats > u32::from(self.capacity[v]) {
             self.flag(
                 Violation::Capacity,
                 format!(
-                    "{vehicle} carries {} > {}",
-                    self.onboard[v].len(),
+                    "{vehicle} carries parties of {seats} seats > {}",
                     self.capacity[v]
                 ),
             );
@@ -386,6 +394,7 @@ mod tests {
             destination: NodeId(2),
             time: Seconds::new(100),
             direct: Seconds::from_millis(2 * 18_750),
+            seats: 1,
         };
         (net, r)
     }
@@ -449,6 +458,32 @@ mod tests {
     fn clean_trace_passes() {
         let (net, r) = setup();
         assert!(audit(&net, r, 1, &clean(&net)).is_empty());
+    }
+
+    /// A party counts its seats: three in a 4-seat vehicle is fine, in a 2-seat vehicle a
+    /// capacity violation; a move must report the seats on board, not the passengers.
+    #[test]
+    fn parties_count_their_seats() {
+        let (net, r) = setup();
+        let party = AuditRequest { seats: 3, ..r };
+        let seats_moves = |load| {
+            let mut ev = clean(&net);
+            for e in &mut ev {
+                if let Event::Move { load: l, .. } = e {
+                    *l = load;
+                }
+            }
+            ev
+        };
+        assert!(audit(&net, party, 4, &seats_moves(3)).is_empty());
+        let small = audit(&net, party, 2, &seats_moves(3));
+        assert_eq!(small.get(&Violation::Capacity), Some(&1), "{small:?}");
+        let miscounted = audit(&net, party, 4, &seats_moves(1));
+        assert_eq!(
+            miscounted.get(&Violation::Inconsistent),
+            Some(&2),
+            "{miscounted:?}"
+        );
     }
 
     #[test]

@@ -89,6 +89,9 @@ pub enum LiveError {
         /// The last epoch's time.
         epoch: Seconds,
     },
+    /// A party size outside `1..=MAX_SEATS`.
+    #[error("seats {0} is not in 1..={max}", max = ridepool_demand::MAX_SEATS)]
+    Seats(u8),
     /// No such vehicle.
     #[error("no such vehicle")]
     UnknownVehicle,
@@ -213,6 +216,7 @@ impl PassengerInfo for Table<'_> {
             destination: q.destination,
             deadline: q.time + s.direct + self.delta,
             ideal_dropoff: q.time + s.direct,
+            seats: q.seats,
         }
     }
 }
@@ -305,6 +309,7 @@ impl<'a> EpochLoop<'a> {
                     destination: r.destination,
                     time: r.time,
                     direct: s.direct,
+                    seats: r.seats,
                 })
                 .collect();
             let start: Vec<(NodeId, u8)> =
@@ -338,17 +343,22 @@ impl<'a> EpochLoop<'a> {
     /// request already known, and is dispatched from the first epoch at or after its time.
     /// It gets the next id. Refused when its time is before the last known request's, or
     /// not after the last epoch run (that epoch could no longer see it).
-    /// `source_id` is the caller's id for it (default: the 1-based order of submission).
+    /// `source_id` is the caller's id for it (default: the 1-based order of submission);
+    /// `seats` the party's size.
     pub fn submit(
         &mut self,
         origin: NodeId,
         destination: NodeId,
         time: Seconds,
         source_id: Option<u64>,
+        seats: u8,
     ) -> Result<RequestId, LiveError> {
         let n = self.net_nodes();
         if origin.idx() >= n || destination.idx() >= n {
             return Err(LiveError::UnknownNode);
+        }
+        if !(1..=ridepool_demand::MAX_SEATS).contains(&seats) {
+            return Err(LiveError::Seats(seats));
         }
         if let Some(last) = self.requests.last() {
             if time < last.time {
@@ -375,6 +385,7 @@ impl<'a> EpochLoop<'a> {
             origin_coord: None,
             destination_coord: None,
             date: None,
+            seats,
         };
         self.requests.to_mut().push(request);
         self.state.push(ReqState::future(direct));
@@ -384,6 +395,7 @@ impl<'a> EpochLoop<'a> {
                 destination,
                 time,
                 direct,
+                seats,
             });
         }
         Ok(id)
@@ -747,12 +759,13 @@ impl<'a> EpochLoop<'a> {
         }
     }
 
-    /// Vehicles by passengers on board, `;`-separated (0 first).
+    /// Vehicles by seats occupied, `;`-separated (0 first; one seat per passenger unless
+    /// requests carry party sizes).
     fn occupancy(&self) -> String {
         let cap = self.p.capacity as usize;
         let mut h = vec![0usize; cap + 1];
         for v in &self.fleet {
-            h[v.onboard.len().min(cap)] += 1;
+            h[usize::from(v.load()).min(cap)] += 1;
         }
         join(&h)
     }
@@ -777,6 +790,7 @@ impl<'a> EpochLoop<'a> {
                     direct: s.direct,
                     pickup_deadline: r.time + limits.max_wait,
                     dropoff_deadline: r.time + s.direct + limits.max_delay,
+                    seats: r.seats,
                     assigned_to,
                 })
             })
@@ -955,6 +969,7 @@ impl<'a> EpochLoop<'a> {
             request_time_s: r.time.as_secs_f64(),
             origin: net.external_id(r.origin),
             destination: net.external_id(r.destination),
+            seats: r.seats,
             direct_s: s.direct.as_secs_f64(),
             status,
             vehicle: s.vehicle.map(|v| v.0),
@@ -991,6 +1006,7 @@ mod tests {
             origin_coord: None,
             destination_coord: None,
             date: None,
+            seats: 1,
         };
         (net, o, vec![req(0, 100, 0, 3), req(1, 200, 12, 15)])
     }

@@ -66,6 +66,13 @@ impl Vehicle {
         }
     }
 
+    /// Seats its passengers occupy.
+    pub fn load(&self) -> u8 {
+        self.onboard
+            .iter()
+            .fold(0u8, |n, p| n.saturating_add(p.seats))
+    }
+
     /// The next node it reaches and when (its current node and `now` if it is standing).
     pub fn next_node(&self, now: Seconds) -> (NodeId, Seconds) {
         match self.plan.front() {
@@ -218,7 +225,7 @@ impl Vehicle {
                     to: w.node,
                     depart: w.depart,
                     arrive: w.arrive,
-                    load: self.onboard.len() as u8,
+                    load: self.load(),
                     purpose: if self.rebalancing {
                         Purpose::Rebalancing
                     } else {

@@ -108,6 +108,17 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
             .into_iter()
             .map(|h| format!("{source}: {h}")),
     );
+    let too_big = demand
+        .requests
+        .iter()
+        .filter(|r| r.seats > s.capacity)
+        .count();
+    if too_big > 0 {
+        warnings.push(format!(
+            "{source}: {too_big} requests need more seats than a vehicle has ({}); they will be rejected",
+            s.capacity
+        ));
+    }
     if s.strict && !warnings.is_empty() {
         return Err(SimError::Strict {
             count: warnings.len(),

@@ -31,6 +31,8 @@ pub struct RequestRecord {
     pub origin: i64,
     /// Destination (network's node id).
     pub destination: i64,
+    /// Seats the party needed.
+    pub seats: u8,
     /// `t*_r`.
     pub direct_s: f64,
     /// Outcome.

@@ -69,3 +69,52 @@ fn speedup_equals_original_on_manhattan() {
         ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
     });
 }
+
+/// Parties of one to three seats in vehicles of four: the load counts seats, and the
+/// speed-ups stay exact. The parties matter: the same requests with one seat each are
+/// dispatched differently.
+#[test]
+fn speedup_equals_original_with_parties_of_several_seats() {
+    let base = Scenario {
+        vehicles: 20,
+        ..Default::default()
+    };
+    let inputs = ridepool_sim::load::load(&base).expect("inputs");
+    let dir = tempfile::tempdir().expect("tmp");
+    let write = |name: &str, seats: &dyn Fn(usize) -> u8| {
+        let reqs: Vec<_> = inputs
+            .demand
+            .requests
+            .iter()
+            .enumerate()
+            .map(|(i, r)| ridepool_demand::Request {
+                seats: seats(i),
+                ..r.clone()
+            })
+            .collect();
+        let path = dir.path().join(name);
+        ridepool_demand::write::write_node_csv(&path, &reqs, &inputs.net).expect("write");
+        path
+    };
+    // A deterministic mix: 1, 2, 1, 3, 1, 2, ...
+    let parties = write("parties.csv", &|i| [1, 2, 1, 3][i % 4]);
+    let singles = write("singles.csv", &|_| 1);
+    let with = |p: &std::path::Path| Scenario {
+        requests: Some(p.to_path_buf()),
+        ..base.clone()
+    };
+    compare(&with(&parties));
+    let (a, bytes) = run(&with(&parties));
+    let (b, _) = run(&with(&singles));
+    assert!(
+        String::from_utf8_lossy(&bytes).lines().nth(1).is_some(),
+        "no requests"
+    );
+    assert!(
+        a.epochs
+            .iter()
+            .zip(&b.epochs)
+            .any(|(x, y)| x.assignment_digest != y.assignment_digest),
+        "seats changed no assignment"
+    );
+}

@@ -47,7 +47,7 @@ fn a_loop_fed_live_equals_the_batch_run() {
         while next < all.requests.len() && all.requests[next].time <= lp.now() {
             let r = &all.requests[next];
             let id = lp
-                .submit(r.origin, r.destination, r.time, Some(r.source_id))
+                .submit(r.origin, r.destination, r.time, Some(r.source_id), r.seats)
                 .expect("submit");
             assert_eq!(id, r.id);
             next += 1;
@@ -116,26 +116,26 @@ fn live_inputs_that_cannot_be_honoured_are_refused() {
     assert_eq!(v.0, 0);
     let t0 = lp.now();
     let a = lp
-        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(10), None)
+        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(10), None, 1)
         .expect("first");
     assert_eq!(lp.request(a).expect("known").source_id, 1);
     assert!(matches!(
-        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(5), None),
+        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(5), None, 1),
         Err(LiveError::OutOfOrder { .. })
     ));
     assert_eq!(
-        lp.submit(far, NodeId(5), t0 + Seconds::new(20), None),
+        lp.submit(far, NodeId(5), t0 + Seconds::new(20), None, 1),
         Err(LiveError::UnknownNode)
     );
     lp.step();
     lp.step();
     // The epoch at t0 + 30 s ran: a request at that time is too late for it.
     assert!(matches!(
-        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(30), None),
+        lp.submit(NodeId(0), NodeId(5), t0 + Seconds::new(30), None, 1),
         Err(LiveError::Late { .. })
     ));
     assert!(lp
-        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(61), None)
+        .submit(NodeId(0), NodeId(5), t0 + Seconds::new(61), None, 1)
         .is_ok());
     assert_eq!(lp.request_status(ridepool_demand::RequestId(7)), None);
 }

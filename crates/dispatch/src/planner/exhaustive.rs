@@ -25,7 +25,7 @@ struct Dfs<'a> {
     start: NodeId,
     /// Travel time in ms from origin `i` (a stop, or the start) to stop `j` at `i * n + j`.
     legs: Vec<i64>,
-    cap: u8,
+    cap: u32,
     look_ahead: bool,
     best: i64,
     best_order: [u8; MAX_STOPS],
@@ -45,7 +45,7 @@ impl Dfs<'_> {
         Seconds::from_millis(self.legs[k])
     }
 
-    fn go(&mut self, depth: usize, at: usize, time: Seconds, load: u8, visited: u32, cost: i64) {
+    fn go(&mut self, depth: usize, at: usize, time: Seconds, load: u32, visited: u32, cost: i64) {
         let n = self.specs.len();
         if depth == n {
             if cost < self.best {
@@ -61,7 +61,7 @@ impl Dfs<'_> {
             if visited & bit != 0 || visited & s.requires != s.requires {
                 continue;
             }
-            if s.pickup && load >= self.cap {
+            if s.pickup && load + u32::from(s.seats) > self.cap {
                 continue;
             }
             self.nodes += 1;
@@ -82,7 +82,11 @@ impl Dfs<'_> {
                 continue;
             }
             self.cur[depth] = i as u8;
-            let l = if s.pickup { load + 1 } else { load - 1 };
+            let l = if s.pickup {
+                load + u32::from(s.seats)
+            } else {
+                load - u32::from(s.seats)
+            };
             self.go(depth + 1, i, t, l, next, c);
         }
     }
@@ -120,7 +124,7 @@ pub(crate) fn search(
         specs,
         start: v.node,
         legs: vec![UNKNOWN; (n + 1) * n],
-        cap: v.capacity,
+        cap: u32::from(v.capacity),
         look_ahead: pruning == Pruning::LookAhead,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
@@ -131,7 +135,7 @@ pub(crate) fn search(
     // The look-ahead also applies to the start state.
     let start_ok = !d.look_ahead || d.lookahead(n, v.time, 0);
     if start_ok {
-        d.go(0, n, v.time, v.onboard.len() as u8, 0, 0);
+        d.go(0, n, v.time, v.load(), 0, 0);
     }
     *nodes += d.nodes;
     d.found.then(|| d.best_order[..specs.len()].to_vec())

@@ -18,7 +18,7 @@ fn evaluate(
 ) -> Option<i64> {
     let mut node = v.node;
     let mut t = v.time;
-    let mut load = v.onboard.len() as i32;
+    let mut load = v.load() as i32;
     let mut cost = 0i64;
     for &i in order {
         let s = &specs[i as usize];
@@ -28,12 +28,12 @@ fn evaluate(
             return None;
         }
         if s.pickup {
-            load += 1;
-            if load > v.capacity as i32 {
+            load += i32::from(s.seats);
+            if load > i32::from(v.capacity) {
                 return None;
             }
         } else {
-            load -= 1;
+            load -= i32::from(s.seats);
             cost += (t - s.ideal).millis();
         }
     }

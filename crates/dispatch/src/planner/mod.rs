@@ -2,7 +2,8 @@
 //!
 //! Given a vehicle (next node, time, passengers, capacity) and a set of requests, find the
 //! cheapest feasible stop order, cost = Σ total delay of everyone dropped off. Constraints:
-//! pickup by `t_r + Ω`, drop-off by `t_r + t*_r + Δ`, load ≤ capacity throughout.
+//! pickup by `t_r + Ω`, drop-off by `t_r + t*_r + Δ`, load ≤ capacity throughout, where the
+//! load counts seats (a party of three takes three).
 //!
 //! Up to [`PlannerConfig::exhaustive_max_stops`] stops the search is exhaustive
 //! ([`exhaustive`]: depth-first with cost bound); the deadline checks are a strategy
@@ -38,6 +39,8 @@ pub(crate) struct Spec {
     pub direct: Seconds,
     pub dropoff_deadline: Seconds,
     pub request: RequestId,
+    /// Seats taken at a pickup and freed at the drop-off.
+    pub seats: u8,
 }
 
 /// Builds the stop list: passengers' drop-offs first, then each request's pickup and drop-off.
@@ -57,6 +60,7 @@ pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>
             direct: Seconds::ZERO,
             dropoff_deadline: p.deadline,
             request: p.request,
+            seats: p.seats,
         });
     }
     for r in reqs {
@@ -70,6 +74,7 @@ pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>
             direct: r.direct,
             dropoff_deadline: r.dropoff_deadline,
             request: r.id,
+            seats: r.seats,
         });
         s.push(Spec {
             node: r.destination,
@@ -80,6 +85,7 @@ pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>
             direct: Seconds::ZERO,
             dropoff_deadline: r.dropoff_deadline,
             request: r.id,
+            seats: r.seats,
         });
     }
     Some(s)
@@ -145,7 +151,7 @@ impl<'a> Planner<'a> {
     /// `nodes` is increased by the number of search nodes (stops tried) spent.
     pub fn plan(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> Option<Route> {
         let specs = specs(v, reqs)?;
-        if v.onboard.len() > v.capacity as usize {
+        if v.load() > u32::from(v.capacity) {
             return None;
         }
         if specs.len() <= self.cfg.exhaustive_max_stops {

@@ -24,6 +24,7 @@ struct BStop {
     /// For a drop-off of a new request, the index of its pickup.
     after: Option<usize>,
     ideal: Seconds,
+    seats: i32,
 }
 
 /// Minimum cost over every valid stop order (precedence respected), `None` if none is feasible.
@@ -40,6 +41,7 @@ pub fn brute_force(
             pickup: false,
             after: None,
             ideal: p.ideal_dropoff,
+            seats: p.seats.into(),
         });
     }
     for r in reqs {
@@ -50,6 +52,7 @@ pub fn brute_force(
             pickup: true,
             after: None,
             ideal: Seconds::ZERO,
+            seats: r.seats.into(),
         });
         stops.push(BStop {
             node: r.destination,
@@ -57,6 +60,7 @@ pub fn brute_force(
             pickup: false,
             after: Some(pi),
             ideal: r.time + r.direct,
+            seats: r.seats.into(),
         });
     }
     let mut perm: Vec<usize> = (0..stops.len()).collect();
@@ -78,7 +82,7 @@ pub fn brute_force(
             return;
         }
         let (mut node, mut t, mut load, mut cost) =
-            (v.node, v.time, v.onboard.len() as i32, Seconds::ZERO);
+            (v.node, v.time, v.load() as i32, Seconds::ZERO);
         for &i in order {
             let s = stops[i];
             t += o.tt(node, s.node);
@@ -87,12 +91,12 @@ pub fn brute_force(
                 return;
             }
             if s.pickup {
-                load += 1;
+                load += s.seats;
                 if load > v.capacity as i32 {
                     return;
                 }
             } else {
-                load -= 1;
+                load -= s.seats;
                 cost += t - s.ideal;
             }
         }
@@ -155,7 +159,25 @@ pub fn request(
         direct,
         pickup_deadline: time + Seconds::new(omega),
         dropoff_deadline: time + direct + Seconds::new(delta),
+        seats: 1,
         assigned_to: None,
+    }
+}
+
+/// Gives the vehicle's passengers and the requests random party sizes: each request 1..=cap
+/// seats, the passengers together at most `cap`.
+pub fn seat_parties(rng: &mut Lcg, v: &mut VehicleState, reqs: &mut [PoolRequest]) {
+    let cap = u64::from(v.capacity);
+    let k = v.onboard.len() as u64;
+    let mut free = cap;
+    for (j, p) in v.onboard.iter_mut().enumerate() {
+        // Leave one seat for each passenger still to come.
+        let most = free - (k - 1 - j as u64);
+        p.seats = (1 + rng.below(most)) as u8;
+        free -= u64::from(p.seats);
+    }
+    for r in reqs {
+        r.seats = (1 + rng.below(cap)) as u8;
     }
 }
 
@@ -182,6 +204,7 @@ pub fn vehicle(
                 destination: d,
                 deadline: time + direct + Seconds::new(rng.below(400) as i64),
                 ideal_dropoff: ideal,
+                seats: 1,
             }
         })
         .collect();
