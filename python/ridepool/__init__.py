@@ -229,7 +229,7 @@ class Simulation:
     """A run stepped epoch by epoch.
 
     ``accept(request) -> bool`` decides whether each arriving request enters the pool
-    (``request`` is a dict: ``id``, ``time_s``, ``origin``, ``destination``, ``now_s``);
+    (``request`` is a dict: ``id``, ``time_s``, ``origin``, ``destination``, ``seats``, ``now_s``);
     declined requests end as ``declined``.
 
     ``rebalance(view) -> [(vehicle, node), ...] | None`` chooses targets for idle vehicles

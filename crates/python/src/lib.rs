@@ -234,6 +234,7 @@ impl Hooks for PyHooks<'_, '_> {
             d.set_item("time_s", r.time.as_secs_f64())?;
             d.set_item("origin", self.net.external_id(r.origin))?;
             d.set_item("destination", self.net.external_id(r.destination))?;
+            d.set_item("seats", r.seats)?;
             d.set_item("now_s", now.as_secs_f64())?;
             cb.call1(py, (d,))?.extract::<bool>(py)
         };
