@@ -637,7 +637,8 @@ fn simulate_via_http_equals_the_in_process_run() {
 }
 
 /// Requests are accepted (logged, answered 201) while an epoch computes: a heavy epoch (the
-/// PNAS method, hundreds of requests on 40 vehicles) is still running when the answer comes.
+/// PNAS method, hundreds of requests on 40 vehicles) is still running when the answer comes;
+/// so are reads of plans and of requests the epoch took in.
 #[test]
 fn requests_are_accepted_while_an_epoch_computes() {
     let dir = tempfile::tempdir().expect("tmp");
@@ -681,10 +682,24 @@ fn requests_are_accepted_while_an_epoch_computes() {
         REQUESTS,
         Some(r#"{"origin": {"node": 3}, "destination": {"node": 250}}"#),
     );
+    // Reads do not wait for the plan either: a plan and a request the epoch has taken in
+    // are answered from the state at the epoch's begin.
+    let (plan_code, plan) = call("GET", &u("/v1/vehicles/v3/plan"), READ, None);
+    let (seen_code, seen) = call("GET", &u("/v1/requests/0"), READ, None);
     let answered_during_epoch = !clock.is_finished();
     assert_eq!(code, 201, "{r}");
     assert_eq!(r["status"].as_str(), Some("waiting"));
-    assert!(answered_during_epoch, "the request waited for the epoch");
+    assert_eq!(
+        (plan_code, plan["id"].as_str()),
+        (200, Some("v3")),
+        "{plan}"
+    );
+    assert_eq!(
+        (seen_code, seen["status"].as_str()),
+        (200, Some("waiting")),
+        "{seen}"
+    );
+    assert!(answered_during_epoch, "a call waited for the epoch");
     // The answer came after the epoch's record: its time is after that epoch.
     assert!(r["time_s"].as_f64() > Some(to), "{r}");
     let (code, h) = call("GET", &u("/v1/health"), "", None);

@@ -131,11 +131,16 @@ fn owner_of(token: &str) -> String {
     d[..8].iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Shared application state. Lock order: `engine` before `front` (an epoch takes the queue
-/// while holding the engine); a call that accepts an input holds only `front`.
+/// Shared application state. Lock order: `epoch_turn`, then `engine`, then `front`. An epoch
+/// holds `epoch_turn` throughout, and the engine only to begin and to commit: the plan is
+/// computed with no lock, so meanwhile inputs are accepted (queued: the loop refuses them
+/// in flight) and reads are answered from the state at the epoch's begin. A call that accepts
+/// an input holds only `front`; one that must see the settled model (a stop report, an
+/// `onboard` check) takes `epoch_turn` first.
 pub struct App {
     setup: &'static Setup,
     front: Mutex<Front>,
+    epoch_turn: Mutex<()>,
     engine: Mutex<Core>,
     stats: Mutex<Stats>,
     events: Mutex<Vec<PlanEvent>>,
@@ -204,6 +209,7 @@ pub fn open(
             clock,
             wall,
         }),
+        epoch_turn: Mutex::new(()),
         engine: Mutex::new(core),
         stats: Mutex::new(stats),
         events: Mutex::new(events),
@@ -287,8 +293,12 @@ impl App {
         self.apply_queue(&mut engine);
     }
 
-    /// Applies every queued input, in order (the caller holds the engine).
+    /// Applies every queued input, in order (the caller holds the engine); none while an
+    /// epoch is in flight (its commit applies them).
     fn apply_queue(&self, engine: &mut Core) {
+        if engine.epoch_in_flight() {
+            return;
+        }
         let queue = std::mem::take(&mut lock(&self.front).queue);
         apply_inputs(engine, &queue);
         self.publish_counts(engine);
@@ -301,9 +311,9 @@ impl App {
         st.stops_followed = engine.stops_followed;
     }
 
-    /// A stop report: checked against the model itself (so it waits for a running epoch),
-    /// with every earlier input applied first, then logged and applied at once, all under
-    /// both locks so that log order stays apply order. Returns whether the model followed it
+    /// A stop report: checked against the model itself (so it waits for a running epoch's
+    /// turn), with every earlier input applied first, then logged and applied at once, all
+    /// under the locks so that log order stays apply order. Returns whether the model followed it
     /// (`false`: it had made that stop already).
     fn report(&self, input: Input) -> Result<bool, ApiError> {
         let Input::Report {
@@ -314,6 +324,7 @@ impl App {
         else {
             return Err(ApiError::internal("not a report".into()));
         };
+        let _turn = lock(&self.epoch_turn);
         let mut engine = lock(&self.engine);
         let mut f = lock(&self.front);
         apply_inputs(&mut engine, &std::mem::take(&mut f.queue));
@@ -327,14 +338,23 @@ impl App {
         Ok(engine.stops_followed > before)
     }
 
-    /// Runs the next epoch: logs it and takes the queue under the front lock, then applies the
-    /// queue and computes the epoch holding only the engine (calls that accept inputs go on),
-    /// then applies what arrived meanwhile.
-    fn run_epoch(&self) -> Result<(), ApiError> {
+    /// Runs the next epoch: logs it and takes the queue under the front lock, applies the
+    /// queue and begins the epoch holding the engine, computes the plan holding neither
+    /// (inputs are accepted, reads answered), then commits it and applies what arrived
+    /// meanwhile.
+    /// Returns `false` (and runs nothing) when the next epoch is after service time `to`.
+    fn run_epoch_if_due(&self, to: Seconds) -> Result<bool, ApiError> {
+        let _turn = lock(&self.epoch_turn);
         let mut engine = lock(&self.engine);
         let (before, late) = {
             let mut f = lock(&self.front);
             let next = f.gate.next_epoch();
+            if next > to {
+                if f.wall.is_none() {
+                    f.clock = f.clock.max(to);
+                }
+                return Ok(false);
+            }
             let late = f.wall.is_some() && f.now() > next + engine.setup().params.epoch;
             f.accept(Input::Epoch {
                 time_ms: next.millis(),
@@ -344,8 +364,15 @@ impl App {
             }
             (std::mem::take(&mut f.queue), late)
         };
+        // The queue ends with the epoch's record: the inputs before it, then the epoch.
+        let inputs = before.split_last().map_or(&[][..], |(_, rest)| rest);
+        apply_inputs(&mut engine, inputs);
         let first_event = engine.events.len();
-        apply_inputs(&mut engine, &before);
+        let begun = engine.begin_epoch()?;
+        drop(engine);
+        let (plan, compute_s) = crate::core::dispatch(self.setup, &begun);
+        let mut engine = lock(&self.engine);
+        engine.commit_epoch(begun, plan, compute_s);
         {
             let mut st = lock(&self.stats);
             if let Some(e) = engine.last_epoch {
@@ -360,7 +387,7 @@ impl App {
         self.apply_queue(&mut engine);
         drop(engine);
         self.epochs_tx.send_replace(epochs);
-        Ok(())
+        Ok(true)
     }
 
     /// The caller's role and token id, after authentication, authorisation and rate limiting.
@@ -420,17 +447,7 @@ impl App {
     /// Runs every epoch due at service time `to`; returns how many ran.
     fn run_epochs_until(&self, to: Seconds) -> Result<u64, ApiError> {
         let mut ran = 0;
-        loop {
-            {
-                let mut f = lock(&self.front);
-                if f.gate.next_epoch() > to {
-                    if f.wall.is_none() {
-                        f.clock = f.clock.max(to);
-                    }
-                    break;
-                }
-            }
-            self.run_epoch()?;
+        while self.run_epoch_if_due(to)? {
             ran += 1;
         }
         Ok(ran)
@@ -536,14 +553,31 @@ async fn health(State(app): State<Arc<App>>) -> Response {
     .into_response()
 }
 
-/// Runs `f` on the engine (with every accepted input applied) off the async workers: the
-/// engine may be busy with an epoch.
+/// Runs `f` on the engine with every accepted input applied, or, while an epoch is in
+/// flight, on the state at its begin (it never waits for the plan). Off the async workers:
+/// an epoch may hold the engine for a moment to begin or commit.
 async fn with_engine<R: Send + 'static>(
     app: &Arc<App>,
     f: impl FnOnce(&Core) -> R + Send + 'static,
 ) -> Result<R, ApiError> {
     let app = app.clone();
     tokio::task::spawn_blocking(move || {
+        let mut engine = lock(&app.engine);
+        app.apply_queue(&mut engine);
+        f(&engine)
+    })
+    .await
+    .map_err(|e| ApiError::internal(e.to_string()))
+}
+
+/// [`with_engine`] on the settled model: waits for a running epoch to commit.
+async fn with_settled_engine<R: Send + 'static>(
+    app: &Arc<App>,
+    f: impl FnOnce(&Core) -> R + Send + 'static,
+) -> Result<R, ApiError> {
+    let app = app.clone();
+    tokio::task::spawn_blocking(move || {
+        let _turn = lock(&app.epoch_turn);
         let mut engine = lock(&app.engine);
         app.apply_queue(&mut engine);
         f(&engine)
@@ -590,7 +624,7 @@ async fn put_vehicle_checked(
             let mut theirs = list.clone();
             theirs.sort_unstable();
             let k = key.clone();
-            let ours = with_engine(app, move |core| core.onboard_of(&k)).await?;
+            let ours = with_settled_engine(app, move |core| core.onboard_of(&k)).await?;
             if ours.as_ref() != Some(&theirs) {
                 return Err(ApiError::new(
                     409,
@@ -709,6 +743,19 @@ fn post_request_inner(app: &App, headers: &HeaderMap, bytes: &Bytes) -> Result<R
     let given = b.time.as_ref().map(|t| t.resolve("time")).transpose()?;
     let view = {
         let mut f = lock(&app.front);
+        // Against the service's clock, not the next epoch's time, which lags while epochs
+        // run late; this check is the front's (a clock reading), not the log's.
+        let ahead = f.now() + setup.params.epoch;
+        if given.is_some_and(|t| t > ahead) {
+            return Err(ApiError::new(
+                422,
+                "time",
+                format!(
+                    "more than one epoch ahead of the service's clock ({} s; pre-booking is not supported)",
+                    f.now().as_secs_f64()
+                ),
+            ));
+        }
         let time = given.unwrap_or_else(|| {
             let after_last_epoch = f
                 .gate

@@ -8,10 +8,10 @@
 //! an epoch saw are exactly the requests logged before its record.
 
 use ridepool_demand::RequestId;
-use ridepool_dispatch::{Dispatcher, StopKind, VehicleId};
+use ridepool_dispatch::{Dispatcher, EpochPlan, StopKind, VehicleId};
 use ridepool_network::snap::{SnapReject, Snapper};
 use ridepool_network::{LatLon, NodeId, RoadNetwork, Seconds, TravelTimeOracle};
-use ridepool_sim::engine::EpochLoop;
+use ridepool_sim::engine::{BegunEpoch, EpochLoop};
 use ridepool_sim::{load::Loaded, RequestStatus, RunParams};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
@@ -269,6 +269,12 @@ pub struct EpochFacts {
     pub audit_violations: u64,
 }
 
+/// The dispatcher's plan for a begun epoch and its wall time, s; needs no lock on the
+/// [`Core`], so the service computes it while inputs are accepted and reads are answered.
+pub fn dispatch(setup: &Setup, begun: &BegunEpoch) -> (EpochPlan, f64) {
+    ridepool_sim::engine::dispatch_epoch(&setup.dispatcher, setup.oracle(), begun)
+}
+
 /// The service's state.
 pub struct Core {
     setup: &'static Setup,
@@ -394,8 +400,31 @@ impl Core {
     }
 
     fn step(&mut self) {
+        // Not in flight: the gate logs an epoch only after the last one was committed.
+        if let Ok(begun) = self.begin_epoch() {
+            let (plan, compute_s) = dispatch(self.setup, &begun);
+            self.commit_epoch(begun, plan, compute_s);
+        }
+    }
+
+    /// Begins the epoch at the loop's time ([`EpochLoop::begin_epoch`]); until
+    /// [`Core::commit_epoch`], inputs are refused and reads show the state at the begin.
+    pub fn begin_epoch(&mut self) -> Result<BegunEpoch, Refusal> {
+        self.lp
+            .begin_epoch()
+            .map_err(|e| Refusal::new(409, "epoch", e.to_string()))
+    }
+
+    /// Whether an epoch is begun and not committed.
+    pub fn epoch_in_flight(&self) -> bool {
+        self.lp.epoch_in_flight()
+    }
+
+    /// Carries out the plan computed for `begun` (by [`dispatch`]) and records the epoch's
+    /// facts and plan events.
+    pub fn commit_epoch(&mut self, begun: BegunEpoch, plan: EpochPlan, compute_s: f64) {
         let t = self.lp.now();
-        let pr = self.lp.step();
+        let pr = self.lp.commit_epoch(begun, plan, compute_s);
         self.epochs += 1;
         self.last_epoch = Some(EpochFacts {
             time_s: t.as_secs_f64(),

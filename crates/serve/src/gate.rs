@@ -182,13 +182,6 @@ impl Gate {
                         ));
                     }
                 }
-                if t > self.next_epoch + self.setup.params.epoch {
-                    return Err(Refusal::new(
-                        422,
-                        "time",
-                        "more than one epoch ahead (pre-booking is not supported)",
-                    ));
-                }
                 if let Some(last) = self.last_request_time() {
                     if t < last {
                         return Err(Refusal::new(

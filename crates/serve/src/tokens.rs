@@ -206,10 +206,17 @@ mod tests {
         let c = ClientTokens::read(&path).expect("tokens");
         assert_eq!(
             (c.fleet.as_str(), c.requests.as_str(), c.read.as_str()),
-            ("f0123456789abcdef", "q0123456789abcdef", "r0123456789abcdef")
+            (
+                "f0123456789abcdef",
+                "q0123456789abcdef",
+                "r0123456789abcdef"
+            )
         );
         std::fs::write(&path, "fleet f0123456789abcdef\n").expect("write");
         let e = ClientTokens::read(&path).err().map(|e| e.to_string());
-        assert!(e.as_deref().is_some_and(|e| e.contains("`requests` token")), "{e:?}");
+        assert!(
+            e.as_deref().is_some_and(|e| e.contains("`requests` token")),
+            "{e:?}"
+        );
     }
 }

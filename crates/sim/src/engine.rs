@@ -105,6 +105,25 @@ pub enum LiveError {
     /// Trajectories are recorded for a fixed fleet.
     #[error("the fleet is fixed while trajectories are recorded")]
     FixedFleet,
+    /// An epoch is begun and not committed ([`EpochLoop::begin_epoch`]).
+    #[error("an epoch is being dispatched")]
+    EpochInFlight,
+}
+
+/// An epoch begun ([`EpochLoop::begin_epoch`]): arrivals admitted, expired requests rejected,
+/// the dispatcher's input made. The plan for it may be computed anywhere (the loop is not
+/// needed); [`EpochLoop::commit_epoch`] carries it out.
+pub struct BegunEpoch {
+    snap: Snapshot,
+    new_requests: usize,
+    occupancy: String,
+}
+
+impl BegunEpoch {
+    /// The dispatcher's input.
+    pub fn snapshot(&self) -> &Snapshot {
+        &self.snap
+    }
 }
 
 /// Where a request stands.
@@ -256,6 +275,19 @@ pub struct EpochLoop<'a> {
     events: Vec<Event>,
     captured: Option<Snapshot>,
     recorder: Option<Recorder>,
+    /// An epoch is begun and not committed: live inputs wait.
+    in_flight: bool,
+}
+
+/// Step 4 of an epoch: the dispatcher's plan for `begun`, and its wall time in seconds.
+pub fn dispatch_epoch(
+    dispatcher: &Dispatcher,
+    oracle: &dyn TravelTimeOracle,
+    begun: &BegunEpoch,
+) -> (EpochPlan, f64) {
+    let t = Instant::now();
+    let plan = dispatcher.dispatch(&begun.snap, oracle);
+    (plan, t.elapsed().as_secs_f64())
 }
 
 /// Runs a simulation. `stop` interrupts the run between epochs (the result is then marked
@@ -336,7 +368,28 @@ impl<'a> EpochLoop<'a> {
             recorder: p
                 .trajectories
                 .then(|| Recorder::new(inp.fleet_start, p.window.start, p.capacity)),
+            in_flight: false,
         }
+    }
+
+    /// Live inputs are refused between [`EpochLoop::begin_epoch`] and
+    /// [`EpochLoop::commit_epoch`]: the plan being computed is for the state at the begin.
+    fn settled(&self) -> Result<(), LiveError> {
+        if self.in_flight {
+            Err(LiveError::EpochInFlight)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Whether an epoch is begun and not committed.
+    pub fn epoch_in_flight(&self) -> bool {
+        self.in_flight
+    }
+
+    /// Epochs committed so far.
+    pub fn epochs_run(&self) -> usize {
+        self.epochs.len()
     }
 
     /// Live use (a dispatch service): a request that arrives now or later, after every
@@ -353,6 +406,7 @@ impl<'a> EpochLoop<'a> {
         source_id: Option<u64>,
         seats: u8,
     ) -> Result<RequestId, LiveError> {
+        self.settled()?;
         let n = self.net_nodes();
         if origin.idx() >= n || destination.idx() >= n {
             return Err(LiveError::UnknownNode);
@@ -404,6 +458,7 @@ impl<'a> EpochLoop<'a> {
     /// Live use: a vehicle that joins the fleet now at `node`, idle; it gets the next id.
     /// Not available while trajectories are recorded (their files describe a fixed fleet).
     pub fn add_vehicle(&mut self, node: NodeId, capacity: u8) -> Result<VehicleId, LiveError> {
+        self.settled()?;
         if node.idx() >= self.net_nodes() {
             return Err(LiveError::UnknownNode);
         }
@@ -425,6 +480,7 @@ impl<'a> EpochLoop<'a> {
     /// kept for the next epoch to re-plan from there (`true`). The auditor is told, so the
     /// jump is not a movement it checks.
     pub fn relocate(&mut self, v: VehicleId, node: NodeId) -> Result<bool, LiveError> {
+        self.settled()?;
         if node.idx() >= self.net_nodes() {
             return Err(LiveError::UnknownNode);
         }
@@ -462,6 +518,7 @@ impl<'a> EpochLoop<'a> {
         r: RequestId,
         pickup: bool,
     ) -> Result<bool, LiveError> {
+        self.settled()?;
         let s = self.state.get(r.idx()).ok_or(LiveError::UnknownRequest)?;
         if v.idx() >= self.fleet.len() {
             return Err(LiveError::UnknownVehicle);
@@ -612,15 +669,49 @@ impl<'a> EpochLoop<'a> {
     /// moves and then returns the error.
     pub fn step_with(&mut self, hooks: &mut dyn Hooks) -> Result<Progress, HookError> {
         let declined = self.ask_acceptance(hooks)?;
+        let begun = self.begin(&declined);
+        let (mut plan, epoch_s) = dispatch_epoch(self.dispatcher, self.inp.oracle, &begun);
+        let hook_error = self.ask_rebalancing(hooks, &begun.snap, &mut plan).err();
+        let progress = self.commit_epoch(begun, plan, epoch_s);
+        match hook_error {
+            Some(e) => Err(e),
+            None => Ok(progress),
+        }
+    }
+
+    /// Live use, where the plan is computed without holding the loop: steps 1–3 of an epoch
+    /// ([`EpochLoop::step`] is `begin_epoch`, [`dispatch_epoch`], `commit_epoch`). Until the
+    /// commit, live inputs are refused ([`LiveError::EpochInFlight`]) and reads show the
+    /// state at the begin.
+    pub fn begin_epoch(&mut self) -> Result<BegunEpoch, LiveError> {
+        self.settled()?;
+        Ok(self.begin(&[]))
+    }
+
+    fn begin(&mut self, declined: &[usize]) -> BegunEpoch {
         self.events.clear();
-        let new_requests = self.admit_arrivals(&declined);
+        let new_requests = self.admit_arrivals(declined);
         self.reject_expired();
         let occupancy = self.occupancy();
         let snap = self.snapshot();
-        let t_dispatch = Instant::now();
-        let mut plan = self.dispatcher.dispatch(&snap, self.inp.oracle);
-        let epoch_s = t_dispatch.elapsed().as_secs_f64();
-        let hook_error = self.ask_rebalancing(hooks, &snap, &mut plan).err();
+        self.in_flight = true;
+        BegunEpoch {
+            snap,
+            new_requests,
+            occupancy,
+        }
+    }
+
+    /// Steps 5–7 of the epoch `begun`: carries out `plan` (the dispatcher's answer for
+    /// `begun`'s snapshot, computed in `epoch_s` seconds), drives to the next epoch, audits
+    /// and records; returns the progress after it.
+    pub fn commit_epoch(&mut self, begun: BegunEpoch, plan: EpochPlan, epoch_s: f64) -> Progress {
+        let BegunEpoch {
+            snap,
+            new_requests,
+            occupancy,
+        } = begun;
+        self.in_flight = false;
         self.apply_plan(&snap, &plan);
         if let Some(r) = self.recorder.as_mut() {
             r.record_plans(self.t, &self.fleet);
@@ -645,17 +736,23 @@ impl<'a> EpochLoop<'a> {
             },
         );
         self.t = t_next;
-        let progress = Progress {
+        Progress {
             time: t_next,
             served: self.served,
             ended: self.ended,
             total: self.requests.len(),
             epoch_s,
-        };
-        match hook_error {
-            Some(e) => Err(e),
-            None => Ok(progress),
         }
+    }
+
+    /// The dispatcher the loop plans with.
+    pub fn dispatcher(&self) -> &'a Dispatcher {
+        self.dispatcher
+    }
+
+    /// The travel-time oracle.
+    pub fn oracle(&self) -> &'a dyn TravelTimeOracle {
+        self.inp.oracle
     }
 
     /// The requests arriving this epoch that the acceptance rule declines (nothing changes

@@ -1,6 +1,7 @@
 //! Live inputs: a loop that starts with no request and no vehicle and is given them as they
 //! come ([`EpochLoop::submit`], [`EpochLoop::add_vehicle`]) runs exactly the batch run — the
-//! same `requests.csv` and the same per-epoch digests — and refuses inputs it could not honour.
+//! same `requests.csv` and the same per-epoch digests, also when epochs are begun, planned
+//! apart and committed as the service runs them — and refuses inputs it could not honour.
 
 use ridepool_network::{NodeId, Seconds};
 use ridepool_sim::engine::EpochLoop;
@@ -55,7 +56,25 @@ fn a_loop_fed_live_equals_the_batch_run() {
         if next == all.requests.len() && lp.all_ended() {
             break;
         }
-        lp.step();
+        // Every other epoch in three parts, as the service runs them: begin, the plan
+        // computed without the loop, commit. In flight the loop refuses live inputs.
+        if lp.epochs_run() % 2 == 1 {
+            let begun = lp.begin_epoch().expect("begin");
+            assert!(matches!(lp.begin_epoch(), Err(LiveError::EpochInFlight)));
+            assert!(matches!(
+                lp.submit(NodeId(0), NodeId(1), lp.now() + Seconds::new(1), None, 1),
+                Err(LiveError::EpochInFlight)
+            ));
+            assert!(matches!(
+                lp.relocate(ridepool_dispatch::VehicleId(0), NodeId(1)),
+                Err(LiveError::EpochInFlight)
+            ));
+            let (plan, secs) =
+                ridepool_sim::engine::dispatch_epoch(lp.dispatcher(), lp.oracle(), &begun);
+            lp.commit_epoch(begun, plan, secs);
+        } else {
+            lp.step();
+        }
         statuses_seen += (0..next)
             .filter(|&i| {
                 matches!(
