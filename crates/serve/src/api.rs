@@ -198,7 +198,8 @@ pub fn open(
         relocations: core.relocations,
         ..Stats::default()
     };
-    let events = core.events.clone();
+    let mut core = core;
+    let events = core.take_events();
     let epochs = core.epochs;
     let app = Arc::new(App {
         setup,
@@ -367,7 +368,6 @@ impl App {
         // The queue ends with the epoch's record: the inputs before it, then the epoch.
         let inputs = before.split_last().map_or(&[][..], |(_, rest)| rest);
         apply_inputs(&mut engine, inputs);
-        let first_event = engine.events.len();
         let begun = engine.begin_epoch()?;
         drop(engine);
         let (plan, compute_s) = crate::core::dispatch(self.setup, &begun);
@@ -382,7 +382,7 @@ impl App {
             }
             st.late_epochs += u64::from(late);
         }
-        lock(&self.events).extend_from_slice(&engine.events[first_event..]);
+        lock(&self.events).extend(engine.take_events());
         let epochs = engine.epochs;
         self.apply_queue(&mut engine);
         drop(engine);

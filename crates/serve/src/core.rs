@@ -288,8 +288,10 @@ pub struct Core {
     pub stops_followed: u64,
     /// Epochs run.
     pub epochs: u64,
-    /// Plan events (all of them: a client resumes from any sequence number).
-    pub events: Vec<PlanEvent>,
+    /// Plan events issued so far (the next one is numbered `events_issued + 1`).
+    pub events_issued: u64,
+    /// Plan events not yet taken by [`Core::take_events`].
+    new_events: Vec<PlanEvent>,
     /// The last epoch.
     pub last_epoch: Option<EpochFacts>,
 }
@@ -319,7 +321,8 @@ impl Core {
             relocations: 0,
             stops_followed: 0,
             epochs: 0,
-            events: Vec::new(),
+            events_issued: 0,
+            new_events: Vec::new(),
             last_epoch: None,
         }
     }
@@ -415,6 +418,12 @@ impl Core {
             .map_err(|e| Refusal::new(409, "epoch", e.to_string()))
     }
 
+    /// The plan events issued since the last call, in sequence order (the service keeps
+    /// them for its event streams; after a replay, every event of the log).
+    pub fn take_events(&mut self) -> Vec<PlanEvent> {
+        std::mem::take(&mut self.new_events)
+    }
+
     /// Whether an epoch is begun and not committed.
     pub fn epoch_in_flight(&self) -> bool {
         self.lp.epoch_in_flight()
@@ -442,8 +451,9 @@ impl Core {
             if stops != self.plans[i] {
                 let view = self.plan_of(VehicleId(i as u32));
                 self.plans[i] = stops;
-                let seq = self.events.len() as u64 + 1;
-                self.events.push(PlanEvent {
+                self.events_issued += 1;
+                let seq = self.events_issued;
+                self.new_events.push(PlanEvent {
                     seq,
                     epoch_s: t.as_secs_f64(),
                     vehicle: self.keys[i].clone(),

@@ -2,30 +2,20 @@
 //! audited), a rebalancer's targets replace the dispatcher's, and bad answers are errors that
 //! leave a consistent, audited state.
 
+mod common;
+
 use ridepool_demand::Request;
 use ridepool_dispatch::VehicleId;
 use ridepool_network::{NodeId, Seconds};
 use ridepool_sim::engine::EpochLoop;
 use ridepool_sim::hooks::{HookError, Hooks, RebalanceView};
 use ridepool_sim::metrics::Status;
-use ridepool_sim::{load, Scenario, SimResult};
+use ridepool_sim::{Scenario, SimResult};
 use std::time::Instant;
-
-fn scenario() -> Scenario {
-    Scenario {
-        method: ridepool_sim::Method::Speedup,
-        vehicles: 60,
-        max_wait_s: 120.0,
-        max_delay_s: 240.0,
-        ..Scenario::default()
-    }
-}
 
 /// Steps `s` to the end with `hooks`, collecting every hook error (the run goes on).
 fn run(s: &Scenario, hooks: &mut dyn Hooks) -> (SimResult, Vec<HookError>) {
-    let inputs = load::load(s).expect("inputs");
-    let d = ridepool_sim::dispatcher_for(s, &inputs).expect("dispatcher");
-    let p = ridepool_sim::run_params(s, &inputs).expect("params");
+    let (inputs, d, p) = common::prepare(s);
     let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
     let mut errors = Vec::new();
     while !lp.all_ended() && !lp.overran() {
@@ -45,7 +35,7 @@ impl Hooks for DeclineEveryThird {
 
 #[test]
 fn declined_requests_end_at_arrival_and_the_run_stays_clean() {
-    let (res, errors) = run(&scenario(), &mut DeclineEveryThird);
+    let (res, errors) = run(&common::small_speedup(), &mut DeclineEveryThird);
     assert!(errors.is_empty());
     let s = &res.summary;
     assert_eq!(s.audit_violations, 0, "{:?}", res.audit_messages);
@@ -80,7 +70,7 @@ impl Hooks for AllToOneNode {
 
 #[test]
 fn a_rebalancer_replaces_the_dispatchers_moves_and_bad_answers_are_errors() {
-    let s = scenario();
+    let s = common::small_speedup();
     let (plain, _) = run(&s, &mut ridepool_sim::hooks::NoHooks);
     let mut one = AllToOneNode {
         bad: None,

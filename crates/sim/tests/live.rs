@@ -3,27 +3,17 @@
 //! same `requests.csv` and the same per-epoch digests, also when epochs are begun, planned
 //! apart and committed as the service runs them — and refuses inputs it could not honour.
 
+mod common;
+
 use ridepool_network::{NodeId, Seconds};
 use ridepool_sim::engine::EpochLoop;
-use ridepool_sim::{load, output, LiveError, RequestStatus, RunInputs, Scenario};
+use ridepool_sim::{output, LiveError, RequestStatus, RunInputs};
 use std::time::Instant;
-
-fn scenario() -> Scenario {
-    Scenario {
-        method: ridepool_sim::Method::Speedup,
-        vehicles: 60,
-        max_wait_s: 120.0,
-        max_delay_s: 240.0,
-        ..Scenario::default()
-    }
-}
 
 #[test]
 fn a_loop_fed_live_equals_the_batch_run() {
-    let s = scenario();
-    let inputs = load::load(&s).expect("inputs");
-    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
-    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let s = common::small_speedup();
+    let (inputs, d, p) = common::prepare(&s);
     let batch = ridepool_sim::engine::run(
         inputs.run_inputs(),
         &d,
@@ -119,10 +109,8 @@ fn a_loop_fed_live_equals_the_batch_run() {
 
 #[test]
 fn live_inputs_that_cannot_be_honoured_are_refused() {
-    let s = scenario();
-    let inputs = load::load(&s).expect("inputs");
-    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
-    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let s = common::small_speedup();
+    let (inputs, d, p) = common::prepare(&s);
     let empty = RunInputs {
         requests: &[],
         fleet_start: &[],
@@ -161,10 +149,8 @@ fn live_inputs_that_cannot_be_honoured_are_refused() {
 
 #[test]
 fn reported_positions_move_the_model_and_nobody_is_lost() {
-    let s = scenario();
-    let inputs = load::load(&s).expect("inputs");
-    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
-    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let s = common::small_speedup();
+    let (inputs, d, p) = common::prepare(&s);
     let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
     let n = inputs.net.num_nodes() as u32;
     // Agreeing with the model changes nothing.
@@ -225,10 +211,8 @@ fn reported_positions_move_the_model_and_nobody_is_lost() {
 fn reported_pickups_and_dropoffs_are_followed_and_audited() {
     use ridepool_dispatch::VehicleId;
     use ridepool_sim::engine::RequestStatus as St;
-    let s = scenario();
-    let inputs = load::load(&s).expect("inputs");
-    let d = ridepool_sim::dispatcher_for(&s, &inputs).expect("dispatcher");
-    let p = ridepool_sim::run_params(&s, &inputs).expect("params");
+    let s = common::small_speedup();
+    let (inputs, d, p) = common::prepare(&s);
     let mut lp = EpochLoop::new(inputs.run_inputs(), &d, &p);
     let (mut picked, mut dropped) = (Vec::new(), 0);
     while !lp.all_ended() && !lp.overran() {

@@ -1,5 +1,6 @@
-//! Shared by the simulation tests: the real-data directory, running a scenario to its
-//! `requests.csv` bytes, and comparing two runs' dispatch epoch by epoch.
+//! Shared by the simulation tests: the real-data directory, the small scenario stepped by the
+//! live and hook tests, running a scenario to its `requests.csv` bytes, and comparing two
+//! runs' dispatch epoch by epoch.
 #![allow(dead_code)] // each test crate uses a part
 
 use ridepool_sim::{load, output, Scenario, SimResult};
@@ -25,6 +26,32 @@ pub fn manhattan(data: &std::path::Path, requests: &str) -> Scenario {
         requests: Some(data.join(requests)),
         ..Default::default()
     }
+}
+
+/// The small scenario the live and hook tests step through: the default city, 60 vehicles,
+/// the speed-up method, Ω/Δ 120/240 s.
+pub fn small_speedup() -> Scenario {
+    Scenario {
+        method: ridepool_sim::Method::Speedup,
+        vehicles: 60,
+        max_wait_s: 120.0,
+        max_delay_s: 240.0,
+        ..Scenario::default()
+    }
+}
+
+/// `s`'s inputs, dispatcher and run parameters, for a loop to step.
+pub fn prepare(
+    s: &Scenario,
+) -> (
+    load::Loaded,
+    ridepool_dispatch::Dispatcher,
+    ridepool_sim::RunParams,
+) {
+    let inputs = load::load(s).expect("inputs");
+    let d = ridepool_sim::dispatcher_for(s, &inputs).expect("dispatcher");
+    let p = ridepool_sim::run_params(s, &inputs).expect("params");
+    (inputs, d, p)
 }
 
 /// Loads and simulates `s` with no interruption.
