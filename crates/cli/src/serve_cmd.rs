@@ -89,6 +89,19 @@ pub fn run(args: ServeArgs, threads: usize) -> Result<()> {
     if !(args.rate.is_finite() && args.rate > 0.0) {
         bail!("--rate: must be positive");
     }
+    for (key, on) in [
+        (
+            "dispatch.solver.time_limit_s",
+            s.dispatch.solver.time_limit_s > 0.0,
+        ),
+        ("dispatch.rtv_budget_ms", s.dispatch.rtv_budget_ms > 0),
+    ] {
+        if on {
+            eprintln!(
+                "warning: {key} is a wall-clock budget: where it binds, a restart and serve-replay will not reproduce the assignments (use solver.node_limit and the candidate caps for budgets that do)"
+            );
+        }
+    }
     eprintln!("loading {} ...", s.network);
     let loaded = load::load(&s)?;
     crate::print_warnings(&loaded.warnings);
