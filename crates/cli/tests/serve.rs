@@ -686,7 +686,24 @@ fn requests_are_accepted_while_an_epoch_computes() {
     // are answered from the state at the epoch's begin.
     let (plan_code, plan) = call("GET", &u("/v1/vehicles/v3/plan"), READ, None);
     let (seen_code, seen) = call("GET", &u("/v1/requests/0"), READ, None);
+    // What arrives during the epoch is not in the loop yet; it is answered from the log.
+    let new_id = r["id"].as_u64().expect("id");
+    let (new_code, new) = call("GET", &u(&format!("/v1/requests/{new_id}")), READ, None);
+    let late_car = r#"{"position": {"node": 44}, "capacity": 4}"#;
+    let (car_code, _) = call("PUT", &u("/v1/vehicles/late"), FLEET, Some(late_car));
+    let (late_code, late) = call("GET", &u("/v1/vehicles/late/plan"), READ, None);
     let answered_during_epoch = !clock.is_finished();
+    assert_eq!(
+        (new_code, new["status"].as_str()),
+        (200, Some("waiting")),
+        "{new}"
+    );
+    assert_eq!(car_code, 201);
+    assert_eq!(
+        (late_code, late["node"].as_i64()),
+        (200, Some(44)),
+        "{late}"
+    );
     assert_eq!(code, 201, "{r}");
     assert_eq!(r["status"].as_str(), Some("waiting"));
     assert_eq!(

@@ -797,9 +797,11 @@ async fn get_request(
             return Err(unknown());
         }
     }
-    let view = with_engine(&app, move |core| core.request_view(id))
-        .await?
-        .ok_or_else(unknown)?;
+    // A request accepted while an epoch computes is not in the loop yet: the log's facts.
+    let view = match with_engine(&app, move |core| core.request_view(id)).await? {
+        Some(v) => v,
+        None => lock(&app.front).gate.waiting_view(id).ok_or_else(unknown)?,
+    };
     Ok(Json(view).into_response())
 }
 
@@ -813,9 +815,14 @@ async fn get_plan(
         return Err(ApiError::new(404, "id", format!("no vehicle {key}")));
     }
     let k = key.clone();
-    let plan = with_engine(&app, move |core| core.vehicle_plan(&k))
-        .await?
-        .ok_or_else(|| ApiError::new(404, "id", format!("no vehicle {key}")))?;
+    // A vehicle registered while an epoch computes is not in the loop yet: the log's facts.
+    let plan = match with_engine(&app, move |core| core.vehicle_plan(&k)).await? {
+        Some(p) => p,
+        None => lock(&app.front)
+            .gate
+            .pending_plan(&key)
+            .ok_or_else(|| ApiError::new(404, "id", format!("no vehicle {key}")))?,
+    };
     Ok(Json(plan).into_response())
 }
 

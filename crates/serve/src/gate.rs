@@ -30,6 +30,8 @@ pub struct Gate {
     setup: &'static Setup,
     started: bool,
     capacity_of: HashMap<String, u8>,
+    /// Each vehicle's last registered or reported node.
+    last_node: HashMap<String, u32>,
     next_epoch: Seconds,
     epochs: u64,
     requests: Vec<Logged>,
@@ -42,6 +44,7 @@ impl Gate {
             setup,
             started: false,
             capacity_of: HashMap::new(),
+            last_node: HashMap::new(),
             next_epoch: start,
             epochs: 0,
             requests: Vec::new(),
@@ -209,10 +212,18 @@ impl Gate {
     pub fn note(&mut self, input: &Input) -> Option<u32> {
         match input {
             Input::Start { .. } => self.started = true,
-            Input::Vehicle { key, capacity, .. } => {
+            Input::Vehicle {
+                key,
+                capacity,
+                node,
+            } => {
                 self.capacity_of.insert(key.clone(), *capacity);
+                self.last_node.insert(key.clone(), *node);
             }
-            Input::Position { .. } | Input::Report { .. } => {}
+            Input::Position { key, node } => {
+                self.last_node.insert(key.clone(), *node);
+            }
+            Input::Report { .. } => {}
             Input::Request {
                 origin,
                 destination,
@@ -238,6 +249,21 @@ impl Gate {
             }
         }
         None
+    }
+
+    /// The plan of a vehicle the loop has not seen yet (registered while an epoch computes):
+    /// where it was registered or last reported, empty.
+    pub fn pending_plan(&self, key: &str) -> Option<serde_json::Value> {
+        let capacity = self.capacity_of(key)?;
+        let node = *self.last_node.get(key)?;
+        Some(serde_json::json!({
+            "id": key,
+            "node": self.setup.net().external_id(NodeId(node)),
+            "capacity": capacity,
+            "onboard": [],
+            "rebalancing": false,
+            "stops": [],
+        }))
     }
 
     /// The answer about a request the loop has not seen yet (it waits for its first epoch).
