@@ -554,7 +554,8 @@ fn a_killed_server_restarts_with_every_acknowledged_request_and_nothing_else() {
 }
 
 /// Manhattan (real network and trips): the simulator driving the service over HTTP writes the
-/// same `requests.csv` as the in-process run, byte for byte.
+/// same `requests.csv` as the in-process run, byte for byte, and so does the live log replayed
+/// offline; with one seat per request and with parties of one to three.
 #[test]
 fn simulate_via_http_equals_the_in_process_run() {
     let shared = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
@@ -562,29 +563,69 @@ fn simulate_via_http_equals_the_in_process_run() {
         eprintln!("skipped: {} not present", shared.display());
         return;
     }
-    let dir = tempfile::tempdir().expect("tmp");
-    let scenario = dir.path().join("s.toml");
-    std::fs::write(
-        &scenario,
-        format!(
-            "network = {:?}\nrequests = {:?}\nwindow = \"07:30-07:45\"\nvehicles = 120\nmethod = \"speedup\"\nmax_wait_s = 120\nmax_delay_s = 240\n",
-            shared.join("manhattan"),
-            shared.join("nyc-2016-01/requests_10.csv")
-        ),
-    )
-    .expect("scenario");
+    let scenario = |dir: &Path, requests: &Path| {
+        let path = dir.join("s.toml");
+        std::fs::write(
+            &path,
+            format!(
+                "network = {:?}\nrequests = {:?}\nwindow = \"07:30-07:45\"\nvehicles = 120\nmethod = \"speedup\"\nmax_wait_s = 120\nmax_delay_s = 240\n",
+                shared.join("manhattan"),
+                requests
+            ),
+        )
+        .expect("scenario");
+        path
+    };
+    let singles = tempfile::tempdir().expect("tmp");
+    let trips = shared.join("nyc-2016-01/requests_10.csv");
+    let single_scenario = scenario(singles.path(), &trips);
+    via_equals_in_process(singles.path(), &single_scenario);
+    // The same requests as parties of 1, 2, 1, 3, ... seats, in a node-id trip file.
+    let parties = tempfile::tempdir().expect("tmp");
+    let s = ridepool_sim::Scenario::from_file(&single_scenario).expect("scenario");
+    let inputs = ridepool_sim::load::load(&s).expect("inputs");
+    let reqs: Vec<ridepool_demand::Request> = inputs
+        .demand
+        .requests
+        .iter()
+        .enumerate()
+        .map(|(i, r)| ridepool_demand::Request {
+            seats: [1, 2, 1, 3][i % 4],
+            ..r.clone()
+        })
+        .collect();
+    let file = parties.path().join("parties.csv");
+    ridepool_demand::write::write_node_csv(&file, &reqs, &inputs.net).expect("write");
+    via_equals_in_process(parties.path(), &scenario(parties.path(), &file));
+    let csv = std::fs::read_to_string(parties.path().join("via/requests.csv")).expect("csv");
+    let seats_col = csv
+        .lines()
+        .next()
+        .and_then(|h| h.split(',').position(|c| c == "seats"))
+        .expect("seats column");
+    assert!(
+        csv.lines()
+            .skip(1)
+            .any(|l| l.split(',').nth(seats_col) == Some("3")),
+        "no party of three in the service's requests.csv"
+    );
+}
+
+/// `simulate --via` a driven service on `scenario`, the in-process run, and `serve-replay` of
+/// the service's log give the same `requests.csv`; the replay's audit is clean.
+fn via_equals_in_process(dir: &Path, scenario: &Path) {
     let srv = start(
-        dir.path(),
-        &dir.path().join("data"),
+        dir,
+        &dir.join("data"),
         &["--config", scenario.to_str().expect("path")],
     );
-    let via = dir.path().join("via");
-    let inproc = dir.path().join("inproc");
+    let via = dir.join("via");
+    let inproc = dir.join("inproc");
     let ok = Command::new(bin())
         .args(["simulate", "--config"])
-        .arg(&scenario)
+        .arg(scenario)
         .args(["--via", &srv.url, "--via-tokens"])
-        .arg(dir.path().join("tokens"))
+        .arg(dir.join("tokens"))
         .arg("--out")
         .arg(&via)
         .status()
@@ -592,7 +633,7 @@ fn simulate_via_http_equals_the_in_process_run() {
     assert!(ok.success());
     let ok = Command::new(bin())
         .args(["simulate", "--config"])
-        .arg(&scenario)
+        .arg(scenario)
         .arg("--out")
         .arg(&inproc)
         .stdout(Stdio::null())
@@ -609,12 +650,12 @@ fn simulate_via_http_equals_the_in_process_run() {
     let (_, m) = call("GET", &format!("{}/v1/health", srv.url), "", None);
     assert!(m["epochs"].as_u64() > Some(20));
     // The live log, replayed offline through the dispatcher and the auditor: the same run.
-    let replayed = dir.path().join("replayed");
+    let replayed = dir.join("replayed");
     let out = Command::new(bin())
         .args(["serve-replay"])
-        .arg(dir.path().join("data"))
+        .arg(dir.join("data"))
         .arg("--config")
-        .arg(&scenario)
+        .arg(scenario)
         .arg("--out")
         .arg(&replayed)
         .output()
