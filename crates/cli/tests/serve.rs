@@ -99,6 +99,23 @@ fn call(method: &str, url: &str, token: &str, body: Option<&str>) -> (u16, serde
     )
 }
 
+/// The service's next epoch time, s.
+fn next_epoch_s(url: &str) -> f64 {
+    call("GET", &format!("{url}/v1/health"), "", None).1["next_epoch_s"]
+        .as_f64()
+        .expect("next epoch")
+}
+
+/// Drives the clock to `to` s: the status and the answer.
+fn clock_to(url: &str, to: f64) -> (u16, serde_json::Value) {
+    call(
+        "POST",
+        &format!("{url}/v1/clock"),
+        FLEET,
+        Some(&format!(r#"{{"to": {to}}}"#)),
+    )
+}
+
 fn field(v: &serde_json::Value) -> &str {
     v["error"]["field"].as_str().unwrap_or("")
 }
@@ -239,12 +256,7 @@ fn endpoints_answer_and_refuse_clearly() {
 
     // The clock: an epoch assigns the request; the plan and the event stream show it.
     let now = h["next_epoch_s"].as_f64().expect("next epoch");
-    let (code, c) = call(
-        "POST",
-        &u("/v1/clock"),
-        FLEET,
-        Some(&format!(r#"{{"to": {}}}"#, now + 60.0)),
-    );
+    let (code, c) = clock_to(&srv.url, now + 60.0);
     assert_eq!((code, c["epochs_run"].as_u64()), (200, Some(3)), "{c}");
     let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
     assert!(
@@ -460,9 +472,7 @@ fn a_killed_server_restarts_with_every_acknowledged_request_and_nothing_else() {
         call("PUT", &format!("{}/v1/vehicles/a", srv.url), FLEET, Some(v)).0,
         201
     );
-    let start_s = call("GET", &format!("{}/v1/health", srv.url), "", None).1["next_epoch_s"]
-        .as_f64()
-        .expect("t");
+    let start_s = next_epoch_s(&srv.url);
     // A client thread streams requests; the server is killed in the middle of the stream.
     let url = srv.url.clone();
     let client = std::thread::spawn(move || {
@@ -701,17 +711,9 @@ fn requests_are_accepted_while_an_epoch_computes() {
         let (code, r) = call("POST", &u("/v1/requests"), REQUESTS, Some(&body));
         assert!(code == 201 || field(&r) == "destination", "{r}");
     }
-    let (_, h) = call("GET", &u("/v1/health"), "", None);
-    let to = h["next_epoch_s"].as_f64().expect("t");
-    let clock_url = u("/v1/clock");
-    let clock = std::thread::spawn(move || {
-        call(
-            "POST",
-            &clock_url,
-            FLEET,
-            Some(&format!(r#"{{"to": {to}}}"#)),
-        )
-    });
+    let to = next_epoch_s(&srv.url);
+    let url = srv.url.clone();
+    let clock = std::thread::spawn(move || clock_to(&url, to));
     std::thread::sleep(std::time::Duration::from_millis(300));
     assert!(
         !clock.is_finished(),
@@ -831,14 +833,8 @@ fn a_restart_restores_plans_and_event_sequence_numbers() {
         );
         call("POST", &u("/v1/requests"), REQUESTS, Some(&body));
     }
-    let (_, h) = call("GET", &u("/v1/health"), "", None);
-    let t0 = h["next_epoch_s"].as_f64().expect("t");
-    let (code, _) = call(
-        "POST",
-        &u("/v1/clock"),
-        FLEET,
-        Some(&format!(r#"{{"to": {}}}"#, t0 + 90.0)),
-    );
+    let t0 = next_epoch_s(&srv.url);
+    let (code, _) = clock_to(&srv.url, t0 + 90.0);
     assert_eq!(code, 200);
     let n = metric(&srv.url, "ridepool_plan_events_total") as usize;
     assert!(n >= 3, "{n} plan events");
@@ -914,12 +910,7 @@ fn the_wall_clock_runs_epochs_on_time() {
         (2..=5).contains(&epochs),
         "{epochs} epochs in 3.5 s of 1 s epochs"
     );
-    let (code, e) = call(
-        "POST",
-        &format!("{}/v1/clock", srv.url),
-        FLEET,
-        Some(r#"{"to": 1}"#),
-    );
+    let (code, e) = clock_to(&srv.url, 1.0);
     assert_eq!((code, field(&e)), (409, "clock"));
 }
 
@@ -955,14 +946,7 @@ fn a_party_rides_where_its_seats_fit() {
     );
     assert_eq!((code, r["seats"].as_u64()), (201, Some(3)), "{r}");
     let id = r["id"].as_u64().expect("id");
-    let (_, h) = call("GET", &u("/v1/health"), "", None);
-    let to = h["next_epoch_s"].as_f64().expect("t");
-    let (code, c) = call(
-        "POST",
-        &u("/v1/clock"),
-        FLEET,
-        Some(&format!(r#"{{"to": {to}}}"#)),
-    );
+    let (code, c) = clock_to(&srv.url, next_epoch_s(&srv.url));
     assert_eq!(code, 200, "{c}");
     let (_, st) = call("GET", &u(&format!("/v1/requests/{id}")), READ, None);
     // Both cars stand at the origin: the big one picks the party up at the epoch.

@@ -47,7 +47,8 @@ pub struct Request {
     pub seats: u8,
 }
 
-fn one_seat() -> u8 {
+/// One seat: the party size of a request that states none (a serde default).
+pub fn one_seat() -> u8 {
     1
 }
 

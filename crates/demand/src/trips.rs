@@ -10,7 +10,7 @@
 //! * **mapped**: any CSV with a [`ColumnMap`] naming the columns.
 //!
 //! Any layout may carry a `seats` column (for **mapped**, the column `seats=COL` names): the
-//! seats the party needs, an integer in `1..=20`. Without one every request needs one seat.
+//! seats the party needs, an integer in `1..=MAX_SEATS` (20). Without one every request needs one seat.
 //! (TLC's `passenger_count` is not read as seats: it is the driver's entry, often 0, and the
 //! paper's studies count one seat per request; name it with `--columns` to use it.)
 //!

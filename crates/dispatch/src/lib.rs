@@ -37,7 +37,7 @@ pub use config::{DispatchConfig, DispatchTuning, ServiceLimits, Techniques};
 pub use dispatcher::{Dispatcher, EpochPlan, EpochStats, VehiclePlan};
 pub use rebalance::Rebalancer;
 pub use route::{Route, Stop, StopKind};
-pub use snapshot::{Passenger, PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
+pub use snapshot::{seats_of, Passenger, PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 
 /// The dispatch crate's errors.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

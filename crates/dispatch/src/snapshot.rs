@@ -48,12 +48,13 @@ pub struct Passenger {
     /// Earliest possible drop-off `t_r + t*_r`; delay is measured from it.
     pub ideal_dropoff: Seconds,
     /// Seats it occupies.
-    #[serde(default = "one_seat")]
+    #[serde(default = "ridepool_demand::request::one_seat")]
     pub seats: u8,
 }
 
-fn one_seat() -> u8 {
-    1
+/// Seats the `passengers` occupy together.
+pub fn seats_of(passengers: &[Passenger]) -> u32 {
+    passengers.iter().map(|p| u32::from(p.seats)).sum()
 }
 
 /// A vehicle as the planner sees it: at `node` at `time` (the next node it reaches, and when).
@@ -86,7 +87,7 @@ impl VehicleState {
 
     /// Seats its passengers occupy.
     pub fn load(&self) -> u32 {
-        self.onboard.iter().map(|p| u32::from(p.seats)).sum()
+        seats_of(&self.onboard)
     }
 }
 
@@ -108,7 +109,7 @@ pub struct PoolRequest {
     /// `t_r + t*_r + Δ`.
     pub dropoff_deadline: Seconds,
     /// Seats the party needs.
-    #[serde(default = "one_seat")]
+    #[serde(default = "ridepool_demand::request::one_seat")]
     pub seats: u8,
     /// The vehicle it was assigned to in an earlier epoch (it must stay served).
     pub assigned_to: Option<VehicleId>,

@@ -12,10 +12,6 @@ use ridepool_dispatch::config::{PlannerConfig, Pruning};
 use ridepool_dispatch::planner::Planner;
 use ridepool_dispatch::{PoolRequest, Route, StopKind, VehicleState};
 use ridepool_network::{Seconds, TravelTimeOracle};
-use std::sync::atomic::{AtomicU64, Ordering};
-
-static NODES_AT_ARRIVAL: AtomicU64 = AtomicU64::new(0);
-static NODES_PROACTIVE: AtomicU64 = AtomicU64::new(0);
 
 /// Re-derives a route's times and cost from scratch and checks every constraint.
 fn valid(
@@ -85,29 +81,7 @@ proptest! {
         let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][tight as usize];
         let v = vehicle(o, &mut rng, 0, now, cap, onboard);
         let reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
-        let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        let want = brute_force(o, &v, &refs);
-        let mut results = Vec::new();
-        for (pruning, counter) in [(Pruning::AtArrival, &NODES_AT_ARRIVAL), (Pruning::LookAhead, &NODES_PROACTIVE)] {
-            let p = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12 }, pruning);
-            let mut nodes = 0;
-            let got = p.plan(&v, &refs, &mut nodes);
-            counter.fetch_add(nodes, Ordering::Relaxed);
-            prop_assert_eq!(got.as_ref().map(|r| r.cost), want, "{:?}", pruning);
-            if let Some(r) = &got {
-                prop_assert!(valid(o, &v, &refs, r).is_ok(), "{:?}: {:?}", pruning, valid(o, &v, &refs, r));
-            }
-            results.push(got);
-        }
-        // Same route, stop for stop, from both strategies.
-        prop_assert_eq!(&results[0], &results[1]);
-        // The insertion heuristic returns only valid routes, never cheaper than the optimum.
-        let ins = Planner::new(o, PlannerConfig { exhaustive_max_stops: 2 }, Pruning::AtArrival);
-        let mut nodes = 0;
-        if let Some(r) = ins.plan(&v, &refs, &mut nodes) {
-            prop_assert!(valid(o, &v, &refs, &r).is_ok());
-            prop_assert!(want.is_some_and(|w| r.cost >= w));
-        }
+        planner_agrees_with_brute_force(o, &v, &reqs)?;
     }
 
     /// Parties of several seats: the load counts seats, so a party that does not fit with
@@ -121,30 +95,55 @@ proptest! {
         let mut v = vehicle(o, &mut rng, 0, now, cap, onboard);
         let mut reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
         seat_parties(&mut rng, &mut v, &mut reqs);
-        let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        let want = brute_force(o, &v, &refs);
-        let mut results = Vec::new();
-        for (pruning, counter) in [(Pruning::AtArrival, &NODES_AT_ARRIVAL), (Pruning::LookAhead, &NODES_PROACTIVE)] {
-            let p = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12 }, pruning);
-            let mut nodes = 0;
-            let got = p.plan(&v, &refs, &mut nodes);
-            counter.fetch_add(nodes, Ordering::Relaxed);
-            prop_assert_eq!(got.as_ref().map(|r| r.cost), want, "{:?}", pruning);
-            if let Some(r) = &got {
-                prop_assert!(valid(o, &v, &refs, r).is_ok(), "{:?}: {:?}", pruning, valid(o, &v, &refs, r));
-            }
-            results.push(got);
-        }
-        // Same route, stop for stop, from both strategies.
-        prop_assert_eq!(&results[0], &results[1]);
-        // The insertion heuristic returns only valid routes, never cheaper than the optimum.
-        let ins = Planner::new(o, PlannerConfig { exhaustive_max_stops: 2 }, Pruning::AtArrival);
-        let mut nodes = 0;
-        if let Some(r) = ins.plan(&v, &refs, &mut nodes) {
-            prop_assert!(valid(o, &v, &refs, &r).is_ok());
-            prop_assert!(want.is_some_and(|w| r.cost >= w));
-        }
+        planner_agrees_with_brute_force(o, &v, &reqs)?;
     }
+}
+
+/// Both pruning strategies find the brute-force optimum and the same route, stop for stop,
+/// and every route is valid; the insertion heuristic's routes are valid and never cheaper.
+fn planner_agrees_with_brute_force(
+    o: &dyn TravelTimeOracle,
+    v: &VehicleState,
+    reqs: &[PoolRequest],
+) -> Result<(), TestCaseError> {
+    let refs: Vec<&PoolRequest> = reqs.iter().collect();
+    let want = brute_force(o, v, &refs);
+    let mut results = Vec::new();
+    for pruning in [Pruning::AtArrival, Pruning::LookAhead] {
+        let p = Planner::new(
+            o,
+            PlannerConfig {
+                exhaustive_max_stops: 12,
+            },
+            pruning,
+        );
+        let mut nodes = 0;
+        let got = p.plan(v, &refs, &mut nodes);
+        prop_assert_eq!(got.as_ref().map(|r| r.cost), want, "{:?}", pruning);
+        if let Some(r) = &got {
+            prop_assert!(
+                valid(o, v, &refs, r).is_ok(),
+                "{:?}: {:?}",
+                pruning,
+                valid(o, v, &refs, r)
+            );
+        }
+        results.push(got);
+    }
+    prop_assert_eq!(&results[0], &results[1]);
+    let ins = Planner::new(
+        o,
+        PlannerConfig {
+            exhaustive_max_stops: 2,
+        },
+        Pruning::AtArrival,
+    );
+    let mut nodes = 0;
+    if let Some(r) = ins.plan(v, &refs, &mut nodes) {
+        prop_assert!(valid(o, v, &refs, &r).is_ok());
+        prop_assert!(want.is_some_and(|w| r.cost >= w));
+    }
+    Ok(())
 }
 
 fn grid_oracle_cached() -> &'static dyn TravelTimeOracle {

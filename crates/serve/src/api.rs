@@ -553,31 +553,26 @@ async fn health(State(app): State<Arc<App>>) -> Response {
     .into_response()
 }
 
-/// Runs `f` on the engine with every accepted input applied, or, while an epoch is in
-/// flight, on the state at its begin (it never waits for the plan). Off the async workers:
-/// an epoch may hold the engine for a moment to begin or commit.
-async fn with_engine<R: Send + 'static>(
-    app: &Arc<App>,
-    f: impl FnOnce(&Core) -> R + Send + 'static,
-) -> Result<R, ApiError> {
-    let app = app.clone();
-    tokio::task::spawn_blocking(move || {
-        let mut engine = lock(&app.engine);
-        app.apply_queue(&mut engine);
-        f(&engine)
-    })
-    .await
-    .map_err(|e| ApiError::internal(e.to_string()))
+/// Whether a read may see the state at a running epoch's begin, or must see the settled model.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum View {
+    /// Never waits for the plan: during an epoch, the state at its begin.
+    Current,
+    /// Waits for a running epoch to commit.
+    Settled,
 }
 
-/// [`with_engine`] on the settled model: waits for a running epoch to commit.
-async fn with_settled_engine<R: Send + 'static>(
+/// Runs `f` on the engine with every accepted input applied (for [`View::Current`] while an
+/// epoch is in flight: on the state at its begin). Off the async workers: an epoch may hold
+/// the engine for a moment to begin or commit, or (for [`View::Settled`]) its turn throughout.
+async fn with_engine<R: Send + 'static>(
     app: &Arc<App>,
+    view: View,
     f: impl FnOnce(&Core) -> R + Send + 'static,
 ) -> Result<R, ApiError> {
     let app = app.clone();
     tokio::task::spawn_blocking(move || {
-        let _turn = lock(&app.epoch_turn);
+        let _turn = (view == View::Settled).then(|| lock(&app.epoch_turn));
         let mut engine = lock(&app.engine);
         app.apply_queue(&mut engine);
         f(&engine)
@@ -624,7 +619,7 @@ async fn put_vehicle_checked(
             let mut theirs = list.clone();
             theirs.sort_unstable();
             let k = key.clone();
-            let ours = with_settled_engine(app, move |core| core.onboard_of(&k)).await?;
+            let ours = with_engine(app, View::Settled, move |core| core.onboard_of(&k)).await?;
             if ours.as_ref() != Some(&theirs) {
                 return Err(ApiError::new(
                     409,
@@ -789,16 +784,21 @@ async fn get_request(
         .parse()
         .map_err(|_| ApiError::new(422, "id", format!("`{id}` is not a request id")))?;
     let unknown = || ApiError::new(404, "id", format!("no request {id}"));
-    {
+    let logged = {
         let f = lock(&app.front);
         let logged = f.gate.request(id).ok_or_else(unknown)?;
         if role == Role::Requests && logged.owner.as_deref() != Some(owner.as_str()) {
             // Another token's request answers like an unknown one: nothing is revealed.
             return Err(unknown());
         }
-    }
+        logged.clone()
+    };
     // A request accepted while an epoch computes is not in the loop yet: the log's facts.
-    let view = match with_engine(&app, move |core| core.request_view(id)).await? {
+    let view = match with_engine(&app, View::Current, move |core| {
+        core.request_view(id, &logged)
+    })
+    .await?
+    {
         Some(v) => v,
         None => lock(&app.front).gate.waiting_view(id).ok_or_else(unknown)?,
     };
@@ -816,7 +816,7 @@ async fn get_plan(
     }
     let k = key.clone();
     // A vehicle registered while an epoch computes is not in the loop yet: the log's facts.
-    let plan = match with_engine(&app, move |core| core.vehicle_plan(&k)).await? {
+    let plan = match with_engine(&app, View::Current, move |core| core.vehicle_plan(&k)).await? {
         Some(p) => p,
         None => lock(&app.front)
             .gate
@@ -920,7 +920,7 @@ async fn requests_csv(
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     app.auth(&headers, &[Role::Read])?;
-    let records = with_engine(&app, |core| core.records()).await?;
+    let records = with_engine(&app, View::Current, |core| core.records()).await?;
     let bytes =
         ridepool_sim::output::csv_bytes(&records).map_err(|e| ApiError::internal(e.to_string()))?;
     Ok(([(header::CONTENT_TYPE, "text/csv")], bytes).into_response())

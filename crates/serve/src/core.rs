@@ -68,7 +68,7 @@ pub enum Input {
         /// Digest of the token that submitted it (who may read it back).
         owner: Option<String>,
         /// Seats the party needs.
-        #[serde(default = "one_seat")]
+        #[serde(default = "ridepool_demand::request::one_seat")]
         seats: u8,
     },
     /// An epoch runs at this time.
@@ -76,10 +76,6 @@ pub enum Input {
         /// Epoch time, ms of the day.
         time_ms: i64,
     },
-}
-
-fn one_seat() -> u8 {
-    1
 }
 
 /// Why an input is refused: the field and the reason (an HTTP 4xx).
@@ -542,24 +538,12 @@ impl Core {
         }))
     }
 
-    /// A request's status (`None` for an unknown id).
-    pub fn request_view(&self, id: u32) -> Option<serde_json::Value> {
-        let r = self.lp.request(RequestId(id))?;
+    /// A request's status, headed by its logged facts (`None` for a request the loop has not
+    /// seen).
+    pub fn request_view(&self, id: u32, logged: &crate::gate::Logged) -> Option<serde_json::Value> {
         let status = self.lp.request_status(RequestId(id))?;
-        let direct = self.setup.oracle().tt(r.origin, r.destination);
         let key = |v: VehicleId| self.keys.get(v.idx()).cloned().unwrap_or_default();
-        let mut out = crate::gate::request_head(
-            self.setup,
-            id,
-            &crate::gate::Logged {
-                origin: r.origin,
-                destination: r.destination,
-                time: r.time,
-                direct,
-                seats: r.seats,
-                owner: None,
-            },
-        );
+        let mut out = crate::gate::request_head(self.setup, id, logged);
         let planned_pickup = |v: VehicleId| {
             self.plan_of(v)
                 .into_iter()

@@ -25,13 +25,21 @@ pub struct Logged {
     pub owner: Option<String>,
 }
 
+/// A registered vehicle's facts.
+#[derive(Clone, Copy, Debug)]
+struct Registered {
+    /// Seats.
+    capacity: u8,
+    /// The last registered or reported node (dense index).
+    node: u32,
+}
+
 /// The facts of the logged inputs.
 pub struct Gate {
     setup: &'static Setup,
     started: bool,
-    capacity_of: HashMap<String, u8>,
-    /// Each vehicle's last registered or reported node.
-    last_node: HashMap<String, u32>,
+    /// Registered vehicles by key.
+    vehicles: HashMap<String, Registered>,
     next_epoch: Seconds,
     epochs: u64,
     requests: Vec<Logged>,
@@ -43,8 +51,7 @@ impl Gate {
         Gate {
             setup,
             started: false,
-            capacity_of: HashMap::new(),
-            last_node: HashMap::new(),
+            vehicles: HashMap::new(),
             next_epoch: start,
             epochs: 0,
             requests: Vec::new(),
@@ -68,12 +75,12 @@ impl Gate {
 
     /// A registered vehicle's seats.
     pub fn capacity_of(&self, key: &str) -> Option<u8> {
-        self.capacity_of.get(key).copied()
+        self.vehicles.get(key).map(|v| v.capacity)
     }
 
     /// Vehicles registered.
     pub fn vehicles(&self) -> usize {
-        self.capacity_of.len()
+        self.vehicles.len()
     }
 
     /// A logged request.
@@ -104,7 +111,7 @@ impl Gate {
                 node,
                 capacity,
             } => {
-                if self.capacity_of.contains_key(key) {
+                if self.vehicles.contains_key(key) {
                     return Err(Refusal::new(
                         409,
                         "id",
@@ -124,7 +131,7 @@ impl Gate {
                 Ok(())
             }
             Input::Position { key, node } => {
-                if !self.capacity_of.contains_key(key) {
+                if !self.vehicles.contains_key(key) {
                     return Err(Refusal::new(404, "id", format!("no vehicle {key}")));
                 }
                 if *node >= nodes {
@@ -133,7 +140,7 @@ impl Gate {
                 Ok(())
             }
             Input::Report { key, request, .. } => {
-                if !self.capacity_of.contains_key(key) {
+                if !self.vehicles.contains_key(key) {
                     return Err(Refusal::new(404, "id", format!("no vehicle {key}")));
                 }
                 if *request as usize >= self.requests.len() {
@@ -217,11 +224,18 @@ impl Gate {
                 capacity,
                 node,
             } => {
-                self.capacity_of.insert(key.clone(), *capacity);
-                self.last_node.insert(key.clone(), *node);
+                self.vehicles.insert(
+                    key.clone(),
+                    Registered {
+                        capacity: *capacity,
+                        node: *node,
+                    },
+                );
             }
             Input::Position { key, node } => {
-                self.last_node.insert(key.clone(), *node);
+                if let Some(v) = self.vehicles.get_mut(key) {
+                    v.node = *node;
+                }
             }
             Input::Report { .. } => {}
             Input::Request {
@@ -254,8 +268,7 @@ impl Gate {
     /// The plan of a vehicle the loop has not seen yet (registered while an epoch computes):
     /// where it was registered or last reported, empty.
     pub fn pending_plan(&self, key: &str) -> Option<serde_json::Value> {
-        let capacity = self.capacity_of(key)?;
-        let node = *self.last_node.get(key)?;
+        let Registered { capacity, node } = *self.vehicles.get(key)?;
         Some(serde_json::json!({
             "id": key,
             "node": self.setup.net().external_id(NodeId(node)),

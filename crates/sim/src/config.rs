@@ -513,8 +513,15 @@ impl Scenario {
         if self.vehicles == 0 {
             return err("vehicles", "must be at least 1".into());
         }
-        if !(1..=20).contains(&self.capacity) {
-            return err("capacity", format!("{} is not in 1..=20", self.capacity));
+        if !(1..=ridepool_demand::MAX_SEATS).contains(&self.capacity) {
+            return err(
+                "capacity",
+                format!(
+                    "{} is not in 1..={}",
+                    self.capacity,
+                    ridepool_demand::MAX_SEATS
+                ),
+            );
         }
         if !(self.epoch_s.is_finite() && self.epoch_s >= 1.0) {
             return err("epoch_s", format!("{} must be at least 1 s", self.epoch_s));

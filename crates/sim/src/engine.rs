@@ -119,13 +119,6 @@ pub struct BegunEpoch {
     occupancy: String,
 }
 
-impl BegunEpoch {
-    /// The dispatcher's input.
-    pub fn snapshot(&self) -> &Snapshot {
-        &self.snap
-    }
-}
-
 /// Where a request stands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RequestStatus {

@@ -68,9 +68,7 @@ impl Vehicle {
 
     /// Seats its passengers occupy.
     pub fn load(&self) -> u8 {
-        self.onboard
-            .iter()
-            .fold(0u8, |n, p| n.saturating_add(p.seats))
+        u8::try_from(ridepool_dispatch::seats_of(&self.onboard)).unwrap_or(u8::MAX)
     }
 
     /// The next node it reaches and when (its current node and `now` if it is standing).
