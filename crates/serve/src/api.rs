@@ -947,7 +947,7 @@ async fn metrics(State(app): State<Arc<App>>, headers: HeaderMap) -> Result<Resp
     };
     line(
         "ridepool_epochs_total",
-        "Epochs run.",
+        "Epochs started (logged; one that is computing counts).",
         "counter",
         epochs as f64,
     );
