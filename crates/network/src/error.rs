@@ -50,6 +50,14 @@ pub enum NetworkError {
         /// The budget.
         budget_bytes: u64,
     },
+    /// A time-of-day profile that does not fit its network.
+    #[error("{source_name}: time-of-day profile: {problem}")]
+    Profile {
+        /// Where the network came from.
+        source_name: String,
+        /// What is wrong.
+        problem: String,
+    },
     /// After cleaning, nothing usable is left.
     #[error("{source_name}: {problem}")]
     Degenerate {

@@ -131,6 +131,38 @@ impl RoadNetwork {
     pub fn reverse_csr(&self) -> (&[u32], &[u32], &[u32]) {
         (&self.first_in, &self.tail, &self.in_time_ms)
     }
+    /// Edge travel times in ms, in CSR order (the order of [`RoadNetwork::edges`]).
+    pub fn edge_times_ms(&self) -> &[u32] {
+        &self.time_ms
+    }
+    /// Whether `other` has the same nodes (external ids) and the same edges in the same CSR
+    /// order, whatever their times: the condition for two networks to be hours of one profile.
+    pub fn same_topology(&self, other: &RoadNetwork) -> bool {
+        self.ext_ids == other.ext_ids
+            && self.first_out == other.first_out
+            && self.head == other.head
+    }
+    /// This network with other edge times (ms, CSR order, each ≥ 1), as used for the hours of
+    /// a time-of-day profile; `None` if the count differs or a time is 0.
+    pub fn with_edge_times(&self, time_ms: Vec<u32>) -> Option<RoadNetwork> {
+        if time_ms.len() != self.time_ms.len() || time_ms.contains(&0) {
+            return None;
+        }
+        let mut in_time_ms = vec![0u32; self.in_time_ms.len()];
+        for a in 0..self.num_nodes() {
+            for i in self.first_out[a] as usize..self.first_out[a + 1] as usize {
+                let b = self.head[i] as usize;
+                let (s, e) = (self.first_in[b] as usize, self.first_in[b + 1] as usize);
+                let j = (s..e).find(|&j| self.tail[j] == a as u32)?;
+                in_time_ms[j] = time_ms[i];
+            }
+        }
+        Some(RoadNetwork {
+            time_ms,
+            in_time_ms,
+            ..self.clone()
+        })
+    }
     /// Every edge as `(from, to, time, length_m)`, in CSR order.
     pub fn edges(&self) -> impl Iterator<Item = (NodeId, NodeId, Seconds, f64)> + '_ {
         self.nodes().flat_map(move |a| {

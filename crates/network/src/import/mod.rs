@@ -145,6 +145,69 @@ pub fn load_checked(
     Ok((net, report, warnings))
 }
 
+/// The 24 hourly networks of `spec`'s time-of-day profile (`opts.profile`), hour `h` at
+/// index `h`, each with `base`'s nodes and edges (`base` is the network loaded with
+/// `opts`, the daily mean): only the PNAS format carries hourly times. An hour whose times
+/// would make cleaning keep other edges than the daily mean does (a missing or non-positive
+/// time) is an error naming the hour, as is a source without hourly times.
+pub fn load_hourly(spec: &str, opts: &LoadOptions, base: &RoadNetwork) -> Result<Vec<RoadNetwork>> {
+    let source = detect(spec)?;
+    let profile_error = |problem: String| NetworkError::Profile {
+        source_name: spec.to_string(),
+        problem,
+    };
+    let dir = match &source {
+        Source::Pnas(dir) => dir,
+        _ => {
+            return Err(profile_error(
+                "hourly link times are read from a PNAS directory's week.csv / sat.csv / \
+                 sun.csv; this format has one time per link (use link_times = \"daily\")"
+                    .into(),
+            ))
+        }
+    };
+    if opts.hour.is_some() {
+        return Err(profile_error(
+            "hourly link times and a fixed hour (`network_hour`, --hour) exclude each other".into(),
+        ));
+    }
+    let times_name = match opts.profile {
+        DayProfile::Weekday => "week.csv",
+        DayProfile::Saturday => "sat.csv",
+        DayProfile::Sunday => "sun.csv",
+    };
+    if !dir.join(times_name).is_file() {
+        return Err(profile_error(format!(
+            "no {times_name} in {}: hourly link times need it",
+            dir.display()
+        )));
+    }
+    (0..24u8)
+        .map(|h| {
+            let raw = pnas::read(
+                dir,
+                &LoadOptions {
+                    hour: Some(h),
+                    ..*opts
+                },
+            )?;
+            let (net, _) = clean::build(raw, spec)?;
+            if !net.same_topology(base) {
+                return Err(profile_error(format!(
+                    "{times_name}: hour {h}'s times keep other nodes or edges than the daily \
+                     mean does ({} nodes and {} edges against {} and {}): an edge without a \
+                     usable time at that hour",
+                    net.num_nodes(),
+                    net.num_edges(),
+                    base.num_nodes(),
+                    base.num_edges()
+                )));
+            }
+            Ok(net)
+        })
+        .collect()
+}
+
 /// Maps input node ids to dense indices, rejecting duplicates.
 #[derive(Default)]
 pub(crate) struct IdMap(HashMap<i64, u32>);

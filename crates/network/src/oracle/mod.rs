@@ -14,11 +14,13 @@ mod cch;
 mod ch;
 pub mod dijkstra;
 mod matrix;
+pub mod timed;
 
 pub use cch::{CchOracle, DEFAULT_LABEL_CACHE_BYTES};
 pub use ch::ChOracle;
 pub use dijkstra::DijkstraOracle;
 pub use matrix::MatrixOracle;
+pub use timed::{hour_of, Times, TimesStats, TravelTimes};
 
 use crate::error::NetworkError;
 use crate::graph::RoadNetwork;
