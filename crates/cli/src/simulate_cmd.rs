@@ -45,6 +45,13 @@ pub struct SimulateArgs {
     /// and an explicit `matrix` above it is an error.
     #[arg(long)]
     pub oracle_memory_gb: Option<f64>,
+    /// Link times: daily (one time per link, the daily mean) or hourly (each leg with the
+    /// times of the hour it starts in; PNAS networks with a day profile).
+    #[arg(long)]
+    pub link_times: Option<ridepool_sim::config::LinkTimes>,
+    /// PNAS networks: day profile of the link times (weekday, saturday, sunday).
+    #[arg(long)]
+    pub profile: Option<ridepool_network::import::DayProfile>,
     /// Epoch length in seconds.
     #[arg(long)]
     pub epoch: Option<f64>,
@@ -129,7 +136,8 @@ impl SimulateArgs {
         }
         set!(vehicles => vehicles, capacity => capacity, max_wait => max_wait_s, max_delay => max_delay_s,
              epoch => epoch_s, method => method, seed => seed, oracle => oracle,
-             oracle_memory_gb => oracle_memory_gb);
+             oracle_memory_gb => oracle_memory_gb, link_times => link_times,
+             profile => network_profile);
         let t = &mut s.techniques;
         if self.rebalancer.is_some() {
             t.rebalancer = self.rebalancer;
@@ -285,11 +293,12 @@ fn print_header(s: &Scenario, inputs: &load::Loaded) {
         (
             "oracle",
             format!(
-                "{} (built in {:.2} s, {:.1} MB; scenario: {})",
-                inputs.oracle.backend(),
+                "{} (built in {:.2} s, {:.1} MB; scenario: {}; link times: {})",
+                inputs.times.backend(),
                 inputs.oracle_build_s,
-                inputs.oracle.memory_bytes() as f64 / 1e6,
-                s.oracle
+                inputs.times.stats().bytes as f64 / 1e6,
+                s.oracle,
+                s.link_times
             ),
         ),
         (

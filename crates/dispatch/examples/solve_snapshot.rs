@@ -28,7 +28,7 @@ fn main() {
         tuning.solver.time_limit_s = t.parse().expect("time");
     }
     let d = Dispatcher::new(cfg, None).expect("dispatcher");
-    let p = d.dispatch(&snap, o.as_ref());
+    let p = d.dispatch(&snap, &ridepool_network::Times::fixed(o.as_ref()));
     let s = &p.stats;
     println!(
         "pool {} cols {} rows {} status {} | rv {:.3} rtv {:.3} ilp {:.3} | greedy {:.1} objective {:.1} gap {:.2e}",

@@ -12,12 +12,44 @@
 //! **Invalidation rule**: the cache belongs to one travel-time version
 //! ([`crate::Snapshot::travel_time_version`]); any change of version clears it (travel times
 //! may have decreased). Requests that leave the pool are forgotten.
+//!
+//! **Hourly times** (the leg rule of `ridepool_network::oracle::timed`). The argument above
+//! needs one metric: every leg it compares — the vehicle's drive between the two epochs (its
+//! leg in progress included, timed by the hour that leg started in), the later route, and the
+//! earlier route it is turned into — must be timed alike. With hours of different times it
+//! fails both ways: a slower hour makes a leg in progress (still on the earlier, faster hour)
+//! cheaper than any new leg, and a faster hour breaks FIFO. So a vehicle `v` found infeasible
+//! for `{r}` at epoch `k` stays so at `k + 1` when one metric holds over the whole window the
+//! claim's legs live in: from `min(now, the start of v's leg in progress)` to
+//! `max(r's drop-off deadline, v's passengers' latest deadline)` — every leg of a feasible
+//! route departs before its last arrival, which is before that deadline
+//! ([`infeasibility_survives`]). Otherwise the vehicle is kept to be checked again; that is
+//! exactly the pairs whose window reaches past an hour whose times differ. Vehicles that were
+//! not even candidates (the lower metric says they cannot reach the origin in time) stay
+//! out: the lower metric is one fixed metric no hour beats, so that bound only tightens.
 
-use crate::snapshot::{Snapshot, VehicleId};
+use crate::snapshot::{PoolRequest, Snapshot, VehicleId};
 use ridepool_demand::RequestId;
+use ridepool_network::Times;
 use std::collections::HashMap;
 
-/// Per-request feasible vehicle sets.
+/// Whether vehicle `v`, infeasible for the single-request trip `{r}` at `snap`, is certainly
+/// infeasible at the next epoch too (see the module docs): one metric from the earliest
+/// instant whose times its state depends on to the latest deadline the trip must keep.
+pub fn infeasibility_survives(
+    times: &Times<'_>,
+    snap: &Snapshot,
+    r: &PoolRequest,
+    v: VehicleId,
+) -> bool {
+    let veh = snap.vehicle(v);
+    let from = veh.heading.map_or(snap.now, |h| h.since.min(snap.now));
+    let to = r.dropoff_deadline.max(veh.latest_deadline());
+    times.constant_between(from, to)
+}
+
+/// Per-request vehicle sets to check again: the feasible ones, and with hourly times the
+/// infeasible ones whose infeasibility may not last (see the module docs).
 #[derive(Clone, Debug, Default)]
 pub struct FeasibilityCache {
     version: Option<u64>,

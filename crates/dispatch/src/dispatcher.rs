@@ -18,7 +18,7 @@ use crate::snapshot::{PoolIdx, Snapshot, VehicleId};
 use crate::DispatchError;
 use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
-use ridepool_network::TravelTimeOracle;
+use ridepool_network::Times;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -99,6 +99,9 @@ pub struct EpochStats {
     pub trips_digest: u64,
     /// FNV-1a digest of the applied assignment (vehicle → request ids).
     pub assignment_digest: u64,
+    /// Legs asked for an hour outside the epoch's resolved horizon (answered exactly by
+    /// plain Dijkstra; expected 0, set by the caller that resolved the horizon).
+    pub travel_time_fallbacks: u64,
 }
 
 impl EpochStats {
@@ -213,9 +216,9 @@ impl Dispatcher {
         &self.cfg
     }
 
-    fn planner<'a>(&self, oracle: &'a dyn TravelTimeOracle) -> Planner<'a> {
+    fn planner<'a>(&self, times: &'a Times<'a>) -> Planner<'a> {
         Planner::new(
-            oracle,
+            times,
             self.cfg.tuning.planner.clone(),
             self.cfg.techniques.pruning,
         )
@@ -231,20 +234,20 @@ impl Dispatcher {
     }
 
     /// RV and RTV graphs (for tests and benchmarks; uses and updates the cache like an epoch).
-    pub fn graphs(&self, snap: &Snapshot, oracle: &dyn TravelTimeOracle) -> (RvGraph, RtvGraph) {
-        let planner = self.planner(oracle);
+    pub fn graphs(&self, snap: &Snapshot, times: &Times<'_>) -> (RvGraph, RtvGraph) {
+        let planner = self.planner(times);
         let (rvg, _) = self.rv(&planner, snap);
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         (rvg, rtvg)
     }
 
     /// Runs one epoch.
-    pub fn dispatch(&self, snap: &Snapshot, oracle: &dyn TravelTimeOracle) -> EpochPlan {
+    pub fn dispatch(&self, snap: &Snapshot, times: &Times<'_>) -> EpochPlan {
         let mut st = EpochStats {
             pool: snap.requests.len(),
             ..Default::default()
         };
-        let planner = self.planner(oracle);
+        let planner = self.planner(times);
         let t = Instant::now();
         let (rvg, rs) = self.rv(&planner, snap);
         st.rv_s = t.elapsed().as_secs_f64();
@@ -252,7 +255,7 @@ impl Dispatcher {
         let t = Instant::now();
         let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
         st.rtv_s = t.elapsed().as_secs_f64();
-        self.finish(snap, oracle, &rvg, &rtvg, st)
+        self.finish(snap, times, &rvg, &rtvg, st)
     }
 
     /// Assignment and rebalancing on given graphs: choose the trips, build the plans, move the
@@ -260,7 +263,7 @@ impl Dispatcher {
     pub fn finish(
         &self,
         snap: &Snapshot,
-        oracle: &dyn TravelTimeOracle,
+        times: &Times<'_>,
         rvg: &RvGraph,
         rtvg: &RtvGraph,
         mut st: EpochStats,
@@ -276,7 +279,7 @@ impl Dispatcher {
         }));
         st.assigned = snap.requests.len() - out.unassigned.len();
         st.idle_vehicles = out.idle.len();
-        let moves = self.rebalance(snap, oracle, &out, &mut st);
+        let moves = self.rebalance(snap, times, &out, &mut st);
         EpochPlan {
             plans: out.plans,
             moves,
@@ -354,7 +357,7 @@ impl Dispatcher {
     fn rebalance(
         &self,
         snap: &Snapshot,
-        oracle: &dyn TravelTimeOracle,
+        times: &Times<'_>,
         out: &Outcome,
         st: &mut EpochStats,
     ) -> Vec<Move> {
@@ -363,7 +366,7 @@ impl Dispatcher {
             snapshot: snap,
             idle: &out.idle,
             unassigned: &out.unassigned,
-            oracle,
+            times,
         });
         st.virtual_targets = reb.virtual_targets;
         st.rebalance_s = t.elapsed().as_secs_f64();

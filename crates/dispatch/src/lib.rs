@@ -36,8 +36,11 @@ mod snapshot;
 pub use config::{DispatchConfig, DispatchTuning, ServiceLimits, Techniques};
 pub use dispatcher::{Dispatcher, EpochPlan, EpochStats, VehiclePlan};
 pub use rebalance::Rebalancer;
+pub use ridepool_network::oracle::Times;
 pub use route::{Route, Stop, StopKind};
-pub use snapshot::{seats_of, Passenger, PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
+pub use snapshot::{
+    seats_of, Heading, Passenger, PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState,
+};
 
 /// The dispatch crate's errors.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

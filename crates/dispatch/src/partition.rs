@@ -14,7 +14,7 @@ use crate::route::Route;
 use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
 use ridepool_demand::cluster::{kmeans_points, project_m};
-use ridepool_network::TravelTimeOracle;
+use ridepool_network::RoadNetwork;
 use serde::{Deserialize, Serialize};
 
 /// What one worker needs for its share of the RV step.
@@ -37,7 +37,7 @@ pub type WorkResult = Vec<Vec<(VehicleId, Route)>>;
 pub fn split(
     kind: Partition,
     snap: &Snapshot,
-    oracle: &dyn TravelTimeOracle,
+    net: &RoadNetwork,
     k: usize,
     seed: u64,
 ) -> Vec<Vec<PoolIdx>> {
@@ -46,7 +46,6 @@ pub fn split(
     let mut groups = vec![Vec::new(); k];
     match kind {
         Partition::Kmeans if n > k => {
-            let net = oracle.network();
             let coords: Vec<_> = snap.requests.iter().map(|r| net.coord(r.origin)).collect();
             let lat0 = coords.iter().map(|c| c.lat).sum::<f64>() / n as f64;
             match kmeans_points(&project_m(&coords, lat0), k, seed, 1) {
@@ -55,7 +54,7 @@ pub fn split(
                         groups[l as usize % k].push(PoolIdx(r as u32));
                     }
                 }
-                Err(_) => return split(Partition::RoundRobin, snap, oracle, k, seed),
+                Err(_) => return split(Partition::RoundRobin, snap, net, k, seed),
             }
         }
         _ => {

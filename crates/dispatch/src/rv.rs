@@ -1,19 +1,20 @@
 //! The RV graph: request–vehicle edges (the vehicle can serve the request with its passengers)
 //! and request–request edges (an empty virtual vehicle at either origin, now, can serve both).
 //!
-//! Candidate vehicles of a request are those that can reach its origin by its pickup deadline.
+//! Candidate vehicles of a request are those that can reach its origin by its pickup deadline
+//! (asked of the lower metric with hourly times, so that no feasible vehicle is left out).
 //! Optional caps keep only the `max_vehicles_per_request` vehicles that reach the origin
 //! soonest (ties: lower vehicle id) and, per vehicle, the `max_requests_per_vehicle` requests
 //! it reaches soonest; with caps the search is no longer exhaustive.
 
-use crate::cache::FeasibilityCache;
+use crate::cache::{self, FeasibilityCache};
 use crate::config::{DispatchConfig, Partition};
 use crate::partition;
 use crate::planner::Planner;
 use crate::route::Route;
 use crate::snapshot::{PoolIdx, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
-use ridepool_network::{Seconds, TravelTimeOracle};
+use ridepool_network::{Seconds, Times};
 
 /// Request–vehicle and request–request edges of one epoch. The outer vectors are indexed by
 /// [`PoolIdx`] (per request) or [`VehicleId`] (per vehicle).
@@ -55,11 +56,8 @@ impl RvGraph {
 }
 
 /// Candidate vehicles for every request: reach the origin by the pickup deadline.
-pub fn candidates(
-    snap: &Snapshot,
-    oracle: &dyn TravelTimeOracle,
-    cfg: &DispatchConfig,
-) -> Vec<Vec<VehicleId>> {
+pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> Vec<Vec<VehicleId>> {
+    let oracle = times.lower();
     let cap = cfg.tuning.max_vehicles_per_request;
     snap.requests
         .par_iter()
@@ -109,7 +107,7 @@ fn rr_row(
     live: &[bool],
     nodes: &mut u64,
 ) -> Vec<PoolIdx> {
-    let oracle = planner.oracle();
+    let oracle = planner.times().lower();
     let ra = &snap.requests[a];
     let mut out = Vec::new();
     for (b, rb) in snap.requests.iter().enumerate().skip(a + 1) {
@@ -134,6 +132,7 @@ fn rr_row(
             assigned: Vec::new(),
             rebalancing: false,
             rebalance_target: None,
+            heading: None,
         };
         let ok = (ab && planner.plan(&virt(ra.origin), &[ra, rb], nodes).is_some())
             || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
@@ -255,8 +254,8 @@ pub fn build(
     cfg: &DispatchConfig,
     mut cache: Option<&mut FeasibilityCache>,
 ) -> (RvGraph, RvStats) {
-    let oracle = planner.oracle();
-    let cands = candidates(snap, oracle, cfg);
+    let times = planner.times();
+    let cands = candidates(snap, times, cfg);
     let check: Vec<Vec<VehicleId>> = match cache.as_deref_mut() {
         Some(c) => {
             c.begin_epoch(snap);
@@ -294,8 +293,9 @@ pub fn build(
                 rayon::current_num_threads()
             };
             let nv = snap.vehicles.len();
-            let km = partition::split(Partition::Kmeans, snap, oracle, k, cfg.seed);
-            let rr = partition::split(Partition::RoundRobin, snap, oracle, k, cfg.seed);
+            let net = times.network();
+            let km = partition::split(Partition::Kmeans, snap, net, k, cfg.seed);
+            let rr = partition::split(Partition::RoundRobin, snap, net, k, cfg.seed);
             stats.shipped_kmeans = partition::shipped(&km, &check, nv);
             stats.shipped_round_robin = partition::shipped(&rr, &check, nv);
             let groups = if kind == Partition::Kmeans { km } else { rr };
@@ -323,8 +323,18 @@ pub fn build(
         }
     };
     if let Some(c) = cache {
-        for (r, edges) in snap.requests.iter().zip(&rv) {
-            c.store(r.id, edges.iter().map(|e| e.0).collect());
+        for ((r, edges), cv) in snap.requests.iter().zip(&rv).zip(&cands) {
+            let mut recheck: Vec<VehicleId> = edges.iter().map(|e| e.0).collect();
+            if !times.is_fixed() {
+                recheck.extend(
+                    cv.iter()
+                        .copied()
+                        .filter(|&v| !cache::infeasibility_survives(times, snap, r, v)),
+                );
+                recheck.sort_unstable();
+                recheck.dedup();
+            }
+            c.store(r.id, recheck);
         }
     }
     stats.unserviceable = rv.iter().filter(|e| e.is_empty()).count();

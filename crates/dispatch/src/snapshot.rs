@@ -77,6 +77,24 @@ pub struct VehicleState {
     /// That target, while rebalancing.
     #[serde(default)]
     pub rebalance_target: Option<NodeId>,
+    /// The path it is driving, while it drives one.
+    #[serde(default)]
+    pub heading: Option<Heading>,
+}
+
+/// The end of the path a vehicle is driving (its plan's first stop, or its rebalancing
+/// target) and when it gets there along that path. Under the leg rule
+/// (`ridepool_network::oracle::timed`) a leg in progress keeps the times of the hour it
+/// started in, so a route whose first stop is at `node` arrives there at `arrive`, whatever
+/// hour it is now; with fixed times this equals a new query from the next node.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Heading {
+    /// Where the path ends.
+    pub node: NodeId,
+    /// Arrival there along it.
+    pub arrive: Seconds,
+    /// When the leg started (its times are that hour's).
+    pub since: Seconds,
 }
 
 impl VehicleState {
@@ -88,6 +106,15 @@ impl VehicleState {
     /// Seats its passengers occupy.
     pub fn load(&self) -> u32 {
         seats_of(&self.onboard)
+    }
+
+    /// The latest drop-off deadline of its passengers (`Seconds::ZERO` with none).
+    pub fn latest_deadline(&self) -> Seconds {
+        self.onboard
+            .iter()
+            .map(|p| p.deadline)
+            .max()
+            .unwrap_or(Seconds::ZERO)
     }
 }
 
@@ -148,6 +175,21 @@ impl Snapshot {
     #[inline]
     pub fn vehicle(&self, v: VehicleId) -> &VehicleState {
         &self.vehicles[v.idx()]
+    }
+
+    /// The instants a leg planned on this snapshot can depart in: from `now` to the latest
+    /// deadline of a request or passenger, or the latest time a vehicle reaches its next node
+    /// or heading (no feasible route departs a leg after its last deadline). An epoch's
+    /// travel times are resolved over this horizon before its parallel work starts.
+    pub fn horizon(&self) -> (Seconds, Seconds) {
+        let vehicles = self.vehicles.iter().map(|v| {
+            v.time
+                .max(v.latest_deadline())
+                .max(v.heading.map_or(Seconds::ZERO, |h| h.arrive))
+        });
+        let requests = self.requests.iter().map(|r| r.dropoff_deadline);
+        let to = vehicles.chain(requests).fold(self.now, Seconds::max);
+        (self.now, to)
     }
 
     /// Every pool index, ascending.

@@ -10,7 +10,7 @@ use ridepool_dispatch::assign::{
 use ridepool_dispatch::config::SolverConfig;
 use ridepool_dispatch::rebalance::NoRebalancing;
 use ridepool_dispatch::{DispatchConfig, DispatchTuning, Dispatcher, PoolRequest, Snapshot};
-use ridepool_network::{Seconds, TravelTimeOracle};
+use ridepool_network::{Seconds, Times, TravelTimeOracle};
 
 const C_KO: f64 = 10_000.0;
 
@@ -39,7 +39,7 @@ fn enumerate(o: &dyn TravelTimeOracle, snap: &Snapshot) -> Option<f64> {
             }
             let cost = *memo.entry((v, set.clone())).or_insert_with(|| {
                 let refs: Vec<&PoolRequest> = set.iter().map(|&r| &snap.requests[r]).collect();
-                brute_force(o, &snap.vehicles[v], &refs)
+                brute_force(&Times::fixed(o), &snap.vehicles[v], &refs)
             });
             match cost {
                 Some(c) => obj += c.as_secs_f64(),
@@ -98,7 +98,7 @@ fn rtv_plus_ilp_equals_enumeration() {
         let Some(want) = enumerate(o.as_ref(), &snap) else {
             continue;
         };
-        let plan = d.dispatch(&snap, o.as_ref());
+        let plan = d.dispatch(&snap, &Times::fixed(o.as_ref()));
         assert!(
             !plan.stats.ilp_fallback,
             "seed {seed}: {}",
@@ -158,7 +158,7 @@ fn solver_failure_falls_back_to_greedy() {
             Box::new(NoRebalancing),
         );
         let snap = instance(o.as_ref(), 3);
-        let plan = d.dispatch(&snap, o.as_ref());
+        let plan = d.dispatch(&snap, &Times::fixed(o.as_ref()));
         assert!(plan.stats.ilp_fallback, "{}", plan.stats.ilp_status);
         assert!((plan.stats.objective - plan.stats.greedy_objective).abs() < 1e-9);
         // The plan is still a valid assignment: no request twice, no vehicle twice.

@@ -14,7 +14,7 @@ use ridepool_dispatch::{
     DispatchConfig, Dispatcher, PoolIdx, PoolRequest, Snapshot, Techniques, VehicleId, VehicleState,
 };
 use ridepool_network::oracle::{self, Backend, TravelTimeOracle};
-use ridepool_network::{import, LatLon, NodeId, Seconds};
+use ridepool_network::{import, LatLon, NodeId, Seconds, Times};
 use std::sync::Arc;
 
 fn grid(speed: f64) -> Arc<dyn TravelTimeOracle> {
@@ -33,6 +33,7 @@ fn idle(id: u32, node: u32, now: Seconds) -> VehicleState {
         assigned: vec![],
         rebalancing: false,
         rebalance_target: None,
+        heading: None,
     }
 }
 
@@ -73,19 +74,34 @@ fn cache_is_cleared_when_travel_times_change() {
     let cached = Dispatcher::new(with_cache(true), None).expect("dispatcher");
     let plain = Dispatcher::new(with_cache(false), None).expect("dispatcher");
     let (t0, t1) = (Seconds::new(1000), Seconds::new(1030));
-    let p0 = cached.dispatch(&snapshot(slow.as_ref(), t0, 0), slow.as_ref());
+    let p0 = cached.dispatch(
+        &snapshot(slow.as_ref(), t0, 0),
+        &Times::fixed(slow.as_ref()),
+    );
     assert_eq!(p0.stats.assigned, 0);
     // With the version bumped, the cache is cleared and agrees with no cache.
-    let with_bump = cached.dispatch(&snapshot(fast.as_ref(), t1, 1), fast.as_ref());
-    let reference = plain.dispatch(&snapshot(fast.as_ref(), t1, 1), fast.as_ref());
+    let with_bump = cached.dispatch(
+        &snapshot(fast.as_ref(), t1, 1),
+        &Times::fixed(fast.as_ref()),
+    );
+    let reference = plain.dispatch(
+        &snapshot(fast.as_ref(), t1, 1),
+        &Times::fixed(fast.as_ref()),
+    );
     assert_eq!(reference.stats.assigned, 1);
     assert_eq!(with_bump.plans, reference.plans);
     assert_eq!(cached.cache_invalidations(), 1);
     // Without the bump the premise is broken and the cache would (wrongly) keep the request
     // unserviceable: the rule is what keeps the cache exact.
     let stale = Dispatcher::new(with_cache(true), None).expect("dispatcher");
-    stale.dispatch(&snapshot(slow.as_ref(), t0, 7), slow.as_ref());
-    let wrong = stale.dispatch(&snapshot(fast.as_ref(), t1, 7), fast.as_ref());
+    stale.dispatch(
+        &snapshot(slow.as_ref(), t0, 7),
+        &Times::fixed(slow.as_ref()),
+    );
+    let wrong = stale.dispatch(
+        &snapshot(fast.as_ref(), t1, 7),
+        &Times::fixed(fast.as_ref()),
+    );
     assert_eq!(wrong.stats.assigned, 0);
     assert_eq!(wrong.stats.unserviceable, 1);
 }
@@ -177,7 +193,7 @@ fn rebalancers_are_optimal() {
             snapshot: &s,
             idle: &idle,
             unassigned: &unassigned,
-            oracle: o.as_ref(),
+            times: &Times::fixed(o.as_ref()),
         };
         let cost: Vec<Vec<i64>> = s
             .vehicles
@@ -233,7 +249,7 @@ fn one_to_one_respects_caps_and_does_not_reroute() {
         snapshot: &s,
         idle: &idle,
         unassigned: &unassigned,
-        oracle: o.as_ref(),
+        times: &Times::fixed(o.as_ref()),
     };
     let cfg = OneToOneConfig {
         r_max: 5,
@@ -309,7 +325,7 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
         snapshot: &s,
         idle: &idle_ids,
         unassigned: &[],
-        oracle: o.as_ref(),
+        times: &Times::fixed(o.as_ref()),
     };
     let v = reb.virtual_targets(&inp);
     // 15 s per block. Vehicle 1 at node 14 is 6 blocks (90 s) from node 35, within
@@ -323,7 +339,7 @@ fn proactive_adds_likely_virtual_requests_away_from_idle_vehicles() {
         snapshot: &far,
         idle: &[VehicleId(0)],
         unassigned: &[],
-        oracle: o.as_ref(),
+        times: &Times::fixed(o.as_ref()),
     };
     let v = reb.virtual_targets(&inp);
     assert_eq!(v, vec![(NodeId(35), None); 2]);

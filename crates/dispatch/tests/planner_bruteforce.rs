@@ -5,24 +5,24 @@
 
 mod common;
 
-use common::{brute_force, grid_oracle, request, seat_parties, vehicle, Lcg};
+use common::{brute_force, grid_oracle, leg_rule, request, seat_parties, vehicle, Lcg};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use ridepool_dispatch::config::{PlannerConfig, Pruning};
 use ridepool_dispatch::planner::Planner;
 use ridepool_dispatch::{PoolRequest, Route, StopKind, VehicleState};
-use ridepool_network::{Seconds, TravelTimeOracle};
+use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle, TravelTimes};
 
 /// Re-derives a route's times and cost from scratch and checks every constraint.
 fn valid(
-    o: &dyn TravelTimeOracle,
+    times: &Times<'_>,
     v: &VehicleState,
     reqs: &[&PoolRequest],
     r: &Route,
 ) -> Result<(), String> {
     let (mut node, mut t, mut load, mut cost) = (v.node, v.time, v.load() as i32, Seconds::ZERO);
-    for s in &r.stops {
-        t += o.tt(node, s.node);
+    for (k, s) in r.stops.iter().enumerate() {
+        t += leg_rule(times, v, k == 0, node, s.node, t);
         node = s.node;
         if t != s.time {
             return Err(format!("stop time {} != {}", s.time, t));
@@ -53,7 +53,7 @@ fn valid(
                 if t > deadline {
                     return Err("late drop-off".into());
                 }
-                cost += t - ideal;
+                cost += (t - ideal).max(Seconds::ZERO);
                 load -= i32::from(seats);
             }
         }
@@ -81,7 +81,19 @@ proptest! {
         let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][tight as usize];
         let v = vehicle(o, &mut rng, 0, now, cap, onboard);
         let reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
-        planner_agrees_with_brute_force(o, &v, &reqs)?;
+        planner_agrees_with_brute_force(&Times::fixed(o), &v, &reqs)?;
+    }
+
+    /// Hourly times under the leg rule, across a slow-down or a speed-up at 03:00, with and
+    /// without a leg in progress: the look-ahead's lower-metric bounds and the cost bound
+    /// (delays floored at 0) still find the brute-force optimum.
+    #[test]
+    fn hourly_planner_equals_brute_force(seed in any::<u64>(), speed_up in any::<bool>(), cap in 1u8..=4, n_req in 0usize..=3, onboard in 0usize..=2, tight in 0u8..3) {
+        let times = hourly_cached(speed_up);
+        let limits = [(120, 240), (300, 600), (600, 1200)][tight as usize];
+        let (v, reqs) = hourly_instance(times, seed, cap, n_req, onboard, limits);
+        let view = times.view(v.time - Seconds::new(3600), v.time + Seconds::new(7200));
+        planner_agrees_with_brute_force(&view, &v, &reqs)?;
     }
 
     /// Parties of several seats: the load counts seats, so a party that does not fit with
@@ -95,14 +107,14 @@ proptest! {
         let mut v = vehicle(o, &mut rng, 0, now, cap, onboard);
         let mut reqs: Vec<PoolRequest> = (0..n_req).map(|i| request(o, &mut rng, i as u32, now, omega, delta)).collect();
         seat_parties(&mut rng, &mut v, &mut reqs);
-        planner_agrees_with_brute_force(o, &v, &reqs)?;
+        planner_agrees_with_brute_force(&Times::fixed(o), &v, &reqs)?;
     }
 }
 
 /// Both pruning strategies find the brute-force optimum and the same route, stop for stop,
 /// and every route is valid; the insertion heuristic's routes are valid and never cheaper.
 fn planner_agrees_with_brute_force(
-    o: &dyn TravelTimeOracle,
+    o: &Times<'_>,
     v: &VehicleState,
     reqs: &[PoolRequest],
 ) -> Result<(), TestCaseError> {
@@ -146,6 +158,73 @@ fn planner_agrees_with_brute_force(
     Ok(())
 }
 
+/// Hourly times on the test grid: hours 0–23 with the grid's times scaled by
+/// `factors[h % factors.len()]` (per mille), so that routes near 03:00 cross from hour 2
+/// into hour 3.
+fn hourly(factors: &[u32]) -> TravelTimes {
+    let base = grid_oracle();
+    let net = base.network();
+    let hours = (0..24)
+        .map(|h| {
+            let f = factors[h % factors.len()];
+            let t = net
+                .edge_times_ms()
+                .iter()
+                .map(|&ms| (ms * f / 1000).max(1))
+                .collect();
+            net.with_edge_times(t).expect("scaled times")
+        })
+        .collect();
+    TravelTimes::hourly(hours, ridepool_network::oracle::Backend::Matrix, u64::MAX).expect("hourly")
+}
+
+/// A slow-down at 03:00 (hour 3 half again as slow as hour 2) and a speed-up (hour 3 at
+/// 40 % of hour 2's times: the leg rule is not FIFO there).
+fn hourly_cached(speed_up: bool) -> &'static TravelTimes {
+    use std::sync::OnceLock;
+    static SLOW: OnceLock<TravelTimes> = OnceLock::new();
+    static FAST: OnceLock<TravelTimes> = OnceLock::new();
+    if speed_up {
+        FAST.get_or_init(|| hourly(&[1000, 1000, 1000, 400]))
+    } else {
+        SLOW.get_or_init(|| hourly(&[1000, 1000, 1000, 1500]))
+    }
+}
+
+/// A vehicle near 03:00, sometimes driving a path (a heading to one of its stops or elsewhere,
+/// timed by the hour its leg started in).
+fn hourly_instance(
+    times: &TravelTimes,
+    seed: u64,
+    cap: u8,
+    n_req: usize,
+    onboard: usize,
+    (omega, delta): (i64, i64),
+) -> (VehicleState, Vec<PoolRequest>) {
+    let mut rng = Lcg(seed);
+    let now = Seconds::new(3 * 3600 - 900 + rng.below(900) as i64);
+    let o = times.oracle_at(now);
+    let mut v = vehicle(o.as_ref(), &mut rng, 0, now, cap, onboard);
+    let reqs: Vec<PoolRequest> = (0..n_req)
+        .map(|i| request(o.as_ref(), &mut rng, i as u32, now, omega, delta))
+        .collect();
+    if rng.below(2) == 0 {
+        let node = match (rng.below(3), v.onboard.first(), reqs.first()) {
+            (0, Some(p), _) => p.destination,
+            (1, _, Some(r)) => r.origin,
+            _ => NodeId(rng.below(o.network().num_nodes() as u64) as u32),
+        };
+        let since = now - Seconds::new(rng.below(600) as i64);
+        let arrive = v.time + times.oracle_at(since).tt(v.node, node);
+        v.heading = Some(ridepool_dispatch::Heading {
+            node,
+            arrive,
+            since,
+        });
+    }
+    (v, reqs)
+}
+
 fn grid_oracle_cached() -> &'static dyn TravelTimeOracle {
     use std::sync::OnceLock;
     static O: OnceLock<std::sync::Arc<dyn TravelTimeOracle>> = OnceLock::new();
@@ -168,7 +247,7 @@ fn proactive_pruning_searches_fewer_nodes() {
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
         for (pruning, n) in [(Pruning::AtArrival, &mut a), (Pruning::LookAhead, &mut b)] {
             Planner::new(
-                o,
+                &Times::fixed(o),
                 PlannerConfig {
                     exhaustive_max_stops: 12,
                 },
@@ -197,7 +276,7 @@ fn the_property_test_sees_both_feasible_and_infeasible_instances() {
             .map(|k| request(o, &mut rng, k, now, 300, 600))
             .collect();
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        match brute_force(o, &v, &refs) {
+        match brute_force(&Times::fixed(o), &v, &refs) {
             Some(_) => feasible += 1,
             None => infeasible += 1,
         }
@@ -205,6 +284,35 @@ fn the_property_test_sees_both_feasible_and_infeasible_instances() {
     assert!(
         feasible > 50 && infeasible > 50,
         "feasible {feasible}, infeasible {infeasible}"
+    );
+}
+
+#[test]
+fn the_hourly_generator_crosses_the_hour_and_binds() {
+    // Guards against hourly instances that never see two hours, or where the hours never
+    // change an answer: some optimal routes must differ from the same instance under hour 2's
+    // times alone.
+    let (mut crossing, mut changed, mut feasible) = (0, 0, 0);
+    for seed in 0..400u64 {
+        let speed_up = seed % 2 == 0;
+        let times = hourly_cached(speed_up);
+        let (v, reqs) = hourly_instance(times, seed, 3, 2, 1, (300, 600));
+        let refs: Vec<&PoolRequest> = reqs.iter().collect();
+        let view = times.view(v.time - Seconds::new(3600), v.time + Seconds::new(7200));
+        let hourly = brute_force(&view, &v, &refs);
+        let fixed = brute_force(&Times::fixed(times.oracle_for_hour(2).as_ref()), &v, &refs);
+        let latest = reqs
+            .iter()
+            .map(|r| r.dropoff_deadline)
+            .max()
+            .unwrap_or(v.time);
+        crossing += usize::from(latest >= Seconds::new(3 * 3600));
+        feasible += usize::from(hourly.is_some());
+        changed += usize::from(hourly != fixed);
+    }
+    assert!(
+        crossing > 200 && feasible > 50 && changed > 40,
+        "crossing {crossing}, feasible {feasible}, changed {changed}"
     );
 }
 
@@ -224,11 +332,11 @@ fn the_multi_seat_generator_makes_seats_bind() {
             .collect();
         let single = {
             let refs: Vec<&PoolRequest> = reqs.iter().collect();
-            brute_force(o, &v, &refs)
+            brute_force(&Times::fixed(o), &v, &refs)
         };
         seat_parties(&mut rng, &mut v, &mut reqs);
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        match (single, brute_force(o, &v, &refs)) {
+        match (single, brute_force(&Times::fixed(o), &v, &refs)) {
             (Some(_), None) => infeasible += 1,
             (Some(a), Some(b)) if b > a => dearer += 1,
             (Some(_), Some(_)) => feasible += 1,

@@ -39,6 +39,6 @@ mod types;
 pub use clean::CleanReport;
 pub use error::NetworkError;
 pub use graph::{Edge, RoadNetwork};
-pub use oracle::TravelTimeOracle;
+pub use oracle::{Times, TravelTimeOracle, TravelTimes};
 pub use plausibility::Warning;
 pub use types::{LatLon, NodeId, Seconds};

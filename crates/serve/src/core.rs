@@ -10,7 +10,7 @@
 use ridepool_demand::RequestId;
 use ridepool_dispatch::{Dispatcher, EpochPlan, StopKind, VehicleId};
 use ridepool_network::snap::{SnapReject, Snapper};
-use ridepool_network::{LatLon, NodeId, RoadNetwork, Seconds, TravelTimeOracle};
+use ridepool_network::{LatLon, NodeId, RoadNetwork, Seconds, TravelTimes};
 use ridepool_sim::engine::{BegunEpoch, EpochLoop};
 use ridepool_sim::{load::Loaded, RequestStatus, RunParams};
 use serde::{Deserialize, Serialize};
@@ -191,9 +191,9 @@ impl Setup {
         &self.loaded.net
     }
 
-    /// The oracle.
-    pub fn oracle(&self) -> &dyn TravelTimeOracle {
-        &*self.loaded.oracle
+    /// The travel times.
+    pub fn times(&self) -> &TravelTimes {
+        &self.loaded.times
     }
 
     /// The node a client's place means, or why it has none.
@@ -268,7 +268,7 @@ pub struct EpochFacts {
 /// The dispatcher's plan for a begun epoch and its wall time, s; needs no lock on the
 /// [`Core`], so the service computes it while inputs are accepted and reads are answered.
 pub fn dispatch(setup: &Setup, begun: &BegunEpoch) -> (EpochPlan, f64) {
-    ridepool_sim::engine::dispatch_epoch(&setup.dispatcher, setup.oracle(), begun)
+    ridepool_sim::engine::dispatch_epoch(&setup.dispatcher, setup.times(), begun)
 }
 
 /// The service's state.
@@ -297,7 +297,7 @@ impl Core {
     pub fn new(setup: &'static Setup, start: Seconds) -> Core {
         let inputs = ridepool_sim::RunInputs {
             net: setup.net(),
-            oracle: setup.oracle(),
+            times: setup.times(),
             requests: &[],
             fleet_start: &[],
         };

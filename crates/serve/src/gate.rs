@@ -251,7 +251,11 @@ impl Gate {
                     origin: o,
                     destination: d,
                     time: Seconds::from_millis(*time_ms),
-                    direct: self.setup.oracle().tt(o, d),
+                    direct: self
+                        .setup
+                        .times()
+                        .oracle_at(Seconds::from_millis(*time_ms))
+                        .tt(o, d),
                     seats: *seats,
                     owner: owner.clone(),
                 });

@@ -65,7 +65,9 @@ fn bench(c: &mut Criterion) {
             .filter(|v| !v.onboard.is_empty())
             .count()
     );
-    let o = inputs.oracle.as_ref();
+    let (from, to) = snap.horizon();
+    let times = inputs.times.view(from, to);
+    let o = &times;
     let mut g = c.benchmark_group("epoch_manhattan_2000v_c4_omega300");
     g.sample_size(10);
     for method in [Method::Original, Method::Speedup] {

@@ -6,11 +6,19 @@
 //! at the destination by `t_r + t*_r + Δ` from the vehicle that picked it up; every move is a
 //! real edge taken at its exact time, starting where the vehicle was and not before it got
 //! there (no teleporting, no time travel); each request ends exactly once, served or rejected.
+//!
+//! Time of day: every edge is timed by the hour its leg started in (the leg rule of
+//! `ridepool_network::oracle::timed`), read from that hour's network, not from an oracle. A
+//! move either continues the vehicle's current leg (same start, contiguous, no stop between)
+//! or starts a new one at its own departure, which is legal only where a leg can begin: at a
+//! stop just made, after the vehicle stood at the node, or at the node it reached across an
+//! epoch at which it was re-planned.
 
 use crate::events::Event;
 use ridepool_demand::RequestId;
 use ridepool_dispatch::{ServiceLimits, VehicleId};
-use ridepool_network::{NodeId, RoadNetwork, Seconds};
+use ridepool_network::oracle::hour_of;
+use ridepool_network::{NodeId, Seconds, TravelTimes};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -57,12 +65,16 @@ struct Outcome {
 
 /// The auditor.
 pub struct Auditor<'a> {
-    net: &'a RoadNetwork,
+    times: &'a TravelTimes,
     requests: Vec<AuditRequest>,
     limits: ServiceLimits,
     capacity: Vec<u8>,
     pos: Vec<(NodeId, Seconds)>,
     onboard: Vec<Vec<RequestId>>,
+    /// Per vehicle: its leg in progress (start, departure of its last move), if any.
+    leg: Vec<Option<(Seconds, Seconds)>>,
+    /// Epochs at which plans were made, ascending.
+    planned: Vec<Seconds>,
     outcome: Vec<Outcome>,
     counts: BTreeMap<Violation, u64>,
     first: Vec<String>,
@@ -71,14 +83,16 @@ pub struct Auditor<'a> {
 impl<'a> Auditor<'a> {
     /// An auditor for `requests` (indexed by request id) and a fleet starting at `start`.
     pub fn new(
-        net: &'a RoadNetwork,
+        times: &'a TravelTimes,
         requests: Vec<AuditRequest>,
         limits: ServiceLimits,
         fleet: &[(NodeId, u8)],
         t0: Seconds,
     ) -> Self {
         Auditor {
-            net,
+            times,
+            leg: vec![None; fleet.len()],
+            planned: Vec::new(),
             outcome: vec![Outcome::default(); requests.len()],
             requests,
             limits,
@@ -109,6 +123,15 @@ impl<'a> Auditor<'a> {
         self.capacity.push(capacity);
         self.pos.push((node, t));
         self.onboard.push(Vec::new());
+        self.leg.push(None);
+    }
+
+    /// Plans were made at epoch `t` (re-routed legs may start at the node a vehicle reaches
+    /// across it).
+    pub fn planned_at(&mut self, t: Seconds) {
+        if self.planned.last().is_none_or(|&p| p < t) {
+            self.planned.push(t);
+        }
     }
 
     /// A vehicle reported at `node` at time `t` (live use): its position is a fact, not a
@@ -116,6 +139,7 @@ impl<'a> Auditor<'a> {
     pub fn relocate(&mut self, v: VehicleId, node: NodeId, t: Seconds) {
         if let Some(p) = self.pos.get_mut(v.idx()) {
             *p = (node, t);
+            self.leg[v.idx()] = None;
         }
     }
 
@@ -136,9 +160,10 @@ impl<'a> Auditor<'a> {
                     to,
                     depart,
                     arrive,
+                    leg_start,
                     load,
                     ..
-                } => self.check_move(vehicle, from, to, (depart, arrive), load),
+                } => self.check_move(vehicle, from, to, (depart, arrive), leg_start, load),
                 Event::Pickup {
                     vehicle,
                     request,
@@ -177,10 +202,12 @@ impl<'a> Auditor<'a> {
         from: NodeId,
         to: NodeId,
         (depart, arrive): (Seconds, Seconds),
+        leg_start: Seconds,
         load: u8,
     ) {
         let v = vehicle.idx();
         let (at, since) = self.pos[v];
+        self.check_leg(vehicle, leg_start, depart, since);
         if from != at {
             self.flag(
                 Violation::Teleport,
@@ -193,12 +220,14 @@ impl<'a> Auditor<'a> {
                 format!("{vehicle} departs {from} at {depart} before arriving at {since}"),
             );
         }
-        match self.net.edge_time(from, to) {
+        let hour = hour_of(leg_start);
+        match self.times.hour_network(hour).edge_time(from, to) {
             Some(t) if arrive - depart == t => {}
             Some(t) => self.flag(
                 Violation::Teleport,
                 format!(
-                    "{vehicle} takes {} s on edge {from}->{to} of {t} s",
+                    "{vehicle} takes {} s on edge {from}->{to} of {t} s (hour {hour}, its leg \
+                     started at {leg_start})",
                     arrive - depart
                 ),
             ),
@@ -215,6 +244,31 @@ impl<'a> Auditor<'a> {
             );
         }
         self.pos[v] = (to, arrive);
+    }
+
+    /// A move continues the current leg or starts one where a leg can begin (module docs): with
+    /// no leg in progress (after a stop, at the start), after standing at the node, or where an
+    /// epoch's re-planning fell within the move that reached the node.
+    fn check_leg(&mut self, vehicle: VehicleId, start: Seconds, depart: Seconds, since: Seconds) {
+        let v = vehicle.idx();
+        let continues = self.leg[v].is_some_and(|(s, _)| s == start);
+        let may_begin = start == depart
+            && (self.leg[v].is_none()
+                || depart > since
+                || self.leg[v].is_some_and(|(_, prev)| {
+                    let i = self.planned.partition_point(|&p| p < prev);
+                    self.planned.get(i).is_some_and(|&p| p <= depart)
+                }));
+        if !continues && !may_begin {
+            self.flag(
+                Violation::Teleport,
+                format!(
+                    "{vehicle} departs at {depart} on a leg said to start at {start}: neither \
+                     its leg in progress nor a leg that can begin here"
+                ),
+            );
+        }
+        self.leg[v] = Some((start, depart));
     }
 
     /// A pickup happens at the origin, where the vehicle is, within `[t_r, t_r + Ω]`, once,
@@ -257,6 +311,7 @@ impl<'a> Auditor<'a> {
             );
         }
         o.picked = Some((vehicle, time));
+        self.leg[v] = None;
         self.onboard[v].push(request);
         let seats = self.seats_taken(v);
         if seats > u32::from(self.capacity[v]) {
@@ -296,6 +351,7 @@ impl<'a> Auditor<'a> {
             );
         }
         self.onboard[v].retain(|&x| x != request);
+        self.leg[v] = None;
         let deadline = r.time + r.direct + self.limits.max_delay;
         if time > deadline {
             self.flag(
@@ -383,7 +439,8 @@ impl<'a> Auditor<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ridepool_network::import;
+    use ridepool_network::{import, oracle, RoadNetwork};
+    use std::sync::Arc;
 
     /// A 3x3 two-way grid; one request from node 0 to node 2 at t = 100 s; one vehicle at 0.
     fn setup() -> (RoadNetwork, AuditRequest) {
@@ -400,6 +457,18 @@ mod tests {
     }
 
     fn mv(net: &RoadNetwork, a: u32, b: u32, depart: Seconds, load: u8) -> (Event, Seconds) {
+        mv_leg(net, a, b, depart, depart, load)
+    }
+
+    /// A move on a leg that started at `leg_start`.
+    fn mv_leg(
+        net: &RoadNetwork,
+        a: u32,
+        b: u32,
+        depart: Seconds,
+        leg_start: Seconds,
+        load: u8,
+    ) -> (Event, Seconds) {
         let t = net.edge_time(NodeId(a), NodeId(b)).expect("edge");
         let e = Event::Move {
             vehicle: VehicleId(0),
@@ -407,6 +476,7 @@ mod tests {
             to: NodeId(b),
             depart,
             arrive: depart + t,
+            leg_start,
             load,
             purpose: crate::events::Purpose::Service,
         };
@@ -423,7 +493,7 @@ mod tests {
             time: t0,
         };
         let (m1, t1) = mv(net, 0, 1, t0, 1);
-        let (m2, t2) = mv(net, 1, 2, t1, 1);
+        let (m2, t2) = mv_leg(net, 1, 2, t1, t0, 1);
         let drop = Event::Dropoff {
             vehicle: VehicleId(0),
             request: RequestId(0),
@@ -439,8 +509,21 @@ mod tests {
         cap: u8,
         events: &[Event],
     ) -> BTreeMap<Violation, u64> {
+        let times = TravelTimes::fixed(oracle::build(
+            Arc::new(net.clone()),
+            oracle::Backend::Matrix,
+        ));
+        audit_with(&times, r, cap, events)
+    }
+
+    fn audit_with(
+        times: &TravelTimes,
+        r: AuditRequest,
+        cap: u8,
+        events: &[Event],
+    ) -> BTreeMap<Violation, u64> {
         let mut a = Auditor::new(
-            net,
+            times,
             vec![r],
             ServiceLimits {
                 max_wait: Seconds::new(300),
@@ -502,7 +585,7 @@ mod tests {
             time: late,
         };
         let (m1, t1) = mv(&net, 0, 1, late, 1);
-        let (m2, t2) = mv(&net, 1, 2, t1, 1);
+        let (m2, t2) = mv_leg(&net, 1, 2, t1, late, 1);
         ev[1] = m1;
         ev[2] = m2;
         ev[3] = Event::Dropoff {
@@ -529,6 +612,7 @@ mod tests {
             to: NodeId(2),
             depart: Seconds::new(110),
             arrive: Seconds::new(120),
+            leg_start: Seconds::new(110),
             load: 1,
             purpose: crate::events::Purpose::Service,
         };
@@ -570,5 +654,84 @@ mod tests {
             time: Seconds::new(200),
         };
         assert!(has(&audit(&net, r, 1, &ev), Violation::Inconsistent));
+    }
+
+    /// Hourly times: hour 0 as the grid, hour 1 twice as slow. A trip whose leg starts at
+    /// 3,590 s (hour 0) keeps hour 0's times after 3,600 s; the same trip with the second edge
+    /// timed by hour 1, or a leg claimed to start in hour 1 in the middle of the hour-0 leg,
+    /// is caught.
+    #[test]
+    fn edges_are_timed_by_the_hour_their_leg_started_in() {
+        let (net, _) =
+            import::load("grid:3x3,oneway=two-way,jitter=0", &Default::default()).expect("grid");
+        let slow: Vec<u32> = net.edge_times_ms().iter().map(|&t| 2 * t).collect();
+        let hours: Vec<RoadNetwork> = (0..24)
+            .map(|h| {
+                if h == 0 {
+                    net.clone()
+                } else {
+                    net.with_edge_times(slow.clone()).expect("slow")
+                }
+            })
+            .collect();
+        let slow_net = hours[1].clone();
+        let times = TravelTimes::hourly(hours, oracle::Backend::Matrix, u64::MAX).expect("times");
+        let r = AuditRequest {
+            origin: NodeId(0),
+            destination: NodeId(2),
+            time: Seconds::new(3_500),
+            direct: Seconds::from_millis(2 * 18_750),
+            seats: 1,
+        };
+        let t0 = Seconds::new(3_590);
+        let trip = |second: (Event, Seconds)| {
+            let (m1, _) = mv_leg(&net, 0, 1, t0, t0, 1);
+            let (m2, t2) = second;
+            vec![
+                Event::Pickup {
+                    vehicle: VehicleId(0),
+                    request: RequestId(0),
+                    node: NodeId(0),
+                    time: t0,
+                },
+                m1,
+                m2,
+                Event::Dropoff {
+                    vehicle: VehicleId(0),
+                    request: RequestId(0),
+                    node: NodeId(2),
+                    time: t2,
+                },
+            ]
+        };
+        let t1 = t0 + net.edge_time(NodeId(0), NodeId(1)).expect("edge");
+        assert!(
+            t1 > Seconds::new(3_600),
+            "the second edge departs in hour 1"
+        );
+        let ok = trip(mv_leg(&net, 1, 2, t1, t0, 1));
+        assert!(audit_with(&times, r, 1, &ok).is_empty());
+        let wrong_hour = trip(mv_leg(&slow_net, 1, 2, t1, t0, 1));
+        let c = audit_with(&times, r, 1, &wrong_hour);
+        assert_eq!(c.get(&Violation::Teleport), Some(&1), "{c:?}");
+        let claimed = trip(mv_leg(&slow_net, 1, 2, t1, Seconds::new(3_600), 1));
+        let c = audit_with(&times, r, 1, &claimed);
+        assert_eq!(c.get(&Violation::Teleport), Some(&1), "{c:?}");
+        // A new leg does begin where the vehicle was re-planned: with an epoch at 3,600 s
+        // inside the first move, the second edge may start a leg of hour 1.
+        let mut a = Auditor::new(
+            &times,
+            vec![r],
+            ServiceLimits {
+                max_wait: Seconds::new(300),
+                max_delay: Seconds::new(600),
+            },
+            &[(NodeId(0), 1)],
+            Seconds::ZERO,
+        );
+        a.planned_at(Seconds::new(3_600));
+        a.check(&trip(mv_leg(&slow_net, 1, 2, t1, t1, 1)));
+        a.finish();
+        assert!(a.counts().is_empty(), "{:?}", a.counts());
     }
 }

@@ -197,6 +197,37 @@ fn default_weekday() -> String {
     "mon".into()
 }
 
+/// Which link times a run uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LinkTimes {
+    /// One time per link (the daily mean of an hourly profile).
+    #[default]
+    Daily,
+    /// The hour's time, per leg by the hour it starts in.
+    Hourly,
+}
+
+impl std::str::FromStr for LinkTimes {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "daily" => Ok(LinkTimes::Daily),
+            "hourly" => Ok(LinkTimes::Hourly),
+            _ => Err(format!("unknown link times `{s}` (daily, hourly)")),
+        }
+    }
+}
+
+impl std::fmt::Display for LinkTimes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            LinkTimes::Daily => "daily",
+            LinkTimes::Hourly => "hourly",
+        })
+    }
+}
+
 /// A simulation scenario. `Scenario::default()` is the embedded default scenario.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -207,6 +238,10 @@ pub struct Scenario {
     pub network_hour: Option<u8>,
     /// PNAS networks: day profile.
     pub network_profile: DayProfile,
+    /// Link times: `daily` (one time per link, the day's mean: the paper's setting) or
+    /// `hourly` (the day profile's time of each hour, under the leg rule of
+    /// `ridepool_network::oracle::timed`; PNAS networks).
+    pub link_times: LinkTimes,
     /// Travel-time oracle: `auto` (the all-pairs table up to 20,000 nodes when it fits the
     /// budget, else the customizable contraction hierarchy), `matrix`, `cch`, `ch`, `dijkstra`.
     pub oracle: Backend,
@@ -267,6 +302,7 @@ impl Default for Scenario {
             network: "grid:20x20".into(),
             network_hour: None,
             network_profile: DayProfile::Weekday,
+            link_times: LinkTimes::Daily,
             oracle: Backend::Auto,
             oracle_memory_gb: 4.0,
             requests: None,

@@ -26,7 +26,8 @@ use rayon::prelude::*;
 use ridepool_demand::{Request, RequestId, TimeWindow};
 use ridepool_dispatch::config::ServiceLimits;
 use ridepool_dispatch::{Dispatcher, EpochPlan, Passenger, PoolRequest, Snapshot, VehicleId};
-use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimeOracle};
+use ridepool_network::oracle::hour_of;
+use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimes};
 use std::borrow::Cow;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
@@ -204,8 +205,8 @@ pub struct SimResult {
 pub struct RunInputs<'a> {
     /// The network (edges and lengths).
     pub net: &'a RoadNetwork,
-    /// Its travel times.
-    pub oracle: &'a dyn TravelTimeOracle,
+    /// Its travel times (fixed or hourly).
+    pub times: &'a TravelTimes,
     /// Requests sorted by time, `requests[i].id == RequestId(i)`.
     pub requests: &'a [Request],
     /// Initial vehicle nodes.
@@ -275,12 +276,35 @@ pub struct EpochLoop<'a> {
 /// Step 4 of an epoch: the dispatcher's plan for `begun`, and its wall time in seconds.
 pub fn dispatch_epoch(
     dispatcher: &Dispatcher,
-    oracle: &dyn TravelTimeOracle,
+    times: &TravelTimes,
     begun: &BegunEpoch,
 ) -> (EpochPlan, f64) {
     let t = Instant::now();
-    let plan = dispatcher.dispatch(&begun.snap, oracle);
+    let (from, to) = begun.snap.horizon();
+    let view = times.view(from, to);
+    let mut plan = dispatcher.dispatch(&begun.snap, &view);
+    plan.stats.travel_time_fallbacks = view.fallbacks();
     (plan, t.elapsed().as_secs_f64())
+}
+
+/// `t*_r` of every request: the direct time of the hour it is made in (asked hour by hour, so
+/// that hourly times hold one hour's oracle at a time beyond the budget).
+fn direct_times(times: &TravelTimes, requests: &[Request]) -> Vec<Seconds> {
+    let mut out = vec![Seconds::ZERO; requests.len()];
+    let mut by_hour: Vec<Vec<usize>> = vec![Vec::new(); 24];
+    for (i, r) in requests.iter().enumerate() {
+        by_hour[hour_of(r.time) as usize].push(i);
+    }
+    for (h, ids) in by_hour.iter().enumerate() {
+        if ids.is_empty() {
+            continue;
+        }
+        let o = times.oracle_for_hour(h as u8);
+        for &i in ids {
+            out[i] = o.tt(requests[i].origin, requests[i].destination);
+        }
+    }
+    out
 }
 
 /// Runs a simulation. `stop` interrupts the run between epochs (the result is then marked
@@ -313,10 +337,9 @@ pub fn run(
 impl<'a> EpochLoop<'a> {
     /// The state at the window's start: every request in the future, the fleet at its start.
     pub fn new(inp: RunInputs<'a>, dispatcher: &'a Dispatcher, p: &'a RunParams) -> Self {
-        let state: Vec<ReqState> = inp
-            .requests
-            .iter()
-            .map(|r| ReqState::future(inp.oracle.tt(r.origin, r.destination)))
+        let state: Vec<ReqState> = direct_times(inp.times, inp.requests)
+            .into_iter()
+            .map(ReqState::future)
             .collect();
         let fleet = inp
             .fleet_start
@@ -339,7 +362,7 @@ impl<'a> EpochLoop<'a> {
                 .collect();
             let start: Vec<(NodeId, u8)> =
                 inp.fleet_start.iter().map(|&n| (n, p.capacity)).collect();
-            Auditor::new(inp.net, reqs, p.limits, &start, p.window.start)
+            Auditor::new(inp.times, reqs, p.limits, &start, p.window.start)
         });
         EpochLoop {
             inp,
@@ -422,7 +445,7 @@ impl<'a> EpochLoop<'a> {
             }
         }
         let id = RequestId(self.requests.len() as u32);
-        let direct = self.inp.oracle.tt(origin, destination);
+        let direct = self.inp.times.oracle_at(time).tt(origin, destination);
         let request = Request {
             id,
             source_id: source_id.unwrap_or(u64::from(id.0) + 1),
@@ -663,7 +686,7 @@ impl<'a> EpochLoop<'a> {
     pub fn step_with(&mut self, hooks: &mut dyn Hooks) -> Result<Progress, HookError> {
         let declined = self.ask_acceptance(hooks)?;
         let begun = self.begin(&declined);
-        let (mut plan, epoch_s) = dispatch_epoch(self.dispatcher, self.inp.oracle, &begun);
+        let (mut plan, epoch_s) = dispatch_epoch(self.dispatcher, self.inp.times, &begun);
         let hook_error = self.ask_rebalancing(hooks, &begun.snap, &mut plan).err();
         let progress = self.commit_epoch(begun, plan, epoch_s);
         match hook_error {
@@ -714,6 +737,7 @@ impl<'a> EpochLoop<'a> {
         self.drive(t_next);
         self.account_events();
         if let Some(a) = self.auditor.as_mut() {
+            a.planned_at(self.t);
             a.check(&self.events);
         }
         if let Some(r) = self.recorder.as_mut() {
@@ -743,9 +767,9 @@ impl<'a> EpochLoop<'a> {
         self.dispatcher
     }
 
-    /// The travel-time oracle.
-    pub fn oracle(&self) -> &'a dyn TravelTimeOracle {
-        self.inp.oracle
+    /// The travel times.
+    pub fn times(&self) -> &'a TravelTimes {
+        self.inp.times
     }
 
     /// The requests arriving this epoch that the acceptance rule declines (nothing changes
@@ -900,7 +924,9 @@ impl<'a> EpochLoop<'a> {
     /// Step 5: routes, then rebalancing moves; everyone else stops after the current edge.
     /// Requests assigned before and not now are waiting again.
     fn apply_plan(&mut self, snap: &Snapshot, plan: &EpochPlan) {
-        let (oracle, net, t) = (self.inp.oracle, self.inp.net, self.t);
+        let t = self.t;
+        let (from, to) = snap.horizon();
+        let times = self.inp.times.view(from, to);
         // Which route (the last one given) and which move (the first applicable) each vehicle
         // takes; then the paths, independent per vehicle, in parallel.
         let mut route_of: Vec<Option<usize>> = vec![None; self.fleet.len()];
@@ -930,9 +956,9 @@ impl<'a> EpochLoop<'a> {
             .for_each(|(v, (route, target))| match (route, target) {
                 (Some(i), _) => {
                     let vp = &plan.plans[*i];
-                    v.set_route(oracle, net, &vp.route, &vp.requests, t);
+                    v.set_route(&times, &vp.route, &vp.requests, t);
                 }
-                (None, Some(target)) => v.set_rebalance(oracle, net, *target, t),
+                (None, Some(target)) => v.set_rebalance(&times, *target, t),
                 (None, None) if !v.rebalancing => v.stop_after_edge(),
                 (None, None) => {}
             });
@@ -1082,11 +1108,11 @@ mod tests {
     use std::sync::Arc;
 
     /// A 4x4 two-way grid, two requests (at 100 s and 200 s), one vehicle far from both.
-    fn setup() -> (Arc<RoadNetwork>, Arc<dyn TravelTimeOracle>, Vec<Request>) {
+    fn setup() -> (Arc<RoadNetwork>, TravelTimes, Vec<Request>) {
         let (net, _) =
             import::load("grid:4x4,oneway=two-way,jitter=0", &Default::default()).expect("grid");
         let net = Arc::new(net);
-        let o = oracle::build(net.clone(), Backend::Matrix);
+        let o = TravelTimes::fixed(oracle::build(net.clone(), Backend::Matrix));
         let req = |i: u32, t: i64, a: u32, b: u32| Request {
             id: RequestId(i),
             source_id: i as u64,
@@ -1127,7 +1153,7 @@ mod tests {
         // The steps are run by hand, without dispatching, so nothing is ever assigned.
         let inp = RunInputs {
             net: &net,
-            oracle: o.as_ref(),
+            times: &o,
             requests: &reqs,
             fleet_start: &[NodeId(5)],
         };
@@ -1163,7 +1189,7 @@ mod tests {
         let fleet = [NodeId(5)];
         let inp = RunInputs {
             net: &net,
-            oracle: o.as_ref(),
+            times: &o,
             requests: &reqs,
             fleet_start: &fleet,
         };

@@ -30,6 +30,8 @@ pub enum Event {
         depart: Seconds,
         /// Arrival.
         arrive: Seconds,
+        /// When the leg this edge belongs to started: its times are that hour's.
+        leg_start: Seconds,
         /// Passengers on board while moving.
         load: u8,
         /// Why.

@@ -2,11 +2,17 @@
 //! paths, each with departure and arrival times) and performs the stops attached to them.
 //! A vehicle between two nodes always finishes the edge it is on: re-planning starts from the
 //! next node it reaches.
+//!
+//! Paths follow the leg rule (`ridepool_network::oracle::timed`): each leg is the shortest
+//! path of the hour it departs in, timed with that hour's edges, and every waypoint records
+//! when its leg started. A new route whose first stop is where the current path ends keeps
+//! that path (the leg in progress keeps its times), as the planner assumed
+//! ([`VehicleState::heading`]).
 
 use crate::events::{Event, Purpose};
 use ridepool_demand::RequestId;
-use ridepool_dispatch::{Passenger, Route, Stop, StopKind, VehicleId, VehicleState};
-use ridepool_network::{NodeId, RoadNetwork, Seconds, TravelTimeOracle};
+use ridepool_dispatch::{Heading, Passenger, Route, Stop, StopKind, VehicleId, VehicleState};
+use ridepool_network::{NodeId, Seconds, Times};
 use std::collections::VecDeque;
 
 /// One step of a vehicle's plan: reach `node` at `arrive` (having left the previous node at
@@ -22,6 +28,8 @@ pub struct Waypoint {
     pub arrive: Seconds,
     /// Stop performed on arrival.
     pub stop: Option<Stop>,
+    /// When the leg this step belongs to started (its times are that hour's).
+    pub leg_start: Seconds,
 }
 
 /// What a request looks like to the vehicle that picks it up.
@@ -95,7 +103,27 @@ impl Vehicle {
                 .back()
                 .filter(|_| self.rebalancing)
                 .map(|w| w.node),
+            heading: self.heading_waypoint().map(|k| Heading {
+                node: self.plan[k].node,
+                arrive: self.plan[k].arrive,
+                since: self.plan[0].leg_start,
+            }),
         }
+    }
+
+    /// While it is moving: the index of the waypoint its current path ends at (the first
+    /// with a stop, else the last).
+    fn heading_waypoint(&self) -> Option<usize> {
+        let front = self.plan.front()?;
+        if front.node == self.pos {
+            return None;
+        }
+        Some(
+            self.plan
+                .iter()
+                .position(|w| w.stop.is_some())
+                .unwrap_or(self.plan.len() - 1),
+        )
     }
 
     /// Keeps only the edge in progress (if any), dropping the rest of the plan.
@@ -108,19 +136,16 @@ impl Vehicle {
         self.plan.extend(keep);
     }
 
-    /// Appends the shortest path from the plan's end to `to`, the last waypoint carrying `stop`.
-    fn extend_path(
-        &mut self,
-        oracle: &dyn TravelTimeOracle,
-        net: &RoadNetwork,
-        to: NodeId,
-        stop: Option<Stop>,
-        now: Seconds,
-    ) {
+    /// Appends a leg from the plan's end to `to`: the shortest path of the hour it departs in,
+    /// with that hour's edge times, the last waypoint carrying `stop`.
+    fn extend_path(&mut self, times: &Times<'_>, to: NodeId, stop: Option<Stop>, now: Seconds) {
         let (from, mut t) = match self.plan.back() {
             Some(w) => (w.node, w.arrive),
             None => (self.pos, now.max(self.pos_time)),
         };
+        let leg_start = t;
+        let oracle = times.at(leg_start);
+        let net = oracle.network();
         let path = oracle.path(from, to);
         if path.len() <= 1 {
             self.plan.push_back(Waypoint {
@@ -128,6 +153,7 @@ impl Vehicle {
                 depart: t,
                 arrive: t,
                 stop,
+                leg_start,
             });
             return;
         }
@@ -143,6 +169,7 @@ impl Vehicle {
                 depart,
                 arrive: t,
                 stop: if i + 1 == last { stop } else { None },
+                leg_start,
             });
         }
     }
@@ -151,10 +178,10 @@ impl Vehicle {
     /// stops (nodes, kinds, requests and planned times) are the plan's own keeps the plan:
     /// its legs are suffixes of shortest paths with the same times, so rebuilding them would
     /// only repeat path queries (most vehicles keep their route from one epoch to the next).
+    /// A route whose first stop is where the current path ends keeps that path to it.
     pub fn set_route(
         &mut self,
-        oracle: &dyn TravelTimeOracle,
-        net: &RoadNetwork,
+        times: &Times<'_>,
         route: &Route,
         requests: &[RequestId],
         now: Seconds,
@@ -163,10 +190,21 @@ impl Vehicle {
             self.assigned = requests.to_vec();
             return;
         }
-        self.truncate_to_next_node();
+        let mut stops = route.stops.iter();
+        match (self.heading_waypoint(), route.stops.first()) {
+            (Some(k), Some(first)) if self.plan[k].node == first.node => {
+                self.plan.truncate(k + 1);
+                for w in &mut self.plan {
+                    w.stop = None;
+                }
+                self.plan[k].stop = Some(*first);
+                stops.next();
+            }
+            _ => self.truncate_to_next_node(),
+        }
         self.rebalancing = false;
-        for s in &route.stops {
-            self.extend_path(oracle, net, s.node, Some(*s), now);
+        for s in stops {
+            self.extend_path(times, s.node, Some(*s), now);
         }
         self.assigned = requests.to_vec();
     }
@@ -189,16 +227,10 @@ impl Vehicle {
     }
 
     /// Sends the (idle) vehicle to `target`.
-    pub fn set_rebalance(
-        &mut self,
-        oracle: &dyn TravelTimeOracle,
-        net: &RoadNetwork,
-        target: NodeId,
-        now: Seconds,
-    ) {
+    pub fn set_rebalance(&mut self, times: &Times<'_>, target: NodeId, now: Seconds) {
         self.truncate_to_next_node();
         self.assigned.clear();
-        self.extend_path(oracle, net, target, None, now);
+        self.extend_path(times, target, None, now);
         self.rebalancing = true;
     }
 
@@ -223,6 +255,7 @@ impl Vehicle {
                     to: w.node,
                     depart: w.depart,
                     arrive: w.arrive,
+                    leg_start: w.leg_start,
                     load: self.load(),
                     purpose: if self.rebalancing {
                         Purpose::Rebalancing

@@ -83,9 +83,10 @@ pub fn fill_summary(s: &Scenario, inputs: &load::Loaded, r: &mut SimResult) {
     r.summary.seed = s.seed;
     r.summary.warnings = inputs.warnings.clone();
     r.summary.version = env!("CARGO_PKG_VERSION").to_string();
-    r.summary.oracle = inputs.oracle.backend().to_string();
-    r.summary.oracle_build_s = inputs.oracle_build_s;
-    r.summary.oracle_bytes = inputs.oracle.memory_bytes();
+    let ts = inputs.times.stats();
+    r.summary.oracle = inputs.times.backend();
+    r.summary.oracle_build_s = inputs.oracle_build_s + ts.build_s;
+    r.summary.oracle_bytes = ts.peak_bytes;
     r.summary.startup_s = inputs.startup_s;
     r.summary.scenario = Some(s.clone());
 }

@@ -1,6 +1,6 @@
 //! Turning a [`Scenario`] into loaded inputs: network, oracle, requests and fleet positions.
 
-use crate::config::{DemandSpec, HistorySpec, Scenario, ScenarioError};
+use crate::config::{DemandSpec, HistorySpec, LinkTimes, Scenario, ScenarioError};
 use crate::engine::RunInputs;
 use crate::SimError;
 use rand::{Rng, SeedableRng};
@@ -19,7 +19,7 @@ use ridepool_network::input::{CsvFile, InputError};
 use ridepool_network::oracle;
 use ridepool_network::snap::Snapper;
 use ridepool_network::Seconds;
-use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimeOracle, Warning};
+use ridepool_network::{CleanReport, NodeId, RoadNetwork, TravelTimes, Warning};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -27,8 +27,8 @@ use std::sync::Arc;
 pub struct Loaded {
     /// The network.
     pub net: Arc<RoadNetwork>,
-    /// Its oracle.
-    pub oracle: Arc<dyn TravelTimeOracle>,
+    /// Its travel times (one oracle, or hourly ones).
+    pub times: TravelTimes,
     /// Requests in the window.
     pub demand: Demand,
     /// Initial vehicle nodes.
@@ -52,7 +52,7 @@ impl Loaded {
     pub fn run_inputs(&self) -> RunInputs<'_> {
         RunInputs {
             net: &self.net,
-            oracle: self.oracle.as_ref(),
+            times: &self.times,
             requests: &self.demand.requests,
             fleet_start: &self.fleet,
         }
@@ -140,7 +140,20 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
     ));
     let t_oracle = std::time::Instant::now();
     let budget = (s.oracle_memory_gb * 1e9) as u64;
-    let oracle = oracle::build_within(net.clone(), s.oracle, budget)?;
+    let times = match s.link_times {
+        LinkTimes::Daily => {
+            TravelTimes::fixed(oracle::build_within(net.clone(), s.oracle, budget)?)
+        }
+        LinkTimes::Hourly => {
+            stage("reading the hourly link times");
+            let opts = LoadOptions {
+                profile: s.network_profile,
+                hour: s.network_hour,
+            };
+            let hours = import::load_hourly(&s.network, &opts, &net)?;
+            TravelTimes::hourly(hours, s.oracle, budget)?
+        }
+    };
     let oracle_build_s = t_oracle.elapsed().as_secs_f64();
     let history = match (s.techniques().rebalancer, &s.history) {
         (RebalancerKind::Proactive, Some(h)) => Some(load_history(s, h, &net, window, stage)?),
@@ -148,7 +161,7 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
     };
     Ok(Loaded {
         net,
-        oracle,
+        times,
         demand,
         fleet,
         window,

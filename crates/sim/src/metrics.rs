@@ -127,6 +127,9 @@ pub struct EpochRecord {
     pub trips_digest: String,
     /// Digest of the assignment (hex).
     pub assignment_digest: String,
+    /// Legs timed outside the epoch's resolved horizon (plain Dijkstra, exact; expected 0).
+    #[serde(default)]
+    pub travel_time_fallbacks: u64,
 }
 
 /// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
@@ -177,6 +180,7 @@ impl EpochRecord {
             virtual_targets,
             trips_digest,
             assignment_digest,
+            travel_time_fallbacks,
         } = stats;
         let LoopFacts {
             new_requests,
@@ -220,6 +224,7 @@ impl EpochRecord {
             virtual_targets,
             trips_digest: format!("{trips_digest:016x}"),
             assignment_digest: format!("{assignment_digest:016x}"),
+            travel_time_fallbacks,
         }
     }
 }

@@ -118,6 +118,7 @@ impl Recorder {
                     arrive,
                     load,
                     purpose,
+                    ..
                 } => {
                     let slot = &mut self.open[vehicle.idx()];
                     let continues = slot.as_ref().is_some_and(|l| {
@@ -263,6 +264,7 @@ mod tests {
             to: NodeId(to),
             depart: Seconds::new(d),
             arrive: Seconds::new(a),
+            leg_start: Seconds::new(d),
             load,
             purpose: Purpose::Service,
         }

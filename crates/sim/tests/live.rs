@@ -60,7 +60,7 @@ fn a_loop_fed_live_equals_the_batch_run() {
                 Err(LiveError::EpochInFlight)
             ));
             let (plan, secs) =
-                ridepool_sim::engine::dispatch_epoch(lp.dispatcher(), lp.oracle(), &begun);
+                ridepool_sim::engine::dispatch_epoch(lp.dispatcher(), lp.times(), &begun);
             lp.commit_epoch(begun, plan, secs);
         } else {
             lp.step();

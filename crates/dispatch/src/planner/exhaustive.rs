@@ -8,23 +8,32 @@
 //! A search asks the same few legs (between the vehicle and the stops, `(n + 1) · n` of them)
 //! many times over; each is asked of the oracle once and kept in a small table, which changes
 //! no answer and turns most queries into a lookup in a few hundred bytes (a large saving where
-//! a query is not itself a lookup, e.g. the CCH's labels).
+//! a query is not itself a lookup, e.g. the CCH's labels). With hourly times a leg's time
+//! depends on the hour it departs in, so each entry remembers the metric it was asked for.
+//!
+//! With hourly times the look-ahead's bounds come from the lower metric (no hour is faster
+//! on any edge), which obeys the triangle inequality whatever hours the legs of a completion
+//! start in; with fixed times they are the legs themselves, as before.
 
-use super::{Spec, MAX_STOPS};
+use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
-use ridepool_network::{NodeId, Seconds, TravelTimeOracle};
+use ridepool_network::{Seconds, Times};
 
 /// `Dfs::legs` entry of a leg not yet asked.
 const UNKNOWN: i64 = -1;
 
 struct Dfs<'a> {
-    oracle: &'a dyn TravelTimeOracle,
+    times: &'a Times<'a>,
     specs: &'a [Spec],
-    /// The vehicle's node: leg origin index `specs.len()`.
-    start: NodeId,
+    /// The vehicle: leg origin index `specs.len()`.
+    v: &'a VehicleState,
     /// Travel time in ms from origin `i` (a stop, or the start) to stop `j` at `i * n + j`.
     legs: Vec<i64>,
+    /// The metric key each `legs` entry was asked for.
+    keys: Vec<u8>,
+    /// Lower bounds (lower metric) in ms, same layout; used with hourly times only.
+    bounds: Vec<i64>,
     cap: u32,
     look_ahead: bool,
     best: i64,
@@ -35,14 +44,41 @@ struct Dfs<'a> {
 }
 
 impl Dfs<'_> {
-    /// Travel time from origin `from` (stop index, or `specs.len()` for the start) to stop `to`.
-    fn leg(&mut self, from: usize, to: usize) -> Seconds {
+    /// Travel time from origin `from` (stop index, or `specs.len()` for the start) to stop
+    /// `to`, departing at `depart`.
+    fn leg(&mut self, from: usize, to: usize, depart: Seconds) -> Seconds {
         let k = from * self.specs.len() + to;
-        if self.legs[k] == UNKNOWN {
-            let a = self.specs.get(from).map_or(self.start, |s| s.node);
-            self.legs[k] = self.oracle.tt(a, self.specs[to].node).millis();
+        let start = from == self.specs.len();
+        let key = if start {
+            0
+        } else {
+            self.times.metric_key(depart)
+        };
+        if self.legs[k] == UNKNOWN || self.keys[k] != key {
+            let b = self.specs[to].node;
+            let t = if start {
+                first_leg(self.times, self.v, b)
+            } else {
+                leg(self.times, self.specs[from].node, b, depart)
+            };
+            self.legs[k] = t.millis();
+            self.keys[k] = key;
         }
         Seconds::from_millis(self.legs[k])
+    }
+
+    /// A lower bound of the time from origin `from`, at `depart`, to stop `to` by any
+    /// completion.
+    fn bound(&mut self, from: usize, to: usize, depart: Seconds) -> Seconds {
+        if self.times.is_fixed() {
+            return self.leg(from, to, depart);
+        }
+        let k = from * self.specs.len() + to;
+        if self.bounds[k] == UNKNOWN {
+            let a = self.specs.get(from).map_or(self.v.node, |s| s.node);
+            self.bounds[k] = self.times.lower().tt(a, self.specs[to].node).millis();
+        }
+        Seconds::from_millis(self.bounds[k])
     }
 
     fn go(&mut self, depth: usize, at: usize, time: Seconds, load: u32, visited: u32, cost: i64) {
@@ -65,14 +101,14 @@ impl Dfs<'_> {
                 continue;
             }
             self.nodes += 1;
-            let t = time + self.leg(at, i);
+            let t = time + self.leg(at, i, time);
             if t > s.deadline {
                 continue;
             }
             let c = if s.pickup {
                 cost
             } else {
-                cost + (t - s.ideal).millis()
+                cost + delay(t, s.ideal).millis()
             };
             if c >= self.best {
                 continue;
@@ -98,7 +134,7 @@ impl Dfs<'_> {
                 continue;
             }
             let s = self.specs[j];
-            let arrive = t + self.leg(at, j);
+            let arrive = t + self.bound(at, j, t);
             if arrive > s.deadline {
                 return false;
             }
@@ -112,7 +148,7 @@ impl Dfs<'_> {
 
 /// The cheapest feasible order of `specs` for `v`, as indices into `specs`.
 pub(crate) fn search(
-    oracle: &dyn TravelTimeOracle,
+    times: &Times<'_>,
     v: &VehicleState,
     specs: &[Spec],
     pruning: Pruning,
@@ -120,10 +156,16 @@ pub(crate) fn search(
 ) -> Option<Vec<u8>> {
     let n = specs.len();
     let mut d = Dfs {
-        oracle,
+        times,
         specs,
-        start: v.node,
+        v,
         legs: vec![UNKNOWN; (n + 1) * n],
+        keys: vec![0; (n + 1) * n],
+        bounds: if times.is_fixed() {
+            Vec::new()
+        } else {
+            vec![UNKNOWN; (n + 1) * n]
+        },
         cap: u32::from(v.capacity),
         look_ahead: pruning == Pruning::LookAhead,
         best: i64::MAX,

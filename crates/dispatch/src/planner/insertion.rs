@@ -4,25 +4,24 @@
 //! then each request, in the given order, is inserted at the cheapest feasible pair of
 //! positions (pickup before drop-off). Ties go to the earliest positions. Deterministic.
 
-use super::{exhaustive, Spec};
+use super::{delay, exhaustive, first_leg, leg, Spec};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
-use ridepool_network::TravelTimeOracle;
+use ridepool_network::Times;
 
 /// Cost of a complete order, or `None` if infeasible.
-fn evaluate(
-    oracle: &dyn TravelTimeOracle,
-    v: &VehicleState,
-    specs: &[Spec],
-    order: &[u8],
-) -> Option<i64> {
+fn evaluate(times: &Times<'_>, v: &VehicleState, specs: &[Spec], order: &[u8]) -> Option<i64> {
     let mut node = v.node;
     let mut t = v.time;
     let mut load = v.load() as i32;
     let mut cost = 0i64;
-    for &i in order {
+    for (k, &i) in order.iter().enumerate() {
         let s = &specs[i as usize];
-        t += oracle.tt(node, s.node);
+        t += if k == 0 {
+            first_leg(times, v, s.node)
+        } else {
+            leg(times, node, s.node, t)
+        };
         node = s.node;
         if t > s.deadline {
             return None;
@@ -34,14 +33,14 @@ fn evaluate(
             }
         } else {
             load -= i32::from(s.seats);
-            cost += (t - s.ideal).millis();
+            cost += delay(t, s.ideal).millis();
         }
     }
     Some(cost)
 }
 
 pub(crate) fn search(
-    oracle: &dyn TravelTimeOracle,
+    times: &Times<'_>,
     v: &VehicleState,
     specs: &[Spec],
     exhaustive_max: usize,
@@ -49,11 +48,11 @@ pub(crate) fn search(
 ) -> Option<Vec<u8>> {
     let n_on = v.onboard.len();
     let mut order: Vec<u8> = if n_on <= exhaustive_max {
-        exhaustive::search(oracle, v, &specs[..n_on], Pruning::AtArrival, nodes)?
+        exhaustive::search(times, v, &specs[..n_on], Pruning::AtArrival, nodes)?
     } else {
         let mut o: Vec<u8> = (0..n_on as u8).collect();
         o.sort_by_key(|&i| (specs[i as usize].deadline, i));
-        evaluate(oracle, v, specs, &o)?;
+        evaluate(times, v, specs, &o)?;
         o
     };
     let mut i = n_on;
@@ -69,7 +68,7 @@ pub(crate) fn search(
                 cand.push(d);
                 cand.extend_from_slice(&order[b..]);
                 *nodes += 1;
-                if let Some(c) = evaluate(oracle, v, specs, &cand) {
+                if let Some(c) = evaluate(times, v, specs, &cand) {
                     if best.is_none_or(|(bc, _, _)| c < bc) {
                         best = Some((c, a, b));
                     }

@@ -11,6 +11,13 @@
 //! checks"), which prunes only
 //! branches without any feasible completion and so returns the same route. Beyond that the
 //! [`insertion`] heuristic inserts requests one by one.
+//!
+//! Travel times follow the leg rule of `ridepool_network::oracle::timed`: a leg takes the
+//! times of the hour it departs in ([`leg`]); the first leg of a route to where the vehicle's
+//! current path ends keeps that path ([`first_leg`]). A drop-off's cost is its delay
+//! `max(0, t − (t_r + t*_r))`: with hourly times a trip can beat the direct time of its
+//! request's hour (traffic eased), and such a drop-off costs nothing rather than a negative
+//! amount, so costs only grow along a route and the search's cost bound stays exact.
 
 pub mod exhaustive;
 pub mod insertion;
@@ -19,7 +26,7 @@ use crate::config::{PlannerConfig, Pruning};
 use crate::route::{Route, Stop, StopKind};
 use crate::snapshot::{PoolRequest, VehicleState};
 use ridepool_demand::RequestId;
-use ridepool_network::{NodeId, Seconds, TravelTimeOracle};
+use ridepool_network::{NodeId, Seconds, Times};
 
 /// Most stops one route may have (bitmask width).
 pub const MAX_STOPS: usize = 32;
@@ -43,8 +50,38 @@ pub(crate) struct Spec {
     pub seats: u8,
 }
 
+/// Time of a leg from `from` to `to` departing at `depart`: the shortest time of the hour it
+/// departs in.
+#[inline]
+pub(crate) fn leg(times: &Times<'_>, from: NodeId, to: NodeId, depart: Seconds) -> Seconds {
+    times.at(depart).tt(from, to)
+}
+
+/// Time of a route's first leg, from the vehicle to `to`: along the path it is driving when
+/// that path ends at `to` (a leg in progress keeps its times), else a new leg from its next
+/// node departing when it gets there.
+#[inline]
+pub(crate) fn first_leg(times: &Times<'_>, v: &VehicleState, to: NodeId) -> Seconds {
+    match v.heading {
+        Some(h) if h.node == to => h.arrive - v.time,
+        _ => leg(times, v.node, to, v.time),
+    }
+}
+
+/// The delay a drop-off at `t` counts for a passenger whose ideal drop-off is `ideal`.
+#[inline]
+pub(crate) fn delay(t: Seconds, ideal: Seconds) -> Seconds {
+    (t - ideal).max(Seconds::ZERO)
+}
+
 /// Builds the stop list: passengers' drop-offs first, then each request's pickup and drop-off.
-pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>> {
+/// A pickup's `direct` is a lower bound of its ride (the look-ahead's): `t*_r` with fixed
+/// times, the lower metric's time with hourly ones.
+pub(crate) fn specs(
+    times: &Times<'_>,
+    v: &VehicleState,
+    reqs: &[&PoolRequest],
+) -> Option<Vec<Spec>> {
     let n = v.onboard.len() + 2 * reqs.len();
     if n > MAX_STOPS {
         return None;
@@ -71,7 +108,11 @@ pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>
             pickup: true,
             requires: 0,
             ideal: Seconds::ZERO,
-            direct: r.direct,
+            direct: if times.is_fixed() {
+                r.direct
+            } else {
+                times.lower().tt(r.origin, r.destination)
+            },
             dropoff_deadline: r.dropoff_deadline,
             request: r.id,
             seats: r.seats,
@@ -93,7 +134,7 @@ pub(crate) fn specs(v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Vec<Spec>
 
 /// Materialises a stop order into a [`Route`] with arrival times.
 pub(crate) fn materialise(
-    oracle: &dyn TravelTimeOracle,
+    times: &Times<'_>,
     v: &VehicleState,
     specs: &[Spec],
     order: &[u8],
@@ -103,12 +144,17 @@ pub(crate) fn materialise(
     let mut cost = Seconds::ZERO;
     let stops = order
         .iter()
-        .map(|&i| {
+        .enumerate()
+        .map(|(k, &i)| {
             let s = &specs[i as usize];
-            t += oracle.tt(node, s.node);
+            t += if k == 0 {
+                first_leg(times, v, s.node)
+            } else {
+                leg(times, node, s.node, t)
+            };
             node = s.node;
             if !s.pickup {
-                cost += t - s.ideal;
+                cost += delay(t, s.ideal);
             }
             Stop {
                 node: s.node,
@@ -125,42 +171,42 @@ pub(crate) fn materialise(
     Route { stops, cost }
 }
 
-/// Route planner over a travel-time oracle.
+/// Route planner over an epoch's travel times.
 pub struct Planner<'a> {
-    oracle: &'a dyn TravelTimeOracle,
+    times: &'a Times<'a>,
     cfg: PlannerConfig,
     pruning: Pruning,
 }
 
 impl<'a> Planner<'a> {
     /// A planner with the given options and deadline-check strategy.
-    pub fn new(oracle: &'a dyn TravelTimeOracle, cfg: PlannerConfig, pruning: Pruning) -> Self {
+    pub fn new(times: &'a Times<'a>, cfg: PlannerConfig, pruning: Pruning) -> Self {
         Planner {
-            oracle,
+            times,
             cfg,
             pruning,
         }
     }
 
-    /// The oracle.
-    pub fn oracle(&self) -> &'a dyn TravelTimeOracle {
-        self.oracle
+    /// The travel times.
+    pub fn times(&self) -> &'a Times<'a> {
+        self.times
     }
 
     /// The cheapest feasible route for `v` serving its passengers and `reqs`, or `None`.
     /// `nodes` is increased by the number of search nodes (stops tried) spent.
     pub fn plan(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> Option<Route> {
-        let specs = specs(v, reqs)?;
+        let specs = specs(self.times, v, reqs)?;
         if v.load() > u32::from(v.capacity) {
             return None;
         }
         if specs.len() <= self.cfg.exhaustive_max_stops {
-            let order = exhaustive::search(self.oracle, v, &specs, self.pruning, nodes)?;
-            Some(materialise(self.oracle, v, &specs, &order))
+            let order = exhaustive::search(self.times, v, &specs, self.pruning, nodes)?;
+            Some(materialise(self.times, v, &specs, &order))
         } else {
             let order =
-                insertion::search(self.oracle, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
-            Some(materialise(self.oracle, v, &specs, &order))
+                insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
+            Some(materialise(self.times, v, &specs, &order))
         }
     }
 }

@@ -19,7 +19,7 @@ use one_to_one::OneToOneRebalancer;
 use proactive::ProactiveRebalancer;
 use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
-use ridepool_network::{NodeId, TravelTimeOracle};
+use ridepool_network::{NodeId, Times};
 use serde::{Deserialize, Serialize};
 
 /// One rebalancing move.
@@ -41,8 +41,8 @@ pub struct RebalanceInput<'a> {
     pub idle: &'a [VehicleId],
     /// Requests left unassigned by this epoch's assignment, ascending.
     pub unassigned: &'a [PoolIdx],
-    /// Travel times.
-    pub oracle: &'a dyn TravelTimeOracle,
+    /// Travel times (a move is a new leg from the vehicle's next node when it gets there).
+    pub times: &'a Times<'a>,
 }
 
 /// A rebalancer's answer.

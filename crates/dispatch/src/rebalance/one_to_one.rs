@@ -80,8 +80,9 @@ impl OneToOneRebalancer {
         for (a, &v) in vi.iter().enumerate() {
             let veh = snap.vehicle(vehicles[v]);
             for (b, &t) in ti.iter().enumerate() {
-                cost[a * nc + b] =
-                    (veh.time - snap.now + inp.oracle.tt(veh.node, targets[t].0)).as_secs_f64();
+                cost[a * nc + b] = (veh.time - snap.now
+                    + inp.times.at(veh.time).tt(veh.node, targets[t].0))
+                .as_secs_f64();
             }
         }
         let Ok((rows, cols)) = lsap::solve(nr, nc, &cost, false) else {

@@ -35,7 +35,7 @@ impl Rebalancer for PnasRebalancer {
                     .iter()
                     .map(|&r| {
                         (
-                            veh.time + inp.oracle.tt(veh.node, snap.request(r).origin),
+                            veh.time + inp.times.at(veh.time).tt(veh.node, snap.request(r).origin),
                             r,
                         )
                     })

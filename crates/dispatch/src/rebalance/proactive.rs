@@ -58,7 +58,10 @@ impl ProactiveRebalancer {
         let mut out = Vec::new();
         for c in 0..self.model.clusters().k() {
             let rep = self.model.representative(c);
-            if idle_at.iter().any(|&n| inp.oracle.tt(n, rep) <= self.range) {
+            if idle_at
+                .iter()
+                .any(|&n| inp.times.at(inp.snapshot.now).tt(n, rep) <= self.range)
+            {
                 continue;
             }
             for p in self.model.marginals(c, xi) {

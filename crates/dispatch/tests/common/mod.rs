@@ -5,7 +5,7 @@
 use ridepool_demand::RequestId;
 use ridepool_dispatch::{Passenger, PoolRequest, VehicleId, VehicleState};
 use ridepool_network::oracle::{self, Backend, TravelTimeOracle};
-use ridepool_network::{import, NodeId, Seconds};
+use ridepool_network::{import, NodeId, Seconds, Times};
 use std::sync::Arc;
 
 /// A 6x6 synthetic grid with jittered times, as a table oracle.
@@ -27,12 +27,28 @@ struct BStop {
     seats: i32,
 }
 
-/// Minimum cost over every valid stop order (precedence respected), `None` if none is feasible.
-pub fn brute_force(
-    o: &dyn TravelTimeOracle,
+/// Time of a leg under the leg rule, written out independently of the planner: the first leg
+/// keeps the vehicle's heading when it goes where that path ends, every other leg takes the
+/// times of the hour it departs in.
+pub fn leg_rule(
+    times: &Times<'_>,
     v: &VehicleState,
-    reqs: &[&PoolRequest],
-) -> Option<Seconds> {
+    first: bool,
+    from: NodeId,
+    to: NodeId,
+    t: Seconds,
+) -> Seconds {
+    if first {
+        if let Some(h) = v.heading.filter(|h| h.node == to) {
+            return h.arrive - v.time;
+        }
+    }
+    times.at(t).tt(from, to)
+}
+
+/// Minimum cost over every valid stop order (precedence respected), `None` if none is feasible.
+/// A drop-off costs its delay, never less than 0.
+pub fn brute_force(times: &Times<'_>, v: &VehicleState, reqs: &[&PoolRequest]) -> Option<Seconds> {
     let mut stops = Vec::new();
     for p in &v.onboard {
         stops.push(BStop {
@@ -83,9 +99,9 @@ pub fn brute_force(
         }
         let (mut node, mut t, mut load, mut cost) =
             (v.node, v.time, v.load() as i32, Seconds::ZERO);
-        for &i in order {
+        for (k, &i) in order.iter().enumerate() {
             let s = stops[i];
-            t += o.tt(node, s.node);
+            t += leg_rule(times, v, k == 0, node, s.node, t);
             node = s.node;
             if t > s.deadline {
                 return;
@@ -97,7 +113,7 @@ pub fn brute_force(
                 }
             } else {
                 load -= s.seats;
-                cost += t - s.ideal;
+                cost += (t - s.ideal).max(Seconds::ZERO);
             }
         }
         if best.is_none_or(|b| cost < b) {
@@ -217,6 +233,7 @@ pub fn vehicle(
         assigned: vec![],
         rebalancing: false,
         rebalance_target: None,
+        heading: None,
     }
 }
 

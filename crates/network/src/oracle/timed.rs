@@ -316,9 +316,15 @@ impl Hourly {
         o
     }
 
-    /// Whether every hour from `from` to `to` uses one metric.
+    /// Whether every hour from `from` to `to` uses one metric (allocation-free: asked per
+    /// request–vehicle pair by the feasibility cache).
     fn constant_between(&self, from: Seconds, to: Seconds) -> bool {
-        self.metrics_between(from, to).len() == 1
+        let (a, b) = (
+            from.millis().div_euclid(HOUR_MS),
+            to.max(from).millis().div_euclid(HOUR_MS),
+        );
+        let m = self.metric_of_hour[a.rem_euclid(24) as usize];
+        (a..=b.min(a + 24)).all(|k| self.metric_of_hour[k.rem_euclid(24) as usize] == m)
     }
 }
 
@@ -377,6 +383,16 @@ impl<'a> Times<'a> {
         match &self.src {
             Src::Fixed(o) => *o,
             Src::Hourly { x, .. } => x.lower.as_ref(),
+        }
+    }
+
+    /// A small key of the metric a leg departing at `t` uses: equal keys, equal times (always
+    /// 0 for fixed times).
+    #[inline]
+    pub fn metric_key(&self, t: Seconds) -> u8 {
+        match &self.src {
+            Src::Fixed(_) => 0,
+            Src::Hourly { x, .. } => x.metric_of_hour[hour_of(t) as usize],
         }
     }
 
