@@ -118,3 +118,33 @@ fn speedup_equals_original_with_parties_of_several_seats() {
         "seats changed no assignment"
     );
 }
+
+/// Hourly link times (the leg rule) on Manhattan over 03:40–06:10, across three hour changes
+/// at which some links get faster and others slower (on average 04:00 is a slow-down, 05:00
+/// and 06:00 speed-ups): the look-ahead's lower-metric bounds, the candidate scan and the
+/// cache's per-pair survival rule keep `speedup` byte-identical to `original`. No leg is
+/// timed outside an epoch's resolved hours, the auditor (which times every edge by its leg's
+/// hour) finds nothing, and the hours matter: the daily means dispatch differently.
+#[test]
+fn speedup_equals_original_under_hourly_link_times() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let base = Scenario {
+        window: "03:40-06:10".into(),
+        vehicles: 150,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        link_times: ridepool_sim::config::LinkTimes::Hourly,
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
+    };
+    compare(&base);
+    let (hourly, hb) = run(&base);
+    assert_eq!(hourly.summary.audit_violations, 0);
+    assert!(hourly.epochs.iter().all(|e| e.travel_time_fallbacks == 0));
+    let (_, db) = run(&Scenario {
+        link_times: ridepool_sim::config::LinkTimes::Daily,
+        ..base.clone()
+    });
+    assert_ne!(hb, db, "hourly times changed nothing");
+}
