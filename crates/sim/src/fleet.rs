@@ -295,3 +295,110 @@ impl Vehicle {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ridepool_network::{import, oracle, RoadNetwork, TravelTimes};
+
+    /// A 3x3 two-way grid whose hour 8 is twice as slow as every other hour.
+    fn rush_at_eight() -> (RoadNetwork, TravelTimes) {
+        let (net, _) =
+            import::load("grid:3x3,oneway=two-way,jitter=0", &Default::default()).expect("grid");
+        let slow: Vec<u32> = net.edge_times_ms().iter().map(|&t| 2 * t).collect();
+        let hours = (0..24)
+            .map(|h| {
+                if h == 8 {
+                    net.with_edge_times(slow.clone()).expect("slow")
+                } else {
+                    net.clone()
+                }
+            })
+            .collect();
+        let times = TravelTimes::hourly(hours, oracle::Backend::Matrix, u64::MAX).expect("times");
+        (net, times)
+    }
+
+    fn at(h: i64, m: i64, s: i64) -> Seconds {
+        Seconds::new(h * 3600 + m * 60 + s)
+    }
+
+    /// The leg rule at the boundary: a leg starting at 07:59:59 is driven with hour 7's times
+    /// to its end, though most of it is after 08:00; one starting at 08:00:00 with hour 8's.
+    #[test]
+    fn a_leg_takes_the_times_of_the_hour_it_starts_in() {
+        let (net, times) = rush_at_eight();
+        let (a, b) = (NodeId(0), NodeId(8));
+        let fast = times.oracle_for_hour(7).tt(a, b);
+        let trip = |start: Seconds| {
+            let view = times.view(start, start + Seconds::new(3600));
+            let mut v = Vehicle::new(VehicleId(0), 4, a, start);
+            v.set_rebalance(&view, b, start);
+            let w: Vec<Waypoint> = v.plan.iter().copied().collect();
+            assert!(w.iter().all(|w| w.leg_start == start));
+            let hour = if start < at(8, 0, 0) { 7 } else { 8 };
+            let hnet = times.hour_network(hour);
+            for p in &w {
+                let from = w.iter().find(|q| q.arrive == p.depart).map_or(a, |q| q.node);
+                assert_eq!(Some(p.arrive - p.depart), hnet.edge_time(from, p.node));
+            }
+            w.last().expect("moves").arrive - start
+        };
+        assert_eq!(trip(at(7, 59, 59)), fast);
+        assert!(fast > Seconds::ZERO && net.num_nodes() == 9);
+        assert_eq!(trip(at(8, 0, 0)).millis(), 2 * fast.millis());
+    }
+
+    /// A leg in progress keeps its times across the hour: re-planned at 08:00:10 with the same
+    /// first stop, the vehicle keeps its hour-7 path (as the planner's heading says); a route
+    /// to another stop starts a new leg of hour 8 at the next node.
+    #[test]
+    fn a_leg_in_progress_keeps_its_hour() {
+        let (_, times) = rush_at_eight();
+        let start = at(7, 59, 50);
+        let view = times.view(start, start + Seconds::new(3600));
+        let mut v = Vehicle::new(VehicleId(0), 4, NodeId(0), start);
+        let stop = |node: u32, t: Seconds| Stop {
+            node: NodeId(node),
+            kind: StopKind::Pickup,
+            request: RequestId(0),
+            time: t,
+        };
+        let eta = start + times.oracle_for_hour(7).tt(NodeId(0), NodeId(8));
+        let route = |s: Stop| Route {
+            stops: vec![s],
+            cost: Seconds::ZERO,
+        };
+        v.set_route(&view, &route(stop(8, eta)), &[RequestId(0)], start);
+        let before: Vec<Waypoint> = v.plan.iter().copied().collect();
+        let later = at(8, 0, 10);
+        let mut events = Vec::new();
+        struct NoInfo;
+        impl PassengerInfo for NoInfo {
+            fn passenger(&self, _: RequestId) -> Passenger {
+                unreachable!("no pickup before the end")
+            }
+        }
+        v.advance(later, &NoInfo, &mut events);
+        let snap = v.snapshot(later);
+        let h = snap.heading.expect("driving");
+        assert_eq!((h.node, h.arrive, h.since), (NodeId(8), eta, start));
+        // Same first stop: the rest of the hour-7 path, unchanged.
+        let mut kept = v.clone();
+        kept.set_route(&view, &route(stop(8, eta)), &[RequestId(0)], later);
+        let rest: Vec<Waypoint> = before[before.len() - kept.plan.len()..].to_vec();
+        assert_eq!(kept.plan.iter().copied().collect::<Vec<_>>(), rest);
+        // Another first stop: a new leg from the next node, timed by hour 8.
+        let mut other = v.clone();
+        other.set_route(&view, &route(stop(2, later)), &[RequestId(0)], later);
+        let (next, t_next) = v.next_node(later);
+        let new_leg: Vec<&Waypoint> = other.plan.iter().filter(|w| w.leg_start == t_next).collect();
+        assert!(!new_leg.is_empty() || next == NodeId(2));
+        let h8 = times.hour_network(8);
+        let mut from = next;
+        for w in new_leg.into_iter().filter(|w| w.node != next) {
+            assert_eq!(Some(w.arrive - w.depart), h8.edge_time(from, w.node));
+            from = w.node;
+        }
+    }
+}

@@ -134,3 +134,31 @@ fn recording_trajectories_changes_nothing_in_the_run() {
     assert_eq!(a, b, "requests.csv with and without trajectories");
     common::assert_same_epochs(&plain, &traced, "trajectories on/off");
 }
+
+/// Hourly link times are as deterministic as daily ones: Manhattan across 05:00, one thread
+/// against two, byte-identical `requests.csv`.
+#[test]
+fn hourly_times_same_bytes_across_thread_counts() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let s = Scenario {
+        window: "04:45-05:15".into(),
+        vehicles: 100,
+        method: ridepool_sim::Method::Speedup,
+        link_times: ridepool_sim::config::LinkTimes::Hourly,
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
+    };
+    let bytes = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("pool");
+        let res = pool.install(|| run(&s));
+        check(&res);
+        let dir = tempfile::tempdir().expect("tmp");
+        output::write(dir.path(), &res).expect("write");
+        std::fs::read(dir.path().join("requests.csv")).expect("read")
+    };
+    assert_eq!(bytes(1), bytes(2), "requests.csv differs between 1 and 2 threads");
+}
