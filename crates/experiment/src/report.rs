@@ -83,12 +83,20 @@ pub fn summary_rows(s: &Summary) -> Vec<(&'static str, String)> {
         (
             "wall time (s)",
             format!(
-                "{:.2} (start-up {:.2} incl. oracle {:.2} {}, run {:.2})",
+                "{:.2} (start-up {:.2} incl. oracle {:.2} {}, run {:.2}{})",
                 s.startup_s + s.wall_s,
                 s.startup_s,
                 s.oracle_build_s,
                 s.oracle,
-                s.wall_s
+                s.wall_s,
+                if s.hourly_oracle_builds > 0 {
+                    format!(
+                        " incl. {} hourly oracles {:.2}",
+                        s.hourly_oracle_builds, s.hourly_oracle_build_s
+                    )
+                } else {
+                    String::new()
+                }
             ),
         ),
     ]
@@ -265,6 +273,8 @@ impl<'a> Row<'a> {
             oracle: _,
             oracle_build_s: _,
             oracle_bytes: _,
+            hourly_oracle_builds: _,
+            hourly_oracle_build_s: _,
             scenario: _,
         } = &o.summary;
         Row {

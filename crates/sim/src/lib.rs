@@ -85,8 +85,10 @@ pub fn fill_summary(s: &Scenario, inputs: &load::Loaded, r: &mut SimResult) {
     r.summary.version = env!("CARGO_PKG_VERSION").to_string();
     let ts = inputs.times.stats();
     r.summary.oracle = inputs.times.backend();
-    r.summary.oracle_build_s = inputs.oracle_build_s + ts.build_s;
+    r.summary.oracle_build_s = inputs.oracle_build_s;
     r.summary.oracle_bytes = ts.peak_bytes;
+    r.summary.hourly_oracle_builds = ts.builds;
+    r.summary.hourly_oracle_build_s = ts.build_s;
     r.summary.startup_s = inputs.startup_s;
     r.summary.scenario = Some(s.clone());
 }

@@ -151,7 +151,7 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
                 hour: s.network_hour,
             };
             let hours = import::load_hourly(&s.network, &opts, &net)?;
-            TravelTimes::hourly(hours, s.oracle, budget)?
+            TravelTimes::hourly_over(hours, s.oracle, budget, Some(leg_span(s, window)))?
         }
     };
     let oracle_build_s = t_oracle.elapsed().as_secs_f64();
@@ -172,6 +172,19 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
         startup_s: t_start.elapsed().as_secs_f64(),
     })
 }
+
+/// The instants a run's legs can depart in: from the window's start to its end plus
+/// `Ω + Δ` and [`LEG_SPAN_MARGIN_S`] for the longest ride (a request made at the window's end
+/// is dropped off by then). The lower metric of hourly times covers these hours only; an epoch
+/// past them is counted in `epochs.csv`'s `travel_time_fallbacks`.
+pub fn leg_span(s: &Scenario, window: TimeWindow) -> (Seconds, Seconds) {
+    let tail = s.max_wait_s + s.max_delay_s + LEG_SPAN_MARGIN_S;
+    (window.start, window.end + Seconds::from_secs_f64(tail))
+}
+
+/// Allowance for the longest direct ride past the window, s (Manhattan's longest is under an
+/// hour even at its slowest hour).
+pub const LEG_SPAN_MARGIN_S: f64 = 2.0 * 3600.0;
 
 /// Where the scenario's requests come from, for messages.
 pub fn demand_source(s: &Scenario) -> String {

@@ -332,9 +332,16 @@ pub struct Summary {
     /// Build time of the oracle, s.
     #[serde(default)]
     pub oracle_build_s: f64,
-    /// Memory held by the oracle, bytes.
+    /// Memory held by the oracle, bytes (hourly times: the most held at once).
     #[serde(default)]
     pub oracle_bytes: u64,
+    /// Hourly times: oracles of hours built during the run (on first use, or again after
+    /// the memory budget dropped them) and their build time, s.
+    #[serde(default)]
+    pub hourly_oracle_builds: u64,
+    /// See `hourly_oracle_builds`.
+    #[serde(default)]
+    pub hourly_oracle_build_s: f64,
     /// The effective scenario (file, flags and defaults combined).
     #[serde(default)]
     pub scenario: Option<crate::Scenario>,

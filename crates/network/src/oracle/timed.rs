@@ -58,6 +58,8 @@ struct Hourly {
     metrics: Vec<Arc<RoadNetwork>>,
     metric_of_hour: [u8; 24],
     lower: Arc<dyn TravelTimeOracle>,
+    /// The instants the lower metric covers (`None`: all).
+    span: Option<(Seconds, Seconds)>,
     backend: Backend,
     budget: u64,
     cache: Mutex<Cache>,
@@ -105,6 +107,19 @@ impl TravelTimes {
         backend: Backend,
         budget: u64,
     ) -> Result<Self, NetworkError> {
+        Self::hourly_over(hours, backend, budget, None)
+    }
+
+    /// [`TravelTimes::hourly`] for legs that depart only from `span.0` to `span.1`: the
+    /// lower metric is the minimum over those hours alone (tighter bounds; all 24 hours
+    /// with `None`). A view whose horizon leaves the span counts a fallback
+    /// ([`Times::fallbacks`]), so a span too short shows rather than passing silently.
+    pub fn hourly_over(
+        hours: Vec<RoadNetwork>,
+        backend: Backend,
+        budget: u64,
+        span: Option<(Seconds, Seconds)>,
+    ) -> Result<Self, NetworkError> {
         let profile_error = |problem: String| NetworkError::Profile {
             source_name: hours
                 .first()
@@ -135,11 +150,22 @@ impl TravelTimes {
                 }
             };
         }
+        let in_span: Vec<usize> = match span {
+            None => (0..metrics.len()).collect(),
+            Some((from, to)) => {
+                let mut ms: Vec<usize> = Hourly::hours_between(from, to)
+                    .map(|h| metric_of_hour[h as usize] as usize)
+                    .collect();
+                ms.sort_unstable();
+                ms.dedup();
+                ms
+            }
+        };
         let min_ms: Vec<u32> = (0..metrics[0].num_edges())
             .map(|e| {
-                metrics
+                in_span
                     .iter()
-                    .map(|m| m.edge_times_ms()[e])
+                    .map(|&m| metrics[m].edge_times_ms()[e])
                     .min()
                     .unwrap_or(1)
             })
@@ -160,6 +186,7 @@ impl TravelTimes {
                 metrics,
                 metric_of_hour,
                 lower,
+                span,
                 backend,
                 budget,
                 cache: Mutex::new(cache),
@@ -222,11 +249,15 @@ impl TravelTimes {
                 for m in x.metrics_between(from, to) {
                     let _ = slots[m].set(x.oracle(m));
                 }
+                let hour = |t: Seconds| t.millis().div_euclid(HOUR_MS);
+                let outside = x
+                    .span
+                    .is_some_and(|(a, b)| hour(from) < hour(a) || hour(to) > hour(b));
                 Times {
                     src: Src::Hourly {
                         x,
                         slots,
-                        fallbacks: AtomicU64::new(0),
+                        fallbacks: AtomicU64::new(u64::from(outside)),
                     },
                 }
             }
@@ -275,14 +306,19 @@ impl Hourly {
                 .sum::<u64>()
     }
 
-    /// The metrics of every hour from `from` to `to` (all of them past a day's span).
-    fn metrics_between(&self, from: Seconds, to: Seconds) -> Vec<usize> {
+    /// The hours of the day from `from` to `to` (each once past a day's span).
+    fn hours_between(from: Seconds, to: Seconds) -> impl Iterator<Item = u8> {
         let (a, b) = (
             from.millis().div_euclid(HOUR_MS),
             to.max(from).millis().div_euclid(HOUR_MS),
         );
-        let mut ms: Vec<usize> = (a..=b.min(a + 23))
-            .map(|k| self.metric_of_hour[k.rem_euclid(24) as usize] as usize)
+        (a..=b.min(a + 23)).map(|k| k.rem_euclid(24) as u8)
+    }
+
+    /// The metrics of every hour from `from` to `to`.
+    fn metrics_between(&self, from: Seconds, to: Seconds) -> Vec<usize> {
+        let mut ms: Vec<usize> = Self::hours_between(from, to)
+            .map(|h| self.metric_of_hour[h as usize] as usize)
             .collect();
         ms.sort_unstable();
         ms.dedup();
@@ -409,7 +445,8 @@ impl<'a> Times<'a> {
         self.lower().network()
     }
 
-    /// Queries answered outside the resolved horizon (see [`Times::at`]).
+    /// Queries answered outside the resolved horizon (see [`Times::at`]), plus one if the
+    /// horizon leaves the span the lower metric covers ([`TravelTimes::hourly_over`]).
     pub fn fallbacks(&self) -> u64 {
         match &self.src {
             Src::Fixed(_) => 0,
