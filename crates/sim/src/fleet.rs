@@ -339,7 +339,10 @@ mod tests {
             let hour = if start < at(8, 0, 0) { 7 } else { 8 };
             let hnet = times.hour_network(hour);
             for p in &w {
-                let from = w.iter().find(|q| q.arrive == p.depart).map_or(a, |q| q.node);
+                let from = w
+                    .iter()
+                    .find(|q| q.arrive == p.depart)
+                    .map_or(a, |q| q.node);
                 assert_eq!(Some(p.arrive - p.depart), hnet.edge_time(from, p.node));
             }
             w.last().expect("moves").arrive - start
@@ -392,7 +395,11 @@ mod tests {
         let mut other = v.clone();
         other.set_route(&view, &route(stop(2, later)), &[RequestId(0)], later);
         let (next, t_next) = v.next_node(later);
-        let new_leg: Vec<&Waypoint> = other.plan.iter().filter(|w| w.leg_start == t_next).collect();
+        let new_leg: Vec<&Waypoint> = other
+            .plan
+            .iter()
+            .filter(|w| w.leg_start == t_next)
+            .collect();
         assert!(!new_leg.is_empty() || next == NodeId(2));
         let h8 = times.hour_network(8);
         let mut from = next;

@@ -160,5 +160,9 @@ fn hourly_times_same_bytes_across_thread_counts() {
         output::write(dir.path(), &res).expect("write");
         std::fs::read(dir.path().join("requests.csv")).expect("read")
     };
-    assert_eq!(bytes(1), bytes(2), "requests.csv differs between 1 and 2 threads");
+    assert_eq!(
+        bytes(1),
+        bytes(2),
+        "requests.csv differs between 1 and 2 threads"
+    );
 }

@@ -147,7 +147,8 @@ pub fn load_checked(
 
 /// The 24 hourly networks of `spec`'s time-of-day profile (`opts.profile`), hour `h` at
 /// index `h`, each with `base`'s nodes and edges (`base` is the network loaded with
-/// `opts`, the daily mean): only the PNAS format carries hourly times. An hour whose times
+/// `opts`, the daily mean). PNAS directories carry them in the day profile's file, generic
+/// CSV directories in `edge_times.csv`; other formats have none. An hour whose times
 /// would make cleaning keep other edges than the daily mean does (a missing or non-positive
 /// time) is an error naming the hour, as is a source without hourly times.
 pub fn load_hourly(spec: &str, opts: &LoadOptions, base: &RoadNetwork) -> Result<Vec<RoadNetwork>> {
@@ -158,10 +159,12 @@ pub fn load_hourly(spec: &str, opts: &LoadOptions, base: &RoadNetwork) -> Result
     };
     let dir = match &source {
         Source::Pnas(dir) => dir,
+        Source::CsvDir(dir) => return load_hourly_csv(dir, spec, base),
         _ => {
             return Err(profile_error(
                 "hourly link times are read from a PNAS directory's week.csv / sat.csv / \
-                 sun.csv; this format has one time per link (use link_times = \"daily\")"
+                 sun.csv or a CSV directory's edge_times.csv; this format has one time per \
+                 link (use link_times = \"daily\")"
                     .into(),
             ))
         }
@@ -192,20 +195,56 @@ pub fn load_hourly(spec: &str, opts: &LoadOptions, base: &RoadNetwork) -> Result
                 },
             )?;
             let (net, _) = clean::build(raw, spec)?;
-            if !net.same_topology(base) {
-                return Err(profile_error(format!(
-                    "{times_name}: hour {h}'s times keep other nodes or edges than the daily \
-                     mean does ({} nodes and {} edges against {} and {}): an edge without a \
-                     usable time at that hour",
-                    net.num_nodes(),
-                    net.num_edges(),
-                    base.num_nodes(),
-                    base.num_edges()
-                )));
-            }
+            check_hour(spec, times_name, h, &net, base)?;
             Ok(net)
         })
         .collect()
+}
+
+/// [`load_hourly`] for a generic CSV directory: `edges.csv` with `edge_times.csv`'s times.
+fn load_hourly_csv(dir: &Path, spec: &str, base: &RoadNetwork) -> Result<Vec<RoadNetwork>> {
+    if !dir.join(csvdir::HOURLY_FILE).is_file() {
+        return Err(NetworkError::Profile {
+            source_name: spec.to_string(),
+            problem: format!(
+                "no {} in {}: hourly link times need it (docs/formats.md)",
+                csvdir::HOURLY_FILE,
+                dir.display()
+            ),
+        });
+    }
+    let raw = csvdir::read(dir)?;
+    let times = csvdir::read_hourly(dir, &raw)?;
+    (0..24)
+        .map(|h| {
+            let mut r = raw.clone();
+            for (e, t) in r.edges.iter_mut().zip(&times) {
+                e.time_s = t[h];
+            }
+            let (net, _) = clean::build(r, spec)?;
+            check_hour(spec, csvdir::HOURLY_FILE, h as u8, &net, base)?;
+            Ok(net)
+        })
+        .collect()
+}
+
+/// An hour's network must keep exactly the daily network's nodes and edges.
+fn check_hour(spec: &str, file: &str, h: u8, net: &RoadNetwork, base: &RoadNetwork) -> Result<()> {
+    if net.same_topology(base) {
+        return Ok(());
+    }
+    Err(NetworkError::Profile {
+        source_name: spec.to_string(),
+        problem: format!(
+            "{file}: hour {h}'s times keep other nodes or edges than the daily network does \
+             ({} nodes and {} edges against {} and {}): an edge without a usable time at that \
+             hour",
+            net.num_nodes(),
+            net.num_edges(),
+            base.num_nodes(),
+            base.num_edges()
+        ),
+    })
 }
 
 /// Maps input node ids to dense indices, rejecting duplicates.
