@@ -49,6 +49,10 @@ pub struct SimulateArgs {
     /// times of the hour it starts in; PNAS networks with a day profile).
     #[arg(long)]
     pub link_times: Option<ridepool_sim::config::LinkTimes>,
+    /// OSM networks with --link-times hourly: hourly factors per road class
+    /// (`highway,f0,…,f23`).
+    #[arg(long)]
+    pub hourly_factors: Option<PathBuf>,
     /// PNAS networks: day profile of the link times (weekday, saturday, sunday).
     #[arg(long)]
     pub profile: Option<ridepool_network::import::DayProfile>,
@@ -127,6 +131,9 @@ impl SimulateArgs {
         }
         if let Some(v) = &self.requests {
             s.requests = Some(v.clone());
+        }
+        if let Some(v) = &self.hourly_factors {
+            s.hourly_factors = Some(v.clone());
         }
         if let Some(v) = self.window {
             s.window = v.to_string();

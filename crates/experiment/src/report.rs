@@ -507,16 +507,32 @@ pub fn comparison_table(outcomes: &[CellOutcome], rows: &[RefRow]) -> String {
 }
 
 /// Mean epoch time of `speedup` (and `proactive`) relative to `original` on the same cell
-/// parameters, when both ran.
+/// parameters (every grid value but the method, and the seed), when both ran. Grid values
+/// other than fleet, capacity and Ω/Δ (e.g. `link_times`) get a column of their own.
 pub fn speedup_table(outcomes: &[CellOutcome]) -> String {
-    let key = |s: &Summary| {
+    const SHOWN: [&str; 4] = ["vehicles", "capacity", "max_wait_s", "max_delay_s"];
+    fn key(o: &CellOutcome) -> (Vec<&(String, String)>, u64, usize, u8) {
+        let values = o
+            .cell
+            .values
+            .iter()
+            .filter(|(k, _)| k != "method")
+            .collect();
         (
-            s.vehicles,
-            s.capacity,
-            s.max_wait_s.to_bits(),
-            s.max_delay_s.to_bits(),
-            s.seed,
+            values,
+            o.summary.seed,
+            o.summary.vehicles,
+            o.summary.capacity,
         )
+    }
+    let others = |o: &CellOutcome| {
+        o.cell
+            .values
+            .iter()
+            .filter(|(k, _)| k != "method" && !SHOWN.contains(&k.as_str()))
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect::<Vec<_>>()
+            .join(" ")
     };
     let mut md = String::new();
     let mut reductions = Vec::new();
@@ -524,10 +540,10 @@ pub fn speedup_table(outcomes: &[CellOutcome]) -> String {
         for m in ["speedup", "proactive"] {
             if let Some(f) = outcomes
                 .iter()
-                .find(|x| x.summary.method == m && key(&x.summary) == key(&o.summary))
+                .find(|x| x.summary.method == m && key(x) == key(o))
             {
                 if let (Some(a), Some(b)) = (o.summary.mean_epoch_s, f.summary.mean_epoch_s) {
-                    reductions.push((o.summary.clone(), m, a, b));
+                    reductions.push((o.summary.clone(), others(o), m, a, b));
                 }
             }
         }
@@ -535,16 +551,26 @@ pub fn speedup_table(outcomes: &[CellOutcome]) -> String {
     if reductions.is_empty() {
         return md;
     }
-    md.push_str("\n## Computation time against `original` (same machine, same run)\n\n| vehicles | cap | Ω/Δ | method | original (s) | method (s) | reduction |\n|---|---|---|---|---|---|---|\n");
+    let with_others = reductions.iter().any(|r| !r.1.is_empty());
+    md.push_str("\n## Computation time against `original` (same machine, same run)\n\n| vehicles | cap | Ω/Δ |");
+    md.push_str(if with_others { " setting |" } else { "" });
+    md.push_str(" method | original (s) | method (s) | reduction |\n|---|---|---|");
+    md.push_str(if with_others { "---|" } else { "" });
+    md.push_str("---|---|---|---|\n");
     let mut sum = BTreeMap::<&str, (f64, usize)>::new();
-    for (s, m, a, b) in &reductions {
+    for (s, other, m, a, b) in &reductions {
         let red = 1.0 - b / a;
         let e = sum.entry(m).or_default();
         e.0 += red;
         e.1 += 1;
+        let setting = if with_others {
+            format!(" {other} |")
+        } else {
+            String::new()
+        };
         let _ = writeln!(
             md,
-            "| {} | {} | {}/{} | {m} | {a:.4} | {b:.4} | {:.1} % |",
+            "| {} | {} | {}/{} |{setting} {m} | {a:.4} | {b:.4} | {:.1} % |",
             s.vehicles,
             s.capacity,
             s.max_wait_s,

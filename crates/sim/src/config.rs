@@ -242,6 +242,9 @@ pub struct Scenario {
     /// `hourly` (the day profile's time of each hour, under the leg rule of
     /// `ridepool_network::oracle::timed`; PNAS networks).
     pub link_times: LinkTimes,
+    /// OSM networks with `link_times = "hourly"`: the table of hourly factors per road class
+    /// (`highway,f0,…,f23`, docs/formats.md).
+    pub hourly_factors: Option<PathBuf>,
     /// Travel-time oracle: `auto` (the all-pairs table up to 20,000 nodes when it fits the
     /// budget, else the customizable contraction hierarchy), `matrix`, `cch`, `ch`, `dijkstra`.
     pub oracle: Backend,
@@ -303,6 +306,7 @@ impl Default for Scenario {
             network_hour: None,
             network_profile: DayProfile::Weekday,
             link_times: LinkTimes::Daily,
+            hourly_factors: None,
             oracle: Backend::Auto,
             oracle_memory_gb: 4.0,
             requests: None,
@@ -431,6 +435,9 @@ impl Scenario {
         }
         if let Some(p) = self.initial_positions.as_mut() {
             out.push(("initial_positions", p));
+        }
+        if let Some(p) = self.hourly_factors.as_mut() {
+            out.push(("hourly_factors", p));
         }
         match &mut self.demand {
             DemandSpec::Zones { zones, od, .. } => {

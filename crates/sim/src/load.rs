@@ -150,7 +150,7 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
                 profile: s.network_profile,
                 hour: s.network_hour,
             };
-            let hours = import::load_hourly(&s.network, &opts, &net)?;
+            let hours = import::load_hourly(&s.network, &opts, &net, s.hourly_factors.as_deref())?;
             TravelTimes::hourly_over(hours, s.oracle, budget, Some(leg_span(s, window)))?
         }
     };

@@ -151,12 +151,35 @@ pub fn load_checked(
 /// CSV directories in `edge_times.csv`; other formats have none. An hour whose times
 /// would make cleaning keep other edges than the daily mean does (a missing or non-positive
 /// time) is an error naming the hour, as is a source without hourly times.
-pub fn load_hourly(spec: &str, opts: &LoadOptions, base: &RoadNetwork) -> Result<Vec<RoadNetwork>> {
+pub fn load_hourly(
+    spec: &str,
+    opts: &LoadOptions,
+    base: &RoadNetwork,
+    factors: Option<&Path>,
+) -> Result<Vec<RoadNetwork>> {
     let source = detect(spec)?;
     let profile_error = |problem: String| NetworkError::Profile {
         source_name: spec.to_string(),
         problem,
     };
+    match (&source, factors) {
+        (Source::OsmPbf(file), Some(f)) => return load_hourly_osm(file, f, spec, base),
+        (Source::OsmPbf(_), None) => {
+            return Err(profile_error(
+                "an OSM extract has one free-flow time per link: hourly link times need a \
+                 table of hourly factors per road class (`hourly_factors`, --hourly-factors; \
+                 docs/formats.md)"
+                    .into(),
+            ))
+        }
+        (_, Some(f)) => {
+            return Err(profile_error(format!(
+                "{}: hourly factors per road class apply to OSM extracts only",
+                f.display()
+            )))
+        }
+        _ => {}
+    }
     let dir = match &source {
         Source::Pnas(dir) => dir,
         Source::CsvDir(dir) => return load_hourly_csv(dir, spec, base),
@@ -223,6 +246,51 @@ fn load_hourly_csv(dir: &Path, spec: &str, base: &RoadNetwork) -> Result<Vec<Roa
             }
             let (net, _) = clean::build(r, spec)?;
             check_hour(spec, csvdir::HOURLY_FILE, h as u8, &net, base)?;
+            Ok(net)
+        })
+        .collect()
+}
+
+/// [`load_hourly`] for an OSM extract: each edge's free-flow time times its class's factor.
+fn load_hourly_osm(
+    file: &Path,
+    factors: &Path,
+    spec: &str,
+    base: &RoadNetwork,
+) -> Result<Vec<RoadNetwork>> {
+    let (raw, classes) = osm::read_with_classes(file)?;
+    let table = osm::HourlyFactors::read(factors)?;
+    let mut missing: Vec<(String, usize)> = Vec::new();
+    for c in &classes {
+        if table.of(c).is_none() {
+            match missing.iter_mut().find(|m| &m.0 == c) {
+                Some(m) => m.1 += 1,
+                None => missing.push((c.clone(), 1)),
+            }
+        }
+    }
+    if !missing.is_empty() {
+        let list: Vec<String> = missing
+            .iter()
+            .map(|(c, n)| format!("`{c}` ({n} edges)"))
+            .collect();
+        return Err(NetworkError::Profile {
+            source_name: spec.to_string(),
+            problem: format!(
+                "{}: no factors for {}: add their rows, or a `*` row for every other class",
+                factors.display(),
+                list.join(", ")
+            ),
+        });
+    }
+    (0..24)
+        .map(|h| {
+            let mut r = raw.clone();
+            for (e, c) in r.edges.iter_mut().zip(&classes) {
+                e.time_s *= table.of(c).map_or(1.0, |f| f[h]);
+            }
+            let (net, _) = clean::build(r, spec)?;
+            check_hour(spec, &factors.display().to_string(), h as u8, &net, base)?;
             Ok(net)
         })
         .collect()

@@ -12,6 +12,7 @@
 
 use crate::clean::{RawEdge, RawNetwork, RawNode};
 use crate::error::{NetworkError, Result};
+use crate::input::CsvFile;
 use crate::types::LatLon;
 use osmpbf::{Element, ElementReader};
 use std::collections::HashMap;
@@ -75,6 +76,8 @@ struct Way {
     forward: bool,
     backward: bool,
     speed_mps: f64,
+    /// Index into the classes list.
+    class: u16,
 }
 
 #[derive(Default)]
@@ -89,11 +92,17 @@ struct Counts {
 
 /// Reads an OSM PBF file.
 pub fn read(path: &Path) -> Result<RawNetwork> {
+    read_with_classes(path).map(|(raw, _)| raw)
+}
+
+/// [`read`], with the `highway` class of every raw edge (parallel to `raw.edges`).
+pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
     let osm_err = |e: osmpbf::Error| NetworkError::Osm {
         path: path.to_path_buf(),
         problem: e.to_string().replace('\n', " "),
     };
     let mut ways: Vec<Way> = Vec::new();
+    let mut classes: Vec<String> = Vec::new();
     let mut c = Counts::default();
     ElementReader::from_path(path)
         .map_err(osm_err)?
@@ -142,11 +151,19 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
                 };
                 let refs: Vec<i64> = w.refs().collect();
                 if refs.len() >= 2 {
+                    let class = match classes.iter().position(|k| k == hw) {
+                        Some(k) => k,
+                        None => {
+                            classes.push(hw.to_string());
+                            classes.len() - 1
+                        }
+                    } as u16;
                     ways.push(Way {
                         refs,
                         forward,
                         backward,
                         speed_mps: kmh / 3.6,
+                        class,
                     });
                 }
             }
@@ -178,6 +195,7 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
     let mut order: Vec<(u32, i64)> = wanted.iter().map(|(&id, &i)| (i, id)).collect();
     order.sort_unstable();
     let mut raw = RawNetwork::default();
+    let mut edge_class: Vec<String> = Vec::new();
     let mut index = vec![u32::MAX; order.len()];
     for &(i, id) in &order {
         if let Some(coord) = coords[i as usize].filter(|c| c.is_valid()) {
@@ -199,7 +217,9 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
                 .coord
                 .haversine_m(raw.nodes[b as usize].coord);
             let t = len / w.speed_mps;
+            let class = &classes[w.class as usize];
             if w.forward {
+                edge_class.push(class.clone());
                 raw.edges.push(RawEdge {
                     from: a,
                     to: b,
@@ -208,6 +228,7 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
                 });
             }
             if w.backward {
+                edge_class.push(class.clone());
                 raw.edges.push(RawEdge {
                     from: b,
                     to: a,
@@ -246,7 +267,61 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
             problem: "no drivable highway found".into(),
         });
     }
-    Ok(raw)
+    Ok((raw, edge_class))
+}
+
+/// Hourly factors per road class (`highway,f0,…,f23`): each multiplies the class's
+/// free-flow (speed-limit) time in that hour. A `*` row covers every class without its own.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct HourlyFactors {
+    by_class: HashMap<String, [f64; 24]>,
+    other: Option<[f64; 24]>,
+}
+
+impl HourlyFactors {
+    /// Reads a factors file: header `highway,f0,…,f23`; a class must be a drivable highway
+    /// class (or `*`) and appear once; factors finite and positive. Errors name line and field.
+    pub fn read(path: &Path) -> Result<Self> {
+        let mut f = CsvFile::open(path, true)?;
+        let names: Vec<String> = std::iter::once("highway".to_string())
+            .chain((0..24).map(|h| format!("f{h}")))
+            .collect();
+        let names: Vec<&str> = names.iter().map(String::as_str).collect();
+        f.expect_headers(&names)?;
+        let mut out = HourlyFactors::default();
+        while let Some(row) = f.next_row(&names, 25, 25)? {
+            let class: String = row.parse(0)?;
+            if class != "*" && default_speed_kmh(&class).is_none() {
+                return Err(row
+                    .error(
+                        0,
+                        format!("`{class}` is not a drivable highway class (or `*`)"),
+                    )
+                    .into());
+            }
+            let mut x = [0.0; 24];
+            for (h, v) in x.iter_mut().enumerate() {
+                *v = row.finite(h + 1)?;
+                if *v <= 0.0 {
+                    return Err(row.error(h + 1, "a factor must be positive").into());
+                }
+            }
+            let taken = if class == "*" {
+                out.other.replace(x).is_some()
+            } else {
+                out.by_class.insert(class.clone(), x).is_some()
+            };
+            if taken {
+                return Err(row.error(0, format!("class `{class}` given twice")).into());
+            }
+        }
+        Ok(out)
+    }
+
+    /// The factors of `class`, if the file gives them (its own row, else `*`).
+    pub fn of(&self, class: &str) -> Option<&[f64; 24]> {
+        self.by_class.get(class).or(self.other.as_ref())
+    }
 }
 
 #[cfg(test)]
@@ -263,5 +338,81 @@ mod tests {
         assert_eq!(parse_maxspeed("fast", 30.0), None);
         assert_eq!(parse_maxspeed("-5", 30.0), None);
         assert_eq!(default_speed_kmh("footway"), None);
+    }
+}
+
+#[cfg(test)]
+mod hourly_tests {
+    use super::HourlyFactors;
+    use crate::import::{load, load_hourly};
+    use std::path::PathBuf;
+
+    fn factors(rows: &[String]) -> tempfile::NamedTempFile {
+        let f = tempfile::NamedTempFile::new().expect("tmp");
+        let head: Vec<String> = (0..24).map(|h| format!("f{h}")).collect();
+        let text = format!("highway,{}\n{}", head.join(","), rows.join(""));
+        std::fs::write(f.path(), text).expect("write");
+        f
+    }
+
+    fn row(class: &str, peak: &str) -> String {
+        let f: Vec<&str> = (0..24).map(|h| if h == 8 { peak } else { "1" }).collect();
+        format!("{class},{}\n", f.join(","))
+    }
+
+    #[test]
+    fn factor_files_are_validated() {
+        let err = |rows: &[String]| {
+            HourlyFactors::read(factors(rows).path())
+                .expect_err("must fail")
+                .to_string()
+        };
+        let e = err(&[row("footway", "2")]);
+        assert!(e.contains(":2:") && e.contains("not a drivable"), "{e}");
+        let e = err(&[row("primary", "0")]);
+        assert!(
+            e.contains(":2:") && e.contains("f8") && e.contains("positive"),
+            "{e}"
+        );
+        let e = err(&[row("primary", "2"), row("primary", "3")]);
+        assert!(e.contains(":3:") && e.contains("twice"), "{e}");
+        let e = err(&[row("primary", "x")]);
+        assert!(e.contains(":2:"), "{e}");
+        let ok = HourlyFactors::read(factors(&[row("primary", "2"), row("*", "1.5")]).path())
+            .expect("valid");
+        assert_eq!(ok.of("primary").map(|f| f[8]), Some(2.0));
+        assert_eq!(ok.of("residential").map(|f| f[8]), Some(1.5));
+    }
+
+    /// On the Helsinki extract: a `*` row doubling hour 8 doubles every edge's time at 08:00
+    /// (to the millisecond of rounding); a table missing a class present is an error naming
+    /// it.
+    #[test]
+    fn road_class_factors_time_each_hour() {
+        let pbf = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../../../shared/data/helsinki/Helsinki.osm.pbf");
+        if !pbf.is_file() {
+            eprintln!("skipped: {} not present", pbf.display());
+            return;
+        }
+        let spec = pbf.to_string_lossy().into_owned();
+        let (base, _) = load(&spec, &Default::default()).expect("osm");
+        let table = factors(&[row("*", "2")]);
+        let hours =
+            load_hourly(&spec, &Default::default(), &base, Some(table.path())).expect("hourly");
+        let (h7, h8) = (hours[7].edge_times_ms(), hours[8].edge_times_ms());
+        assert_eq!(h7, base.edge_times_ms());
+        assert!(h7
+            .iter()
+            .zip(h8)
+            .all(|(&a, &b)| (i64::from(b) - 2 * i64::from(a)).abs() <= 1));
+        let partial = factors(&[row("primary", "2")]);
+        let e = load_hourly(&spec, &Default::default(), &base, Some(partial.path()))
+            .expect_err("classes missing")
+            .to_string();
+        assert!(
+            e.contains("no factors for") && e.contains("residential"),
+            "{e}"
+        );
     }
 }
