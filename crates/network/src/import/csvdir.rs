@@ -177,7 +177,7 @@ mod tests {
         let d = city(&(header() + &body.concat()));
         let spec = d.path().to_string_lossy().into_owned();
         let (base, _) = load(&spec, &Default::default()).expect("daily");
-        let hours = load_hourly(&spec, &Default::default(), &base).expect("hourly");
+        let hours = load_hourly(&spec, &Default::default(), &base, None).expect("hourly");
         assert_eq!(hours.len(), 24);
         let (a, b) = (
             base.node_by_external(2).expect("2"),
@@ -193,7 +193,7 @@ mod tests {
             let d = city(&(header() + &body));
             let spec = d.path().to_string_lossy().into_owned();
             let (base, _) = load(&spec, &Default::default()).expect("daily");
-            load_hourly(&spec, &Default::default(), &base)
+            load_hourly(&spec, &Default::default(), &base, None)
                 .expect_err("must fail")
                 .to_string()
         };
