@@ -12,8 +12,11 @@ use ridepool_experiment::plot::{figure_keyed, Panel, Series};
 use std::collections::BTreeMap;
 use std::path::Path;
 
-/// Per hour: (requests, served, Σ wait of the served).
-fn per_hour(run: &Path) -> BTreeMap<u32, (u64, u64, f64)> {
+/// Per hour of request: (requests, served, Σ wait of the served).
+type Hours = BTreeMap<u32, (u64, u64, f64)>;
+
+/// A run's [`Hours`].
+fn per_hour(run: &Path) -> Hours {
     let path = run.join("requests.csv");
     let mut rd =
         csv::Reader::from_path(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
@@ -24,7 +27,7 @@ fn per_hour(run: &Path) -> BTreeMap<u32, (u64, u64, f64)> {
             .unwrap_or_else(|| panic!("no {name}"))
     };
     let (t, st, w) = (col("request_time_s"), col("status"), col("wait_s"));
-    let mut out: BTreeMap<u32, (u64, u64, f64)> = BTreeMap::new();
+    let mut out = Hours::new();
     for row in rd.records() {
         let row = row.expect("row");
         let hour = (row[t].parse::<f64>().expect("time") / 3600.0) as u32;
@@ -43,7 +46,7 @@ fn main() {
     let (stem, runs) = args
         .split_first()
         .expect("usage: per_hour STEM LABEL=RUN_DIR...");
-    let runs: Vec<(String, BTreeMap<u32, (u64, u64, f64)>)> = runs
+    let runs: Vec<(String, Hours)> = runs
         .iter()
         .map(|a| {
             let (label, dir) = a.split_once('=').expect("LABEL=RUN_DIR");

@@ -150,11 +150,12 @@ impl RoadNetwork {
         }
         let mut in_time_ms = vec![0u32; self.in_time_ms.len()];
         for a in 0..self.num_nodes() {
-            for i in self.first_out[a] as usize..self.first_out[a + 1] as usize {
-                let b = self.head[i] as usize;
+            let out = self.first_out[a] as usize..self.first_out[a + 1] as usize;
+            for (&b, &t) in self.head[out.clone()].iter().zip(&time_ms[out]) {
+                let b = b as usize;
                 let (s, e) = (self.first_in[b] as usize, self.first_in[b + 1] as usize);
                 let j = (s..e).find(|&j| self.tail[j] == a as u32)?;
-                in_time_ms[j] = time_ms[i];
+                in_time_ms[j] = t;
             }
         }
         Some(RoadNetwork {

@@ -255,3 +255,54 @@ mod tests {
         }
     }
 }
+
+/// Warnings for an hourly profile: an hour whose median edge time is below a quarter or above
+/// four times the daily network's (Manhattan's weekday hours lie within 0.66–1.13), as a
+/// column in other units or a shifted column would give. `source` names the profile's file.
+pub fn check_hours(base: &RoadNetwork, hours: &[RoadNetwork], source: &str) -> Vec<Warning> {
+    let daily = base.edge_times_ms();
+    hours
+        .iter()
+        .enumerate()
+        .filter_map(|(h, net)| {
+            let mut ratios: Vec<f64> = net
+                .edge_times_ms()
+                .iter()
+                .zip(daily)
+                .map(|(&t, &d)| f64::from(t) / f64::from(d.max(1)))
+                .collect();
+            if ratios.is_empty() {
+                return None;
+            }
+            let mid = ratios.len() / 2;
+            let median = *ratios.select_nth_unstable_by(mid, |a, b| a.total_cmp(b)).1;
+            (!(0.25..=4.0).contains(&median)).then(|| Warning {
+                file: source.to_string(),
+                message: format!(
+                    "hour {h}'s median edge time is {median:.2}× the daily network's \
+                     (expected within 0.25–4): that hour's times in other units, or columns \
+                     shifted?"
+                ),
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod hour_tests {
+    use super::check_hours;
+    use crate::import;
+
+    #[test]
+    fn an_hour_in_other_units_is_flagged() {
+        let (net, _) = import::load("grid:4x4", &Default::default()).expect("grid");
+        let same = net.clone();
+        let ms: Vec<u32> = net.edge_times_ms().iter().map(|&t| t * 60).collect();
+        let minutes_as_seconds = net.with_edge_times(ms).expect("scaled");
+        let mut hours = vec![same; 24];
+        hours[9] = minutes_as_seconds;
+        let w = check_hours(&net, &hours, "week.csv");
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].to_string().contains("hour 9") && w[0].to_string().contains("60.00×"));
+    }
+}

@@ -151,6 +151,18 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
                 hour: s.network_hour,
             };
             let hours = import::load_hourly(&s.network, &opts, &net, s.hourly_factors.as_deref())?;
+            let hour_warnings: Vec<String> =
+                ridepool_network::plausibility::check_hours(&net, &hours, &s.network)
+                    .iter()
+                    .map(Warning::to_string)
+                    .collect();
+            if s.strict && !hour_warnings.is_empty() {
+                return Err(SimError::Strict {
+                    count: hour_warnings.len(),
+                    first: hour_warnings[0].clone(),
+                });
+            }
+            warnings.extend(hour_warnings);
             TravelTimes::hourly_over(hours, s.oracle, budget, Some(leg_span(s, window)))?
         }
     };

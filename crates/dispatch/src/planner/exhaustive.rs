@@ -30,7 +30,9 @@ struct Dfs<'a> {
     v: &'a VehicleState,
     /// Travel time in ms from origin `i` (a stop, or the start) to stop `j` at `i * n + j`.
     legs: Vec<i64>,
-    /// The metric key each `legs` entry was asked for.
+    /// Fixed times: a leg's time does not depend on when it departs.
+    fixed: bool,
+    /// The metric key each `legs` entry was asked for (hourly times only).
     keys: Vec<u8>,
     /// Lower bounds (lower metric) in ms, same layout; used with hourly times only.
     bounds: Vec<i64>,
@@ -46,31 +48,43 @@ struct Dfs<'a> {
 impl Dfs<'_> {
     /// Travel time from origin `from` (stop index, or `specs.len()` for the start) to stop
     /// `to`, departing at `depart`.
+    #[inline(always)]
     fn leg(&mut self, from: usize, to: usize, depart: Seconds) -> Seconds {
         let k = from * self.specs.len() + to;
-        let start = from == self.specs.len();
-        let key = if start {
+        if self.fixed {
+            if self.legs[k] == UNKNOWN {
+                self.legs[k] = self.ask(from, to, depart).millis();
+            }
+            return Seconds::from_millis(self.legs[k]);
+        }
+        let key = if from == self.specs.len() {
             0
         } else {
             self.times.metric_key(depart)
         };
         if self.legs[k] == UNKNOWN || self.keys[k] != key {
-            let b = self.specs[to].node;
-            let t = if start {
-                first_leg(self.times, self.v, b)
-            } else {
-                leg(self.times, self.specs[from].node, b, depart)
-            };
-            self.legs[k] = t.millis();
+            self.legs[k] = self.ask(from, to, depart).millis();
             self.keys[k] = key;
         }
         Seconds::from_millis(self.legs[k])
     }
 
+    /// The leg rule's time, asked of the travel times.
+    #[cold]
+    fn ask(&self, from: usize, to: usize, depart: Seconds) -> Seconds {
+        let b = self.specs[to].node;
+        if from == self.specs.len() {
+            first_leg(self.times, self.v, b)
+        } else {
+            leg(self.times, self.specs[from].node, b, depart)
+        }
+    }
+
     /// A lower bound of the time from origin `from`, at `depart`, to stop `to` by any
     /// completion.
+    #[inline(always)]
     fn bound(&mut self, from: usize, to: usize, depart: Seconds) -> Seconds {
-        if self.times.is_fixed() {
+        if self.fixed {
             return self.leg(from, to, depart);
         }
         let k = from * self.specs.len() + to;
@@ -128,6 +142,7 @@ impl Dfs<'_> {
     }
 
     /// Every unvisited stop checked against a lower bound of its arrival time.
+    #[inline(always)]
     fn lookahead(&mut self, at: usize, t: Seconds, visited: u32) -> bool {
         for j in 0..self.specs.len() {
             if visited & (1 << j) != 0 {
@@ -160,7 +175,12 @@ pub(crate) fn search(
         specs,
         v,
         legs: vec![UNKNOWN; (n + 1) * n],
-        keys: vec![0; (n + 1) * n],
+        fixed: times.is_fixed(),
+        keys: if times.is_fixed() {
+            Vec::new()
+        } else {
+            vec![0; (n + 1) * n]
+        },
         bounds: if times.is_fixed() {
             Vec::new()
         } else {

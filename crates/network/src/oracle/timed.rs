@@ -469,7 +469,7 @@ mod tests {
 
     fn scaled(net: &RoadNetwork, f: u32) -> RoadNetwork {
         let t = net.edge_times_ms().iter().map(|&x| x * f).collect();
-        net.with_edge_times(t).unwrap()
+        net.with_edge_times(t).expect("scaled times")
     }
 
     #[test]
@@ -481,7 +481,7 @@ mod tests {
 
     #[test]
     fn each_leg_takes_its_departure_hours_times_and_the_lower_metric_bounds_all() {
-        let (net, _) = import::load("grid:5x5", &Default::default()).unwrap();
+        let (net, _) = import::load("grid:5x5", &Default::default()).expect("grid");
         let hours: Vec<RoadNetwork> = (0..24)
             .map(|h| {
                 let f = match h {
@@ -492,7 +492,7 @@ mod tests {
                 scaled(&net, f)
             })
             .collect();
-        let times = TravelTimes::hourly(hours, Backend::Matrix, u64::MAX).unwrap();
+        let times = TravelTimes::hourly(hours, Backend::Matrix, u64::MAX).expect("hourly");
         assert_eq!(times.stats().metrics, 3);
         let view = times.view(Seconds::new(6 * 3600), Seconds::new(8 * 3600));
         let (a, b) = (NodeId(0), NodeId(24));
@@ -513,10 +513,10 @@ mod tests {
 
     #[test]
     fn the_budget_drops_the_least_recently_used_hour() {
-        let (net, _) = import::load("grid:6x6", &Default::default()).unwrap();
+        let (net, _) = import::load("grid:6x6", &Default::default()).expect("grid");
         let hours: Vec<RoadNetwork> = (0..24).map(|h| scaled(&net, 1 + h % 3)).collect();
         let table = super::super::matrix_bytes(36);
-        let times = TravelTimes::hourly(hours, Backend::Matrix, 3 * table).unwrap();
+        let times = TravelTimes::hourly(hours, Backend::Matrix, 3 * table).expect("hourly");
         for h in 0..24 {
             times.oracle_for_hour(h);
         }
