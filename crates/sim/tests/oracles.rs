@@ -69,3 +69,30 @@ fn cch_equals_the_table_on_manhattan() {
     let cch = run(&with_oracle(&s, Backend::Cch), 2);
     assert_same_dispatch(&table, &cch, "manhattan cch vs matrix");
 }
+
+/// Under hourly link times each hour gets its own oracle of the backend asked for: the CCH's
+/// hours give the same dispatch as the tables', byte for byte (Manhattan across 05:00).
+#[test]
+fn cch_equals_the_table_under_hourly_link_times() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let s = Scenario {
+        window: "04:40-05:20".into(),
+        vehicles: 150,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        method: Method::Speedup,
+        link_times: ridepool_sim::config::LinkTimes::Hourly,
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
+    };
+    let table = common::run_to_bytes(&with_oracle(&s, Backend::Matrix));
+    let cch = common::run_to_bytes(&with_oracle(&s, Backend::Cch));
+    assert_eq!(table.0.summary.oracle, "matrix (hourly)");
+    assert_eq!(cch.0.summary.oracle, "cch (hourly)");
+    assert!(
+        cch.0.summary.hourly_oracle_builds >= 2,
+        "two hours built during the run"
+    );
+    assert_same_dispatch(&table, &cch, "cch vs matrix, hourly");
+}
