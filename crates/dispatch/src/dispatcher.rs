@@ -387,9 +387,17 @@ impl Dispatcher {
         let mut columns = Vec::new();
         let mut keep = Vec::new();
         let mut coverable = vec![false; snap.requests.len()];
+        // A vehicle whose passengers-only route would miss a deadline must keep a trip. With
+        // fixed times this never arises (removing stops only makes the rest earlier). With
+        // hourly times it can: removing a pickup moves the later legs into an earlier,
+        // slower hour, while the route that keeps it (its earlier assignment, re-planned the
+        // same) is still feasible. Every column of such a vehicle gets a bonus no trade-off
+        // outweighs, so "no trip" is never chosen while it has one.
+        let must_keep = 1000.0 * self.cfg.tuning.c_ko_s;
         for (v, vt) in snap.vehicles.iter().zip(&rtvg.vehicles) {
             let mut prev: Vec<RequestId> = v.assigned.clone();
             prev.sort_unstable();
+            let bonus = if vt.base_feasible { 0.0 } else { must_keep };
             for (ti, trip) in vt.trips.iter().enumerate() {
                 for &r in &trip.requests {
                     coverable[r.idx()] = true;
@@ -406,7 +414,7 @@ impl Dispatcher {
                     vehicle: v.id.0,
                     trip: ti as u32,
                     requests: trip.requests.iter().map(|r| r.0).collect(),
-                    cost: (trip.route.cost - vt.base.cost).as_secs_f64(),
+                    cost: (trip.route.cost - vt.base.cost).as_secs_f64() - bonus,
                 });
             }
         }

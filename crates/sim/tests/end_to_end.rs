@@ -166,3 +166,33 @@ fn hourly_times_same_bytes_across_thread_counts() {
         "requests.csv differs between 1 and 2 threads"
     );
 }
+
+/// A whole weekday with hourly link times keeps every promise. Across 24 hour changes a
+/// vehicle's passengers-only route sometimes misses a deadline that its route with an
+/// assigned pickup keeps (removing the pickup moves later legs into an earlier, slower hour);
+/// such a vehicle must keep a trip. Before that rule this day had one late drop-off (a
+/// request dropped 6 s after its deadline at 08:00:50).
+#[test]
+fn a_whole_hourly_day_keeps_every_promise() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let s = Scenario {
+        window: "00:00-24:00".into(),
+        vehicles: 400,
+        capacity: 4,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        method: ridepool_sim::Method::Speedup,
+        link_times: ridepool_sim::config::LinkTimes::Hourly,
+        ..common::manhattan(&data, "nyc-2016-01/requests_20.csv")
+    };
+    let res = run(&s);
+    check(&res);
+    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
+    assert!(
+        res.epochs.iter().any(|e| e.infeasible_base > 0),
+        "the day never put a vehicle in that position"
+    );
+    assert_eq!(res.summary.hourly_oracle_builds, 24);
+}
