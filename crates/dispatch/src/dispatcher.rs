@@ -374,6 +374,12 @@ impl Dispatcher {
         reb.moves
     }
 
+    /// The ILP weight of a must (an assigned request left unserved, a vehicle left without a
+    /// trip it needs): more than any trade-off of delays and rejections can win.
+    fn must_weight(&self) -> f64 {
+        1000.0 * self.cfg.tuning.c_ko_s
+    }
+
     /// The ILP instance and, per column, whether it repeats the vehicle's earlier assignment.
     /// The ILP's rows are its own index space (`assign` also builds sub-problems with local
     /// rows); here vehicle row `i` is `VehicleId(i)` and request row `j` is `PoolIdx(j)`, and
@@ -393,7 +399,7 @@ impl Dispatcher {
         // slower hour, while the route that keeps it (its earlier assignment, re-planned the
         // same) is still feasible. Every column of such a vehicle gets a bonus no trade-off
         // outweighs, so "no trip" is never chosen while it has one.
-        let must_keep = 1000.0 * self.cfg.tuning.c_ko_s;
+        let must_keep = self.must_weight();
         for (v, vt) in snap.vehicles.iter().zip(&rtvg.vehicles) {
             let mut prev: Vec<RequestId> = v.assigned.clone();
             prev.sort_unstable();
@@ -428,7 +434,7 @@ impl Dispatcher {
                 (Some(_), true) => None,
                 (Some(_), false) => {
                     st.lost_assigned += 1;
-                    Some(c_ko * 1000.0)
+                    Some(self.must_weight())
                 }
             })
             .collect();

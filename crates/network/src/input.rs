@@ -273,3 +273,12 @@ impl Row<'_> {
         }
     }
 }
+
+/// Column names `leading…, {prefix}0, …, {prefix}23`: the header of a per-hour table.
+pub fn hour_columns(leading: &[&str], prefix: char) -> Vec<String> {
+    leading
+        .iter()
+        .map(|s| s.to_string())
+        .chain((0..24).map(|h| format!("{prefix}{h}")))
+        .collect()
+}

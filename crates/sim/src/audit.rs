@@ -516,13 +516,9 @@ mod tests {
         audit_with(&times, r, cap, events)
     }
 
-    fn audit_with(
-        times: &TravelTimes,
-        r: AuditRequest,
-        cap: u8,
-        events: &[Event],
-    ) -> BTreeMap<Violation, u64> {
-        let mut a = Auditor::new(
+    /// An auditor of request `r` (Ω/Δ 300/600 s) and one vehicle of `cap` seats at node 0.
+    fn auditor(times: &TravelTimes, r: AuditRequest, cap: u8) -> Auditor<'_> {
+        Auditor::new(
             times,
             vec![r],
             ServiceLimits {
@@ -531,7 +527,16 @@ mod tests {
             },
             &[(NodeId(0), cap)],
             Seconds::ZERO,
-        );
+        )
+    }
+
+    fn audit_with(
+        times: &TravelTimes,
+        r: AuditRequest,
+        cap: u8,
+        events: &[Event],
+    ) -> BTreeMap<Violation, u64> {
+        let mut a = auditor(times, r, cap);
         a.check(events);
         a.finish();
         a.counts().clone()
@@ -719,16 +724,7 @@ mod tests {
         assert_eq!(c.get(&Violation::Teleport), Some(&1), "{c:?}");
         // A new leg does begin where the vehicle was re-planned: with an epoch at 3,600 s
         // inside the first move, the second edge may start a leg of hour 1.
-        let mut a = Auditor::new(
-            &times,
-            vec![r],
-            ServiceLimits {
-                max_wait: Seconds::new(300),
-                max_delay: Seconds::new(600),
-            },
-            &[(NodeId(0), 1)],
-            Seconds::ZERO,
-        );
+        let mut a = auditor(&times, r, 1);
         a.planned_at(Seconds::new(3_600));
         a.check(&trip(mv_leg(&slow_net, 1, 2, t1, t1, 1)));
         a.finish();

@@ -116,6 +116,8 @@ pub enum LiveError {
 /// needed); [`EpochLoop::commit_epoch`] carries it out.
 pub struct BegunEpoch {
     snap: Snapshot,
+    /// `snap.horizon()`: the instants its legs can depart in.
+    horizon: (Seconds, Seconds),
     new_requests: usize,
     occupancy: String,
 }
@@ -280,7 +282,7 @@ pub fn dispatch_epoch(
     begun: &BegunEpoch,
 ) -> (EpochPlan, f64) {
     let t = Instant::now();
-    let (from, to) = begun.snap.horizon();
+    let (from, to) = begun.horizon;
     let view = times.view(from, to);
     let mut plan = dispatcher.dispatch(&begun.snap, &view);
     plan.stats.travel_time_fallbacks = view.fallbacks();
@@ -712,6 +714,7 @@ impl<'a> EpochLoop<'a> {
         let snap = self.snapshot();
         self.in_flight = true;
         BegunEpoch {
+            horizon: snap.horizon(),
             snap,
             new_requests,
             occupancy,
@@ -724,11 +727,12 @@ impl<'a> EpochLoop<'a> {
     pub fn commit_epoch(&mut self, begun: BegunEpoch, plan: EpochPlan, epoch_s: f64) -> Progress {
         let BegunEpoch {
             snap,
+            horizon,
             new_requests,
             occupancy,
         } = begun;
         self.in_flight = false;
-        self.apply_plan(&snap, &plan);
+        self.apply_plan(&snap, horizon, &plan);
         if let Some(r) = self.recorder.as_mut() {
             r.record_plans(self.t, &self.fleet);
         }
@@ -923,10 +927,9 @@ impl<'a> EpochLoop<'a> {
 
     /// Step 5: routes, then rebalancing moves; everyone else stops after the current edge.
     /// Requests assigned before and not now are waiting again.
-    fn apply_plan(&mut self, snap: &Snapshot, plan: &EpochPlan) {
+    fn apply_plan(&mut self, snap: &Snapshot, horizon: (Seconds, Seconds), plan: &EpochPlan) {
         let t = self.t;
-        let (from, to) = snap.horizon();
-        let times = self.inp.times.view(from, to);
+        let times = self.inp.times.view(horizon.0, horizon.1);
         // Which route (the last one given) and which move (the first applicable) each vehicle
         // takes; then the paths, independent per vehicle, in parallel.
         let mut route_of: Vec<Option<usize>> = vec![None; self.fleet.len()];

@@ -193,10 +193,8 @@ impl Vehicle {
         let mut stops = route.stops.iter();
         match (self.heading_waypoint(), route.stops.first()) {
             (Some(k), Some(first)) if self.plan[k].node == first.node => {
+                // Waypoints before `k` carry no stop (it is the first with one).
                 self.plan.truncate(k + 1);
-                for w in &mut self.plan {
-                    w.stop = None;
-                }
                 self.plan[k].stop = Some(*first);
                 stops.next();
             }

@@ -64,12 +64,34 @@ impl Loaded {
 pub fn load_network(
     s: &Scenario,
 ) -> Result<(Arc<RoadNetwork>, CleanReport, Vec<Warning>), SimError> {
-    let opts = LoadOptions {
+    let (net, rep, warnings) = import::load_checked(&s.network, &load_options(s))?;
+    Ok((Arc::new(net), rep, warnings))
+}
+
+/// The scenario's choice of times among those the network files hold.
+fn load_options(s: &Scenario) -> LoadOptions {
+    LoadOptions {
         profile: s.network_profile,
         hour: s.network_hour,
-    };
-    let (net, rep, warnings) = import::load_checked(&s.network, &opts)?;
-    Ok((Arc::new(net), rep, warnings))
+    }
+}
+
+/// The 24 hourly networks of a profile and their plausibility warnings.
+type Hours = (Vec<RoadNetwork>, Vec<Warning>);
+
+/// With hourly link times, the [`Hours`].
+fn load_hours(s: &Scenario, net: &RoadNetwork) -> Result<Option<Hours>, SimError> {
+    if s.link_times == LinkTimes::Daily {
+        return Ok(None);
+    }
+    let hours = import::load_hourly(
+        &s.network,
+        &load_options(s),
+        net,
+        s.hourly_factors.as_deref(),
+    )?;
+    let warnings = ridepool_network::plausibility::check_hours(net, &hours, &s.network);
+    Ok(Some((hours, warnings)))
 }
 
 /// Loads every input of a scenario (validating it first).
@@ -90,6 +112,13 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
     })?;
     let (net, network_report, net_warnings) = load_network(s)?;
     let mut warnings: Vec<String> = net_warnings.iter().map(Warning::to_string).collect();
+    if s.link_times == LinkTimes::Hourly {
+        stage("reading the hourly link times");
+    }
+    let hours = load_hours(s, &net)?;
+    if let Some((_, w)) = &hours {
+        warnings.extend(w.iter().map(Warning::to_string));
+    }
     let source = demand_source(s);
     stage(&format!("reading demand ({source})"));
     let demand = load_demand(s, &net, window)?;
@@ -140,29 +169,9 @@ pub fn load_with(s: &Scenario, stage: &mut dyn FnMut(&str)) -> Result<Loaded, Si
     ));
     let t_oracle = std::time::Instant::now();
     let budget = (s.oracle_memory_gb * 1e9) as u64;
-    let times = match s.link_times {
-        LinkTimes::Daily => {
-            TravelTimes::fixed(oracle::build_within(net.clone(), s.oracle, budget)?)
-        }
-        LinkTimes::Hourly => {
-            stage("reading the hourly link times");
-            let opts = LoadOptions {
-                profile: s.network_profile,
-                hour: s.network_hour,
-            };
-            let hours = import::load_hourly(&s.network, &opts, &net, s.hourly_factors.as_deref())?;
-            let hour_warnings: Vec<String> =
-                ridepool_network::plausibility::check_hours(&net, &hours, &s.network)
-                    .iter()
-                    .map(Warning::to_string)
-                    .collect();
-            if s.strict && !hour_warnings.is_empty() {
-                return Err(SimError::Strict {
-                    count: hour_warnings.len(),
-                    first: hour_warnings[0].clone(),
-                });
-            }
-            warnings.extend(hour_warnings);
+    let times = match hours {
+        None => TravelTimes::fixed(oracle::build_within(net.clone(), s.oracle, budget)?),
+        Some((hours, _)) => {
             TravelTimes::hourly_over(hours, s.oracle, budget, Some(leg_span(s, window)))?
         }
     };

@@ -150,15 +150,9 @@ fn hourly_times_same_bytes_across_thread_counts() {
         ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
     };
     let bytes = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("pool");
-        let res = pool.install(|| run(&s));
+        let (res, bytes) = common::run_to_bytes_on(&s, threads);
         check(&res);
-        let dir = tempfile::tempdir().expect("tmp");
-        output::write(dir.path(), &res).expect("write");
-        std::fs::read(dir.path().join("requests.csv")).expect("read")
+        bytes
     };
     assert_eq!(
         bytes(1),

@@ -10,15 +10,9 @@ use ridepool_sim::{Method, Scenario, SimResult};
 
 /// The run of `s` on a pool of `threads` threads, checking it used the backend asked for.
 fn run(s: &Scenario, threads: usize) -> (SimResult, Vec<u8>) {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("pool");
-    pool.install(|| {
-        let out = common::run_to_bytes(s);
-        assert_eq!(out.0.summary.oracle, s.oracle.to_string());
-        out
-    })
+    let out = common::run_to_bytes_on(s, threads);
+    assert_eq!(out.0.summary.oracle, s.oracle.to_string());
+    out
 }
 
 fn assert_same_dispatch(a: &(SimResult, Vec<u8>), b: &(SimResult, Vec<u8>), what: &str) {

@@ -4,7 +4,7 @@
 //! then each request, in the given order, is inserted at the cheapest feasible pair of
 //! positions (pickup before drop-off). Ties go to the earliest positions. Deterministic.
 
-use super::{delay, exhaustive, first_leg, leg, Spec};
+use super::{delay, exhaustive, route_leg, Spec};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::Times;
@@ -17,11 +17,7 @@ fn evaluate(times: &Times<'_>, v: &VehicleState, specs: &[Spec], order: &[u8]) -
     let mut cost = 0i64;
     for (k, &i) in order.iter().enumerate() {
         let s = &specs[i as usize];
-        t += if k == 0 {
-            first_leg(times, v, s.node)
-        } else {
-            leg(times, node, s.node, t)
-        };
+        t += route_leg(times, v, k, (node, s.node), t);
         node = s.node;
         if t > s.deadline {
             return None;

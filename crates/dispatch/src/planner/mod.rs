@@ -68,6 +68,23 @@ pub(crate) fn first_leg(times: &Times<'_>, v: &VehicleState, to: NodeId) -> Seco
     }
 }
 
+/// Time of leg `k` of a route (from `from`, departing at `depart`, to `to`): the first leg
+/// by [`first_leg`], every later one by [`leg`].
+#[inline]
+pub(crate) fn route_leg(
+    times: &Times<'_>,
+    v: &VehicleState,
+    k: usize,
+    (from, to): (NodeId, NodeId),
+    depart: Seconds,
+) -> Seconds {
+    if k == 0 {
+        first_leg(times, v, to)
+    } else {
+        leg(times, from, to, depart)
+    }
+}
+
 /// The delay a drop-off at `t` counts for a passenger whose ideal drop-off is `ideal`.
 #[inline]
 pub(crate) fn delay(t: Seconds, ideal: Seconds) -> Seconds {
@@ -147,11 +164,7 @@ pub(crate) fn materialise(
         .enumerate()
         .map(|(k, &i)| {
             let s = &specs[i as usize];
-            t += if k == 0 {
-                first_leg(times, v, s.node)
-            } else {
-                leg(times, node, s.node, t)
-            };
+            t += route_leg(times, v, k, (node, s.node), t);
             node = s.node;
             if !s.pickup {
                 cost += delay(t, s.ideal);

@@ -87,10 +87,7 @@ pub const HOURLY_FILE: &str = "edge_times.csv";
 pub fn read_hourly(dir: &Path, raw: &RawNetwork) -> Result<Vec<[f64; 24]>> {
     let path = dir.join(HOURLY_FILE);
     let mut f = CsvFile::open(&path, true)?;
-    let names: Vec<String> = ["from".to_string(), "to".to_string()]
-        .into_iter()
-        .chain((0..24).map(|h| format!("t{h}")))
-        .collect();
+    let names = crate::input::hour_columns(&["from", "to"], 't');
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
     f.expect_headers(&names)?;
     let ext = |i: u32| raw.nodes[i as usize].ext_id;

@@ -197,31 +197,15 @@ pub fn load_hourly(
             "hourly link times and a fixed hour (`network_hour`, --hour) exclude each other".into(),
         ));
     }
-    let times_name = match opts.profile {
-        DayProfile::Weekday => "week.csv",
-        DayProfile::Saturday => "sat.csv",
-        DayProfile::Sunday => "sun.csv",
-    };
+    let times_name = pnas::times_file(opts.profile);
     if !dir.join(times_name).is_file() {
         return Err(profile_error(format!(
             "no {times_name} in {}: hourly link times need it",
             dir.display()
         )));
     }
-    (0..24u8)
-        .map(|h| {
-            let raw = pnas::read(
-                dir,
-                &LoadOptions {
-                    hour: Some(h),
-                    ..*opts
-                },
-            )?;
-            let (net, _) = clean::build(raw, spec)?;
-            check_hour(spec, times_name, h, &net, base)?;
-            Ok(net)
-        })
-        .collect()
+    let (raw, times) = pnas::read_hourly(dir, opts.profile)?;
+    hourly_networks(&raw, spec, times_name, base, |e, h, _| times[e][h])
 }
 
 /// [`load_hourly`] for a generic CSV directory: `edges.csv` with `edge_times.csv`'s times.
@@ -238,17 +222,7 @@ fn load_hourly_csv(dir: &Path, spec: &str, base: &RoadNetwork) -> Result<Vec<Roa
     }
     let raw = csvdir::read(dir)?;
     let times = csvdir::read_hourly(dir, &raw)?;
-    (0..24)
-        .map(|h| {
-            let mut r = raw.clone();
-            for (e, t) in r.edges.iter_mut().zip(&times) {
-                e.time_s = t[h];
-            }
-            let (net, _) = clean::build(r, spec)?;
-            check_hour(spec, csvdir::HOURLY_FILE, h as u8, &net, base)?;
-            Ok(net)
-        })
-        .collect()
+    hourly_networks(&raw, spec, csvdir::HOURLY_FILE, base, |e, h, _| times[e][h])
 }
 
 /// [`load_hourly`] for an OSM extract: each edge's free-flow time times its class's factor.
@@ -260,12 +234,13 @@ fn load_hourly_osm(
 ) -> Result<Vec<RoadNetwork>> {
     let (raw, classes) = osm::read_with_classes(file)?;
     let table = osm::HourlyFactors::read(factors)?;
-    let mut missing: Vec<(String, usize)> = Vec::new();
-    for c in &classes {
+    let mut missing: Vec<(&str, usize)> = Vec::new();
+    for e in 0..raw.edges.len() {
+        let c = classes.of(e);
         if table.of(c).is_none() {
-            match missing.iter_mut().find(|m| &m.0 == c) {
+            match missing.iter_mut().find(|m| m.0 == c) {
                 Some(m) => m.1 += 1,
-                None => missing.push((c.clone(), 1)),
+                None => missing.push((c, 1)),
             }
         }
     }
@@ -283,36 +258,46 @@ fn load_hourly_osm(
             ),
         });
     }
+    let name = factors.display().to_string();
+    hourly_networks(&raw, spec, &name, base, |e, h, free_flow| {
+        free_flow * table.of(classes.of(e)).map_or(1.0, |f| f[h])
+    })
+}
+
+/// The 24 networks of `raw` with edge `e`'s time in hour `h` given by
+/// `time(e, h, raw time)`, each cleaned and checked to keep exactly `base`'s nodes and edges
+/// (an error naming `file` and the hour otherwise).
+fn hourly_networks(
+    raw: &RawNetwork,
+    spec: &str,
+    file: &str,
+    base: &RoadNetwork,
+    time: impl Fn(usize, usize, f64) -> f64,
+) -> Result<Vec<RoadNetwork>> {
     (0..24)
         .map(|h| {
             let mut r = raw.clone();
-            for (e, c) in r.edges.iter_mut().zip(&classes) {
-                e.time_s *= table.of(c).map_or(1.0, |f| f[h]);
+            for (e, edge) in r.edges.iter_mut().enumerate() {
+                edge.time_s = time(e, h, edge.time_s);
             }
             let (net, _) = clean::build(r, spec)?;
-            check_hour(spec, &factors.display().to_string(), h as u8, &net, base)?;
-            Ok(net)
+            if net.same_topology(base) {
+                return Ok(net);
+            }
+            Err(NetworkError::Profile {
+                source_name: spec.to_string(),
+                problem: format!(
+                    "{file}: hour {h}'s times keep other nodes or edges than the daily network \
+                     does ({} nodes and {} edges against {} and {}): an edge without a usable \
+                     time at that hour",
+                    net.num_nodes(),
+                    net.num_edges(),
+                    base.num_nodes(),
+                    base.num_edges()
+                ),
+            })
         })
         .collect()
-}
-
-/// An hour's network must keep exactly the daily network's nodes and edges.
-fn check_hour(spec: &str, file: &str, h: u8, net: &RoadNetwork, base: &RoadNetwork) -> Result<()> {
-    if net.same_topology(base) {
-        return Ok(());
-    }
-    Err(NetworkError::Profile {
-        source_name: spec.to_string(),
-        problem: format!(
-            "{file}: hour {h}'s times keep other nodes or edges than the daily network does \
-             ({} nodes and {} edges against {} and {}): an edge without a usable time at that \
-             hour",
-            net.num_nodes(),
-            net.num_edges(),
-            base.num_nodes(),
-            base.num_edges()
-        ),
-    })
 }
 
 /// Maps input node ids to dense indices, rejecting duplicates.

@@ -95,8 +95,22 @@ pub fn read(path: &Path) -> Result<RawNetwork> {
     read_with_classes(path).map(|(raw, _)| raw)
 }
 
-/// [`read`], with the `highway` class of every raw edge (parallel to `raw.edges`).
-pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
+/// The `highway` class of every raw edge of an OSM read.
+#[derive(Clone, Debug, Default)]
+pub struct EdgeClasses {
+    names: Vec<String>,
+    of_edge: Vec<u16>,
+}
+
+impl EdgeClasses {
+    /// The class of raw edge `e`.
+    pub fn of(&self, e: usize) -> &str {
+        &self.names[self.of_edge[e] as usize]
+    }
+}
+
+/// [`read`], with the `highway` class of every raw edge.
+pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, EdgeClasses)> {
     let osm_err = |e: osmpbf::Error| NetworkError::Osm {
         path: path.to_path_buf(),
         problem: e.to_string().replace('\n', " "),
@@ -195,7 +209,7 @@ pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
     let mut order: Vec<(u32, i64)> = wanted.iter().map(|(&id, &i)| (i, id)).collect();
     order.sort_unstable();
     let mut raw = RawNetwork::default();
-    let mut edge_class: Vec<String> = Vec::new();
+    let mut edge_class: Vec<u16> = Vec::new();
     let mut index = vec![u32::MAX; order.len()];
     for &(i, id) in &order {
         if let Some(coord) = coords[i as usize].filter(|c| c.is_valid()) {
@@ -217,9 +231,8 @@ pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
                 .coord
                 .haversine_m(raw.nodes[b as usize].coord);
             let t = len / w.speed_mps;
-            let class = &classes[w.class as usize];
             if w.forward {
-                edge_class.push(class.clone());
+                edge_class.push(w.class);
                 raw.edges.push(RawEdge {
                     from: a,
                     to: b,
@@ -228,7 +241,7 @@ pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
                 });
             }
             if w.backward {
-                edge_class.push(class.clone());
+                edge_class.push(w.class);
                 raw.edges.push(RawEdge {
                     from: b,
                     to: a,
@@ -267,7 +280,13 @@ pub fn read_with_classes(path: &Path) -> Result<(RawNetwork, Vec<String>)> {
             problem: "no drivable highway found".into(),
         });
     }
-    Ok((raw, edge_class))
+    Ok((
+        raw,
+        EdgeClasses {
+            names: classes,
+            of_edge: edge_class,
+        },
+    ))
 }
 
 /// Hourly factors per road class (`highway,f0,…,f23`): each multiplies the class's
@@ -283,9 +302,7 @@ impl HourlyFactors {
     /// class (or `*`) and appear once; factors finite and positive. Errors name line and field.
     pub fn read(path: &Path) -> Result<Self> {
         let mut f = CsvFile::open(path, true)?;
-        let names: Vec<String> = std::iter::once("highway".to_string())
-            .chain((0..24).map(|h| format!("f{h}")))
-            .collect();
+        let names = crate::input::hour_columns(&["highway"], 'f');
         let names: Vec<&str> = names.iter().map(String::as_str).collect();
         f.expect_headers(&names)?;
         let mut out = HourlyFactors::default();

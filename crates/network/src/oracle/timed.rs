@@ -43,6 +43,25 @@ pub fn hour_of(t: Seconds) -> u8 {
     t.millis().div_euclid(HOUR_MS).rem_euclid(24) as u8
 }
 
+/// The hours of the day from `from` to `to` (each once past a day's span).
+fn hours_between(from: Seconds, to: Seconds) -> impl Iterator<Item = u8> {
+    let (a, b) = (
+        from.millis().div_euclid(HOUR_MS),
+        to.max(from).millis().div_euclid(HOUR_MS),
+    );
+    (a..=b.min(a + 23)).map(|k| k.rem_euclid(24) as u8)
+}
+
+/// The distinct metrics, ascending, of the hours from `from` to `to`.
+fn distinct_metrics(metric_of_hour: &[u8; 24], from: Seconds, to: Seconds) -> Vec<usize> {
+    let mut ms: Vec<usize> = hours_between(from, to)
+        .map(|h| metric_of_hour[h as usize] as usize)
+        .collect();
+    ms.sort_unstable();
+    ms.dedup();
+    ms
+}
+
 /// Travel times of a run: fixed, or hourly (see the module docs).
 pub struct TravelTimes {
     inner: Inner,
@@ -152,14 +171,7 @@ impl TravelTimes {
         }
         let in_span: Vec<usize> = match span {
             None => (0..metrics.len()).collect(),
-            Some((from, to)) => {
-                let mut ms: Vec<usize> = Hourly::hours_between(from, to)
-                    .map(|h| metric_of_hour[h as usize] as usize)
-                    .collect();
-                ms.sort_unstable();
-                ms.dedup();
-                ms
-            }
+            Some((from, to)) => distinct_metrics(&metric_of_hour, from, to),
         };
         let min_ms: Vec<u32> = (0..metrics[0].num_edges())
             .map(|e| {
@@ -306,23 +318,9 @@ impl Hourly {
                 .sum::<u64>()
     }
 
-    /// The hours of the day from `from` to `to` (each once past a day's span).
-    fn hours_between(from: Seconds, to: Seconds) -> impl Iterator<Item = u8> {
-        let (a, b) = (
-            from.millis().div_euclid(HOUR_MS),
-            to.max(from).millis().div_euclid(HOUR_MS),
-        );
-        (a..=b.min(a + 23)).map(|k| k.rem_euclid(24) as u8)
-    }
-
     /// The metrics of every hour from `from` to `to`.
     fn metrics_between(&self, from: Seconds, to: Seconds) -> Vec<usize> {
-        let mut ms: Vec<usize> = Self::hours_between(from, to)
-            .map(|h| self.metric_of_hour[h as usize] as usize)
-            .collect();
-        ms.sort_unstable();
-        ms.dedup();
-        ms
+        distinct_metrics(&self.metric_of_hour, from, to)
     }
 
     fn oracle(&self, m: usize) -> Arc<dyn TravelTimeOracle> {
@@ -355,12 +353,8 @@ impl Hourly {
     /// Whether every hour from `from` to `to` uses one metric (allocation-free: asked per
     /// request–vehicle pair by the feasibility cache).
     fn constant_between(&self, from: Seconds, to: Seconds) -> bool {
-        let (a, b) = (
-            from.millis().div_euclid(HOUR_MS),
-            to.max(from).millis().div_euclid(HOUR_MS),
-        );
-        let m = self.metric_of_hour[a.rem_euclid(24) as usize];
-        (a..=b.min(a + 24)).all(|k| self.metric_of_hour[k.rem_euclid(24) as usize] == m)
+        let m = self.metric_of_hour[hour_of(from) as usize];
+        hours_between(from, to).all(|h| self.metric_of_hour[h as usize] == m)
     }
 }
 

@@ -70,6 +70,15 @@ pub fn run_to_bytes(s: &Scenario) -> (SimResult, Vec<u8>) {
     (res, bytes)
 }
 
+/// [`run_to_bytes`] on a pool of `threads` threads.
+pub fn run_to_bytes_on(s: &Scenario, threads: usize) -> (SimResult, Vec<u8>) {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool")
+        .install(|| run_to_bytes(s))
+}
+
 /// The two runs made the same dispatch: as many epochs, each with the same trip set,
 /// assignment and objective (`what` names the comparison in failures).
 pub fn assert_same_epochs(a: &SimResult, b: &SimResult, what: &str) {
