@@ -56,22 +56,48 @@ impl RvGraph {
 }
 
 /// Candidate vehicles for every request: reach the origin by the pickup deadline.
+///
+/// Asked vehicle by vehicle (each vehicle's reachable requests in one
+/// [`tt_from_within`](ridepool_network::TravelTimeOracle::tt_from_within) call, so the table
+/// reads one row per vehicle), then turned into per-request lists in vehicle order: the same
+/// lists as asking request by request. On the full-day run's peak the request-by-request scan
+/// read 3,000 × 1,000 table entries column-wise per epoch.
 pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> Vec<Vec<VehicleId>> {
     let oracle = times.lower();
-    let cap = cfg.tuning.max_vehicles_per_request;
-    snap.requests
+    let per_vehicle: Vec<Vec<(PoolIdx, Seconds)>> = snap
+        .vehicles
         .par_iter()
-        .map(|r| {
-            let mut c: Vec<(Seconds, VehicleId)> = snap
-                .vehicles
-                .iter()
-                .filter(|v| v.capacity > 0)
-                .filter_map(|v| {
-                    // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
-                    let tt = oracle.tt_within(v.node, r.origin, r.pickup_deadline - v.time)?;
-                    Some((v.time + tt, v.id))
-                })
-                .collect();
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(to, out), v| {
+                if v.capacity == 0 {
+                    return Vec::new();
+                }
+                // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
+                to.clear();
+                to.extend(
+                    snap.requests
+                        .iter()
+                        .map(|r| (r.origin, r.pickup_deadline - v.time)),
+                );
+                oracle.tt_from_within(v.node, to, out);
+                out.iter()
+                    .enumerate()
+                    .filter_map(|(r, tt)| tt.map(|tt| (PoolIdx(r as u32), v.time + tt)))
+                    .collect()
+            },
+        )
+        .collect();
+    let mut per_request: Vec<Vec<(Seconds, VehicleId)>> = vec![Vec::new(); snap.requests.len()];
+    for (v, reachable) in snap.vehicles.iter().zip(per_vehicle) {
+        for (r, arrival) in reachable {
+            per_request[r.idx()].push((arrival, v.id));
+        }
+    }
+    let cap = cfg.tuning.max_vehicles_per_request;
+    per_request
+        .into_par_iter()
+        .map(|mut c| {
             if cap > 0 && c.len() > cap {
                 c.sort_unstable();
                 c.truncate(cap);

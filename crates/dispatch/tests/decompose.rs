@@ -79,3 +79,47 @@ fn decomposed_equals_whole_and_brute_force() {
         }
     }
 }
+
+/// Components solved apart (in parallel) and merged into one problem give the same objective,
+/// and the answer apart does not depend on the number of threads.
+#[test]
+fn components_apart_equal_merged_on_any_thread_count() {
+    use ridepool_dispatch::assign::decompose::Merged;
+    let cfg = SolverConfig::default();
+    let mut rng = Lcg(7);
+    let mut multi = 0;
+    for case in 0..60 {
+        // Two requests per vehicle's window: neighbours share requests now and then, so
+        // there are several multi-vehicle components.
+        let p = random_problem(&mut rng, 60, 200, 3);
+        let warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        let on = |threads: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool")
+                .install(|| Decomposing::new(HighsSolver).solve(&p, &warm, &cfg))
+                .expect("apart")
+        };
+        let (one, two) = (on(1), on(2));
+        assert_eq!(one, two, "case {case}: 1 vs 2 threads");
+        let merged = Merged::new(HighsSolver)
+            .solve(&p, &warm, &cfg)
+            .expect("merged");
+        let obj = |columns: Vec<usize>| p.evaluate(&Selection { columns }).expect("valid");
+        let (a, m) = (obj(one.columns), obj(merged.columns));
+        assert!((a - m).abs() < 1e-6, "case {case}: apart {a} vs merged {m}");
+        let parts: usize = one
+            .status
+            .split_once(" components by the solver")
+            .and_then(|(head, _)| head.rsplit(['(', '[', ' ']).next()?.parse().ok())
+            .unwrap_or(1);
+        if parts >= 2 {
+            multi += 1;
+        }
+    }
+    assert!(
+        multi >= 30,
+        "only {multi} cases had several multi-vehicle components"
+    );
+}

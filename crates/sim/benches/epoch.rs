@@ -3,11 +3,15 @@
 //! synthesized Monday (116,000 requests over 06:00–12:00), 2,000 vehicles of 4 seats,
 //! Ω/Δ = 300/600 s, simulated with `original` from 08:00 and captured at 08:06 (passengers on
 //! board, requests assigned earlier in the pool). Skips itself when `../shared/data` is absent.
+//! A second group does the same on the full-day scenario's 18:00 peak ([`peak`]).
 //! Run: `cargo bench -p ridepool-sim --bench epoch`.
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use ridepool_dispatch::assign::decompose::Merged;
+use ridepool_dispatch::assign::highs_solver::HighsStockSolver;
 use ridepool_dispatch::planner::Planner;
+use ridepool_dispatch::rebalance::NoRebalancing;
 use ridepool_dispatch::{rtv, rv, Dispatcher};
 use ridepool_network::Seconds;
 use ridepool_sim::config::DemandSpec;
@@ -104,5 +108,86 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The full-day scenario's evening peak (`experiments/scenarios/nyc-full-day.toml`: 3,000
+/// vehicles of 4 seats, the synthesized Monday at its own scale, Ω/Δ 300/600, Speed-up),
+/// simulated from 17:00 and captured at 18:00; each phase on that snapshot, and the ILP with
+/// the stock solver (HiGHS's default MIP settings, multi-vehicle components merged) against
+/// the current one.
+fn peak(c: &mut Criterion) {
+    let file =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/scenarios/nyc-full-day.toml");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
+    if !data.join("manhattan").is_dir() {
+        eprintln!("skipped: {} not present", data.display());
+        return;
+    }
+    let base = Scenario {
+        window: "17:00-18:01".into(),
+        audit: false,
+        ..Scenario::from_file(&file).expect("scenario")
+    };
+    let inputs = load::load(&base).expect("inputs");
+    let params = RunParams {
+        capture_at: Some(Seconds::new(18 * 3600)),
+        ..ridepool_sim::run_params(&base, &inputs).expect("params")
+    };
+    let t = Instant::now();
+    let warm = engine::run(
+        inputs.run_inputs(),
+        &ridepool_sim::dispatcher_for(&base, &inputs).expect("dispatcher"),
+        &params,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    );
+    let snap = warm.captured.expect("captured snapshot");
+    eprintln!(
+        "warm-up {:.1} s; snapshot at 18:00: {} requests in the pool, {} vehicles with passengers",
+        t.elapsed().as_secs_f64(),
+        snap.requests.len(),
+        snap.vehicles
+            .iter()
+            .filter(|v| !v.onboard.is_empty())
+            .count()
+    );
+    let (from, to) = snap.horizon();
+    let times = inputs.times.view(from, to);
+    let o = &times;
+    let cfg = base.dispatch_config().expect("config");
+    let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
+    let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
+    let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
+    let current = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
+    let stock = Dispatcher::with_parts(
+        cfg.clone(),
+        Box::new(Merged::new(HighsStockSolver)),
+        Box::new(NoRebalancing),
+    );
+    for (name, d) in [("current", &current), ("stock", &stock)] {
+        let st = d.finish(&snap, o, &rvg, &rtvg, Default::default()).stats;
+        eprintln!(
+            "{name}: ILP {} cols x {} rows, objective {:.3}, {} | ilp {:.3} s",
+            st.ilp_columns, st.ilp_rows, st.objective, st.ilp_status, st.ilp_s
+        );
+    }
+    let mut g = c.benchmark_group("epoch_nyc_full_day_1800_3000v_c4_omega300");
+    g.sample_size(10);
+    g.bench_function("speedup/candidates", |b| {
+        b.iter(|| rv::candidates(&snap, o, &cfg))
+    });
+    g.bench_function("speedup/rv", |b| {
+        b.iter(|| rv::build(&planner, &snap, &cfg, None))
+    });
+    g.bench_function("speedup/rtv", |b| {
+        b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
+    });
+    g.bench_function("speedup/ilp_and_rebalancing", |b| {
+        b.iter(|| current.finish(&snap, o, &rvg, &rtvg, Default::default()))
+    });
+    g.bench_function("speedup/ilp_stock_solver", |b| {
+        b.iter(|| stock.finish(&snap, o, &rvg, &rtvg, Default::default()))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, peak);
 criterion_main!(benches);

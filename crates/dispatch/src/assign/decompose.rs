@@ -1,23 +1,52 @@
 //! Exact decomposition of the assignment ILP into independent parts.
 //!
 //! Vehicles and requests linked by columns form connected components; the ILP separates over
-//! them. A component with a single vehicle is solved exactly by enumeration (its best column,
-//! or none, given the slack penalties); the remaining components go to the inner solver as one
-//! smaller problem. Same optimum as solving the whole problem; much less solver overhead, since
-//! most components of a city-scale epoch hold one vehicle.
+//! them: a selection is optimal exactly when its restriction to every component is optimal
+//! there. A component with a single vehicle is solved exactly by enumeration (its best column,
+//! or none, given the slack penalties). Every other component is its own, smaller problem for
+//! the inner solver, and the components are solved in parallel. Each solve depends only on
+//! its component (the inner solver runs single-threaded), and the answers are merged in
+//! component order, so the result does not depend on the number of threads.
+//!
+//! Why per component and not the multi-vehicle components as one problem (as before): the
+//! simplex's work grows faster than linearly with the model, and a fractional LP in one
+//! component used to send every component through the fixing and MIP stages. On the full-day
+//! run's 18:00 snapshot (`docs/results.md`, "A full NYC day") the ILP took X s as one problem
+//! and Y s per component.
 
 use super::{AssignmentProblem, AssignmentSolver, Column, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
+use rayon::prelude::*;
 
 /// Wraps a solver with the decomposition.
 pub struct Decomposing<S> {
     inner: S,
+    /// Whether the multi-vehicle components go to `inner` as one problem (the way before).
+    merged: bool,
 }
 
 impl<S: AssignmentSolver> Decomposing<S> {
-    /// Decomposes before calling `inner`.
+    /// Decomposes before calling `inner`, once per multi-vehicle component.
     pub fn new(inner: S) -> Self {
-        Decomposing { inner }
+        Decomposing {
+            inner,
+            merged: false,
+        }
+    }
+}
+
+/// The decomposition as it was: single-vehicle components enumerated, the multi-vehicle
+/// components given to the inner solver as one problem. The reference of the exactness test.
+pub struct Merged;
+
+impl Merged {
+    /// [`Decomposing`] with the multi-vehicle components merged.
+    #[allow(clippy::new_ret_no_self)]
+    pub fn new<S: AssignmentSolver>(inner: S) -> Decomposing<S> {
+        Decomposing {
+            inner,
+            merged: true,
+        }
     }
 }
 
@@ -27,6 +56,131 @@ fn find(p: &mut [usize], mut x: usize) -> usize {
         x = p[x];
     }
     x
+}
+
+/// One multi-vehicle component as a problem of its own, with local indices.
+struct Part {
+    /// The component's problem (vehicles, requests and columns renumbered from 0).
+    problem: AssignmentProblem,
+    /// The warm start restricted to the component, in local column indices.
+    warm: Selection,
+    /// Local column index → column index in the whole problem.
+    columns: Vec<usize>,
+}
+
+/// The connected components of `p`'s vehicles and requests: per vehicle and request (requests
+/// numbered after the vehicles), the representative of its component.
+fn component_roots(p: &AssignmentProblem) -> Vec<usize> {
+    let nv = p.n_vehicles;
+    let mut parent: Vec<usize> = (0..nv + p.n_requests).collect();
+    for c in &p.columns {
+        let a = find(&mut parent, c.vehicle as usize);
+        for &r in &c.requests {
+            let b = find(&mut parent, nv + r as usize);
+            if a != b {
+                parent[b] = a;
+            }
+        }
+    }
+    (0..parent.len()).map(|x| find(&mut parent, x)).collect()
+}
+
+/// The best option of a component with one vehicle: its columns `cols`, or none of them,
+/// each plus the slack of the component's requests it leaves uncovered. `Ok(None)`: no column.
+fn best_single(
+    p: &AssignmentProblem,
+    cols: &[usize],
+    requests: &[u32],
+) -> Result<Option<usize>, SolverError> {
+    let slack_all: Option<f64> = requests.iter().map(|&r| p.slack[r as usize]).sum();
+    let mut best: Option<(f64, Option<usize>)> = slack_all.map(|s| (s, None));
+    for &ci in cols {
+        let c: &Column = &p.columns[ci];
+        let uncovered: Option<f64> = requests
+            .iter()
+            .filter(|r| !c.requests.contains(r))
+            .map(|&r| p.slack[r as usize])
+            .sum();
+        if let Some(u) = uncovered {
+            let obj = c.cost + u;
+            if best.is_none_or(|(b, _)| obj < b - 1e-9) {
+                best = Some((obj, Some(ci)));
+            }
+        }
+    }
+    match best {
+        Some((_, choice)) => Ok(choice),
+        None => Err(SolverError(
+            "a must-cover request has no covering trip".into(),
+        )),
+    }
+}
+
+/// The component of `cols` (global column indices, ascending) with local indices.
+fn part(p: &AssignmentProblem, cols: Vec<usize>, requests: &[u32], warm: &[bool]) -> Part {
+    let mut vehicle_local = std::collections::BTreeMap::new();
+    for &ci in &cols {
+        let n = vehicle_local.len() as u32;
+        vehicle_local.entry(p.columns[ci].vehicle).or_insert(n);
+    }
+    let request_local = |r: u32| -> u32 {
+        // `requests` is ascending and holds every request of the component.
+        requests.binary_search(&r).map_or(u32::MAX, |i| i as u32)
+    };
+    let columns: Vec<Column> = cols
+        .iter()
+        .map(|&ci| {
+            let c = &p.columns[ci];
+            Column {
+                vehicle: vehicle_local[&c.vehicle],
+                trip: c.trip,
+                requests: c.requests.iter().map(|&r| request_local(r)).collect(),
+                cost: c.cost,
+            }
+        })
+        .collect();
+    let warm = Selection {
+        columns: cols
+            .iter()
+            .enumerate()
+            .filter(|&(_, &ci)| warm[ci])
+            .map(|(k, _)| k)
+            .collect(),
+    };
+    Part {
+        problem: AssignmentProblem {
+            n_vehicles: vehicle_local.len(),
+            n_requests: requests.len(),
+            columns,
+            slack: requests.iter().map(|&r| p.slack[r as usize]).collect(),
+        },
+        warm,
+        columns: cols,
+    }
+}
+
+/// One status for the whole problem from its components' (in component order): the first
+/// that is not optimal, else "Optimal" with the count.
+fn merged_status(statuses: &[String], single: usize) -> String {
+    let n = statuses.len();
+    if n == 1 && single == 0 {
+        return statuses[0].clone();
+    }
+    let bad: Vec<&String> = statuses
+        .iter()
+        .filter(|s| !s.starts_with("Optimal"))
+        .collect();
+    let integral = statuses
+        .iter()
+        .filter(|s| s.contains("integral LP"))
+        .count();
+    let summary = format!(
+        "{n} components by the solver ({integral} with an integral LP), {single} single-vehicle"
+    );
+    match bad.first() {
+        None => format!("Optimal ({summary})"),
+        Some(first) => format!("{first} [{} of {summary}]", bad.len()),
+    }
 }
 
 impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
@@ -40,110 +194,93 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
-        let (nv, nr) = (p.n_vehicles, p.n_requests);
-        // Union-find over vehicles (0..nv) and requests (nv..nv+nr).
-        let mut parent: Vec<usize> = (0..nv + nr).collect();
-        for c in &p.columns {
-            let a = find(&mut parent, c.vehicle as usize);
-            for &r in &c.requests {
-                let b = find(&mut parent, nv + r as usize);
-                if a != b {
-                    parent[b] = a;
-                }
-            }
-        }
-        let root: Vec<usize> = (0..nv + nr).map(|x| find(&mut parent, x)).collect();
-        let mut vehicles_in = vec![0usize; nv + nr];
+        let nv = p.n_vehicles;
+        let root = component_roots(p);
+        let mut vehicles_in = vec![0usize; root.len()];
         for v in 0..nv {
             vehicles_in[root[v]] += 1;
         }
-        let mut chosen = Vec::new();
-        let mut rest_cols: Vec<usize> = Vec::new();
         // Columns grouped by vehicle (columns are generated vehicle by vehicle).
         let mut by_vehicle: Vec<Vec<usize>> = vec![Vec::new(); nv];
         for (i, c) in p.columns.iter().enumerate() {
             by_vehicle[c.vehicle as usize].push(i);
         }
-        let mut reqs_of: Vec<Vec<u32>> = vec![Vec::new(); nv + nr];
-        for r in 0..nr {
+        let mut reqs_of: Vec<Vec<u32>> = vec![Vec::new(); root.len()];
+        for r in 0..p.n_requests {
             reqs_of[root[nv + r]].push(r as u32);
         }
+        let mut chosen = Vec::new();
+        let mut single = 0;
+        // Multi-vehicle components in order of their first vehicle, with their columns.
+        let mut part_of = vec![usize::MAX; root.len()];
+        let mut part_cols: Vec<Vec<usize>> = Vec::new();
         for v in 0..nv {
             let cols = &by_vehicle[v];
             if cols.is_empty() {
                 continue;
             }
-            if vehicles_in[root[v]] != 1 {
-                rest_cols.extend_from_slice(cols);
+            let rt = root[v];
+            if vehicles_in[rt] == 1 {
+                single += 1;
+                chosen.extend(best_single(p, cols, &reqs_of[rt])?);
                 continue;
             }
-            // One vehicle: pick the best option exactly.
-            let comp = &reqs_of[root[v]];
-            let slack_all: Option<f64> = comp.iter().map(|&r| p.slack[r as usize]).sum();
-            let mut best: Option<(f64, Option<usize>)> = slack_all.map(|s| (s, None));
-            for &ci in cols {
-                let c: &Column = &p.columns[ci];
-                let uncovered: Option<f64> = comp
-                    .iter()
-                    .filter(|r| !c.requests.contains(r))
-                    .map(|&r| p.slack[r as usize])
-                    .sum();
-                if let Some(u) = uncovered {
-                    let obj = c.cost + u;
-                    if best.is_none_or(|(b, _)| obj < b - 1e-9) {
-                        best = Some((obj, Some(ci)));
-                    }
-                }
+            if part_of[rt] == usize::MAX {
+                part_of[rt] = part_cols.len();
+                part_cols.push(Vec::new());
             }
-            match best {
-                Some((_, Some(ci))) => chosen.push(ci),
-                Some((_, None)) => {}
-                None => {
-                    return Err(SolverError(
-                        "a must-cover request has no covering trip".into(),
-                    ))
-                }
+            part_cols[part_of[rt]].extend_from_slice(cols);
+        }
+        let mut in_warm = vec![false; p.columns.len()];
+        for &c in &warm.columns {
+            if let Some(w) = in_warm.get_mut(c) {
+                *w = true;
             }
         }
-        let mut status = "Optimal".to_string();
-        let mut gap = 0.0;
-        if !rest_cols.is_empty() {
-            // The multi-vehicle components as one problem, columns renumbered.
-            let mut in_rest = vec![false; nr];
-            for &ci in &rest_cols {
-                for &r in &p.columns[ci].requests {
-                    in_rest[r as usize] = true;
-                }
-            }
-            let sub = AssignmentProblem {
-                n_vehicles: nv,
-                n_requests: nr,
-                columns: rest_cols.iter().map(|&ci| p.columns[ci].clone()).collect(),
-                slack: p
-                    .slack
+        if self.merged && part_cols.len() > 1 {
+            part_cols = vec![part_cols.concat()];
+        }
+        let parts: Vec<Part> = part_cols
+            .into_iter()
+            .map(|mut cols| {
+                cols.sort_unstable();
+                let mut requests: Vec<u32> = cols
                     .iter()
-                    .zip(&in_rest)
-                    .map(|(s, &k)| if k { *s } else { Some(0.0) })
-                    .collect(),
+                    .flat_map(|&ci| p.columns[ci].requests.iter().copied())
+                    .collect();
+                requests.sort_unstable();
+                requests.dedup();
+                part(p, cols, &requests, &in_warm)
+            })
+            .collect();
+        let answers: Vec<Result<SolverOutput, SolverError>> = parts
+            .par_iter()
+            .map(|part| self.inner.solve(&part.problem, &part.warm, cfg))
+            .collect();
+        let mut statuses = Vec::with_capacity(parts.len());
+        let mut gap: f64 = 0.0;
+        for (part, answer) in parts.iter().zip(answers) {
+            let out = answer?;
+            let local = Selection {
+                columns: out.columns.clone(),
             };
-            let mut pos = vec![usize::MAX; p.columns.len()];
-            for (k, &ci) in rest_cols.iter().enumerate() {
-                pos[ci] = k;
-            }
-            let sub_warm = Selection {
-                columns: warm
-                    .columns
-                    .iter()
-                    .filter(|&&c| pos[c] != usize::MAX)
-                    .map(|&c| pos[c])
-                    .collect(),
-            };
-            let out = self.inner.solve(&sub, &sub_warm, cfg)?;
-            chosen.extend(out.columns.iter().map(|&k| rest_cols[k]));
-            status = out.status;
-            gap = out.gap;
+            part.problem.evaluate(&local).ok_or_else(|| {
+                SolverError(format!(
+                    "invalid solution for a component of {} columns ({})",
+                    part.columns.len(),
+                    out.status
+                ))
+            })?;
+            gap = gap.max(out.gap);
+            chosen.extend(out.columns.iter().map(|&k| part.columns[k]));
+            statuses.push(out.status);
         }
         chosen.sort_unstable();
+        let status = if statuses.is_empty() {
+            "Optimal".to_string()
+        } else {
+            merged_status(&statuses, single)
+        };
         Ok(SolverOutput {
             columns: chosen,
             status,

@@ -13,18 +13,90 @@
 //! 4. Otherwise the MIP over the survivors; HiGHS's answer is used only if it is valid and no
 //!    worse than the incumbent.
 //!
+//! Both MIPs start from an incumbent we hold, so they run without HiGHS's presolve and primal
+//! heuristics and with the incumbent's objective as a cutoff ([`MipStages::LEAN`]): HiGHS
+//! then only has to beat or refute it. [`HighsStockSolver`] runs the same steps with HiGHS's
+//! defaults, as the reference.
+//!
 //! Each MIP runs under `solver.time_limit_s` and `solver.node_limit` if set (the LP never
-//! does); when one stops it, the incumbent is kept if HiGHS has nothing better. On a paper-scale epoch (64k columns) the
-//! full-model MIP took 4.8 s and this path 0.3 s, with the same optimum.
+//! does); when one stops it, the incumbent is kept if HiGHS has nothing better. On a
+//! paper-scale epoch (64k columns) the full-model MIP took 4.8 s and this path 0.3 s, with the
+//! same optimum.
 
 use super::fixing::{self, Prices};
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
 
-/// HiGHS MIP solver.
+/// HiGHS MIP solver: the four steps above, its MIP stages without HiGHS's presolve and
+/// primal heuristics (see [`MipStages`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HighsSolver;
+
+/// The same four steps with HiGHS's default MIP settings (presolve and primal heuristics on):
+/// the solver before the full-day work, kept as the reference that exactness tests and
+/// benchmarks compare [`HighsSolver`] with.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct HighsStockSolver;
+
+/// How the MIP stages run.
+///
+/// Both stages start from an incumbent we already hold (the best of the warm start and the
+/// LP-guided greedy; for the second stage, the first stage's answer), and the LP is nearly
+/// integral, so HiGHS's own search for solutions and its presolve mostly cost time. Measured
+/// on the full-day run's 18:00 snapshot (pool 916, 47,915 columns, one component of 47,683;
+/// `solve_snapshot`, two runs each): the whole ILP took 0.54-0.58 s with HiGHS's defaults,
+/// 0.40-0.46 s with heuristics off, 0.79-0.81 s with presolve off alone, and 0.30-0.33 s with
+/// both off (the root LP and its clique cuts close the gap; one node). The stock settings are
+/// [`HighsStockSolver`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MipStages {
+    /// HiGHS's MIP presolve.
+    pub presolve: bool,
+    /// HiGHS's primal heuristics (feasibility jump, and the heuristic effort).
+    pub heuristics: bool,
+    /// Tell HiGHS our incumbent's objective (`objective_bound`, less half a millisecond), so
+    /// that it prunes every branch that cannot beat it; "infeasible" then proves the
+    /// incumbent optimal. Only when every cost is a whole number of milliseconds (as route
+    /// costs are; a penalty `c_ko_s` with finer digits turns it off), so that any better
+    /// selection is better by at least a millisecond and no tolerance can hide it.
+    pub cutoff: bool,
+}
+
+impl MipStages {
+    /// What [`HighsSolver`] uses.
+    pub const LEAN: MipStages = MipStages {
+        presolve: false,
+        heuristics: false,
+        cutoff: true,
+    };
+    /// HiGHS's defaults ([`HighsStockSolver`]).
+    pub const STOCK: MipStages = MipStages {
+        presolve: true,
+        heuristics: true,
+        cutoff: false,
+    };
+}
+
+/// Objectives within this many seconds are equal: costs are whole milliseconds, summed in
+/// floating point in different orders by HiGHS and by [`AssignmentProblem::evaluate`].
+const SAME_OBJECTIVE_S: f64 = 1e-6;
+
+/// What a MIP stage returned.
+enum MipAnswer {
+    /// A solution (better than the cutoff, when one was set).
+    Found(SolverOutput),
+    /// HiGHS proved that nothing beats the cutoff: the incumbent is optimal on this subset.
+    NoneBetter,
+    /// HiGHS stopped (at a limit) without a solution.
+    Stopped,
+}
+
+/// Whether every cost of `p` is a whole number of milliseconds.
+fn whole_milliseconds(p: &AssignmentProblem) -> bool {
+    let whole = |x: f64| (x * 1000.0 - (x * 1000.0).round()).abs() < 1e-6;
+    p.columns.iter().all(|c| whole(c.cost)) && p.slack.iter().flatten().all(|&s| whole(s))
+}
 
 /// The columns one HiGHS model holds: indices into `p.columns`, and the requests whose slack
 /// column is present.
@@ -55,141 +127,179 @@ impl AssignmentSolver for HighsSolver {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
-        let all = Subset {
-            columns: (0..p.columns.len()).collect(),
-            slacks: (0..p.n_requests)
-                .filter(|&r| p.slack[r].is_some())
+        solve(p, warm, cfg, MipStages::LEAN)
+    }
+}
+
+impl AssignmentSolver for HighsStockSolver {
+    fn name(&self) -> &'static str {
+        "highs-stock"
+    }
+
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        solve(p, warm, cfg, MipStages::STOCK)
+    }
+}
+
+/// The four steps.
+fn solve(
+    p: &AssignmentProblem,
+    warm: &Selection,
+    cfg: &SolverConfig,
+    stages: MipStages,
+) -> Result<SolverOutput, SolverError> {
+    let all = Subset {
+        columns: (0..p.columns.len()).collect(),
+        slacks: (0..p.n_requests)
+            .filter(|&r| p.slack[r].is_some())
+            .collect(),
+    };
+    let lp = solve_lp(p, &all, cfg)?;
+    if lp.integral {
+        return Ok(SolverOutput {
+            columns: (0..p.columns.len())
+                .filter(|&c| lp.values[c] > 0.5)
                 .collect(),
-        };
-        let lp = solve_lp(p, &all, cfg)?;
-        if lp.integral {
-            return Ok(SolverOutput {
-                columns: (0..p.columns.len())
-                    .filter(|&c| lp.values[c] > 0.5)
-                    .collect(),
-                status: "Optimal (integral LP)".into(),
-                gap: 0.0,
-            });
-        }
-        // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
-        // to the LP's support (plus both greedy selections, so it is feasible). The LP is
-        // usually nearly integral, so that small MIP is quick and close to the optimum, which
-        // makes the reduced-cost fixing below strong.
-        let guided = super::greedy::lp_guided(p, &lp.values);
-        let mut best: Option<(Selection, f64)> = None;
-        for sel in [guided, warm.clone()] {
-            if let Some(o) = p.evaluate(&sel) {
-                if best.as_ref().is_none_or(|(_, b)| o < *b) {
-                    best = Some((sel, o));
-                }
+            status: "Optimal (integral LP)".into(),
+            gap: 0.0,
+        });
+    }
+    // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
+    // to the LP's support (plus both greedy selections, so it is feasible). The LP is
+    // usually nearly integral, so that small MIP is quick and close to the optimum, which
+    // makes the reduced-cost fixing below strong.
+    let guided = super::greedy::lp_guided(p, &lp.values);
+    let mut best: Option<(Selection, f64)> = None;
+    for sel in [guided, warm.clone()] {
+        if let Some(o) = p.evaluate(&sel) {
+            if best.as_ref().is_none_or(|(_, b)| o < *b) {
+                best = Some((sel, o));
             }
         }
-        let Some((mut incumbent, mut upper)) = best else {
-            return Err(SolverError("no valid incumbent".into()));
-        };
-        let mut in_support: Vec<bool> = lp.values.iter().map(|&x| x > 1e-9).collect();
-        // Measured on a paper-scale epoch: the LP support alone (838 columns) gave an
-        // incumbent 0.3 % above the optimum and left 28k columns after fixing (MIP 0.6 s);
-        // adding as many cheapest-reduced-cost columns as there are rows found the optimum
-        // and left 2.8k (whole ILP 0.3 s, against 4.8 s for HiGHS on the full model).
-        let d = fixing::reduced_costs(p, &lp.prices);
-        let mut order: Vec<usize> = (0..p.columns.len()).collect();
-        let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
-        if extra > 0 && extra < order.len() {
-            order.select_nth_unstable_by(extra, |&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
-        }
-        for &c in &order[..extra] {
-            in_support[c] = true;
-        }
-        for &c in incumbent.columns.iter().chain(&warm.columns) {
-            in_support[c] = true;
-        }
-        let support = Subset {
-            columns: (0..p.columns.len()).filter(|&c| in_support[c]).collect(),
-            slacks: all.slacks.clone(),
-        };
-        // A heuristic step: a failure here only means a weaker incumbent.
-        let mut support_optimal = false;
-        if let Ok(Some(out)) = solve_mip(p, &support, cfg) {
+    }
+    let Some((mut incumbent, mut upper)) = best else {
+        return Err(SolverError("no valid incumbent".into()));
+    };
+    let mut in_support: Vec<bool> = lp.values.iter().map(|&x| x > 1e-9).collect();
+    // Measured on a paper-scale epoch: the LP support alone (838 columns) gave an
+    // incumbent 0.3 % above the optimum and left 28k columns after fixing (MIP 0.6 s);
+    // adding as many cheapest-reduced-cost columns as there are rows found the optimum
+    // and left 2.8k (whole ILP 0.3 s, against 4.8 s for HiGHS on the full model).
+    let d = fixing::reduced_costs(p, &lp.prices);
+    let mut order: Vec<usize> = (0..p.columns.len()).collect();
+    let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
+    if extra > 0 && extra < order.len() {
+        order.select_nth_unstable_by(extra, |&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
+    }
+    for &c in &order[..extra] {
+        in_support[c] = true;
+    }
+    for &c in incumbent.columns.iter().chain(&warm.columns) {
+        in_support[c] = true;
+    }
+    let support = Subset {
+        columns: (0..p.columns.len()).filter(|&c| in_support[c]).collect(),
+        slacks: all.slacks.clone(),
+    };
+    // A heuristic step: a failure here only means a weaker incumbent.
+    let mut support_optimal = false;
+    let cutoff = |upper: f64| (stages.cutoff && whole_milliseconds(p)).then_some(upper - 0.0005);
+    match solve_mip(p, &support, cfg, stages, cutoff(upper)) {
+        Ok(MipAnswer::Found(out)) => {
             let sel = Selection {
                 columns: out.columns,
             };
             if let Some(o) = p.evaluate(&sel) {
-                if o <= upper {
+                if o <= upper + SAME_OBJECTIVE_S {
                     support_optimal = out.status == "Optimal";
                     (incumbent, upper) = (sel, o);
                 }
             }
         }
-        let kept = fixing::fix_with(p, &lp.prices, &d, upper);
-        // Every selection at least as good as the incumbent uses kept columns only; if those
-        // all were in the support MIP, its optimum is the optimum.
-        if support_optimal && (0..p.columns.len()).all(|c| !kept.columns[c] || in_support[c]) {
-            return Ok(SolverOutput {
-                columns: incumbent.columns,
-                status: format!(
-                    "Optimal (MIP on the LP support, {} of {} columns, proven by fixing)",
-                    support.columns.len() + support.slacks.len(),
-                    all.columns.len() + all.slacks.len()
-                ),
-                gap: 0.0,
-            });
-        }
-        let sub = Subset {
-            columns: (0..p.columns.len()).filter(|&c| kept.columns[c]).collect(),
-            slacks: (0..p.n_requests).filter(|&r| kept.slacks[r]).collect(),
-        };
-        let note = format!(
-            "MIP on {} of {} columns",
-            sub.columns.len() + sub.slacks.len(),
-            all.columns.len() + all.slacks.len()
-        );
-        // HiGHS's answer if it is valid and no worse than the incumbent, else the incumbent.
-        let (columns, status, obj, gap) = match solve_mip(p, &sub, cfg)? {
-            Some(out) => match p.evaluate(&Selection {
-                columns: out.columns.clone(),
-            }) {
-                Some(o) if o <= upper => {
-                    (out.columns, format!("{} ({note})", out.status), o, out.gap)
-                }
-                Some(_) => (
-                    incumbent.columns,
-                    format!("{} ({note}; incumbent kept)", out.status),
-                    upper,
-                    f64::INFINITY,
-                ),
-                None => (
-                    incumbent.columns,
-                    format!(
-                        "{} ({note}; no valid solution from HiGHS; incumbent kept)",
-                        out.status
-                    ),
-                    upper,
-                    f64::INFINITY,
-                ),
-            },
-            // No solution from HiGHS (e.g. a time limit hit first): keep ours.
-            None => (
+        // The incumbent's columns are in the support, so it is the support's optimum.
+        Ok(MipAnswer::NoneBetter) => support_optimal = true,
+        Ok(MipAnswer::Stopped) | Err(_) => {}
+    }
+    let kept = fixing::fix_with(p, &lp.prices, &d, upper);
+    // Every selection at least as good as the incumbent uses kept columns only; if those
+    // all were in the support MIP, its optimum is the optimum.
+    if support_optimal && (0..p.columns.len()).all(|c| !kept.columns[c] || in_support[c]) {
+        return Ok(SolverOutput {
+            columns: incumbent.columns,
+            status: format!(
+                "Optimal (MIP on the LP support, {} of {} columns, proven by fixing)",
+                support.columns.len() + support.slacks.len(),
+                all.columns.len() + all.slacks.len()
+            ),
+            gap: 0.0,
+        });
+    }
+    let sub = Subset {
+        columns: (0..p.columns.len()).filter(|&c| kept.columns[c]).collect(),
+        slacks: (0..p.n_requests).filter(|&r| kept.slacks[r]).collect(),
+    };
+    let note = format!(
+        "MIP on {} of {} columns",
+        sub.columns.len() + sub.slacks.len(),
+        all.columns.len() + all.slacks.len()
+    );
+    // HiGHS's answer if it is valid and no worse than the incumbent, else the incumbent.
+    // The incumbent's columns survive the fixing, so "none better" on `sub` proves it.
+    let (columns, status, obj, gap) = match solve_mip(p, &sub, cfg, stages, cutoff(upper))? {
+        MipAnswer::NoneBetter => (
+            incumbent.columns,
+            format!("Optimal ({note}; none better than the incumbent)"),
+            upper,
+            0.0,
+        ),
+        MipAnswer::Found(out) => match p.evaluate(&Selection {
+            columns: out.columns.clone(),
+        }) {
+            Some(o) if o <= upper + SAME_OBJECTIVE_S => {
+                (out.columns, format!("{} ({note})", out.status), o, out.gap)
+            }
+            Some(_) => (
                 incumbent.columns,
-                format!("MIP stopped without a solution ({note}; incumbent kept)"),
+                format!("{} ({note}; incumbent kept)", out.status),
                 upper,
                 f64::INFINITY,
             ),
-        };
-        // A limit may stop HiGHS before it has a bound: report the gap to the LP bound.
-        let gap = if gap.is_finite() {
-            gap
-        } else if obj.abs() > 1e-9 {
-            ((obj - lp.objective.max(kept.bound)) / obj.abs()).max(0.0)
-        } else {
-            0.0
-        };
-        Ok(SolverOutput {
-            columns,
-            status,
-            gap,
-        })
-    }
+            None => (
+                incumbent.columns,
+                format!(
+                    "{} ({note}; no valid solution from HiGHS; incumbent kept)",
+                    out.status
+                ),
+                upper,
+                f64::INFINITY,
+            ),
+        },
+        // No solution from HiGHS (e.g. a time limit hit first): keep ours.
+        MipAnswer::Stopped => (
+            incumbent.columns,
+            format!("MIP stopped without a solution ({note}; incumbent kept)"),
+            upper,
+            f64::INFINITY,
+        ),
+    };
+    // A limit may stop HiGHS before it has a bound: report the gap to the LP bound.
+    let gap = if gap.is_finite() {
+        gap
+    } else if obj.abs() > 1e-9 {
+        ((obj - lp.objective.max(kept.bound)) / obj.abs()).max(0.0)
+    } else {
+        0.0
+    };
+    Ok(SolverOutput {
+        columns,
+        status,
+        gap,
+    })
 }
 
 /// The HiGHS model of `sub` with its options set, the model row of each vehicle (if it has
@@ -199,7 +309,7 @@ fn highs_model(
     p: &AssignmentProblem,
     sub: &Subset,
     cfg: &SolverConfig,
-    integer: bool,
+    integer: Option<MipStages>,
 ) -> Result<(highs::Model, Vec<Option<usize>>, usize), SolverError> {
     let mut pb = ColProblem::default();
     let mut vrow = vec![None; p.n_vehicles];
@@ -214,7 +324,11 @@ fn highs_model(
     let rrow: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
     // Upper bounds x ≤ 1 are implied by the rows (every column has a row with right-hand side
     // 1), so the LP leaves them out: then every reduced cost is ≥ 0 at its optimum.
-    let upper = if integer { 1.0 } else { f64::INFINITY };
+    let upper = if integer.is_some() {
+        1.0
+    } else {
+        f64::INFINITY
+    };
     let mut coefs = Vec::new();
     for &c in &sub.columns {
         let col = &p.columns[c];
@@ -223,11 +337,16 @@ fn highs_model(
             coefs.push((rows[row], 1.0));
         }
         coefs.extend(col.requests.iter().map(|&r| (rrow[r as usize], 1.0)));
-        pb.add_column_with_integrality(col.cost, 0.0..=upper, coefs.iter().copied(), integer);
+        pb.add_column_with_integrality(
+            col.cost,
+            0.0..=upper,
+            coefs.iter().copied(),
+            integer.is_some(),
+        );
     }
     for &r in &sub.slacks {
         let cost = p.slack[r].unwrap_or(0.0);
-        pb.add_column_with_integrality(cost, 0.0..=upper, [(rrow[r], 1.0)], integer);
+        pb.add_column_with_integrality(cost, 0.0..=upper, [(rrow[r], 1.0)], integer.is_some());
     }
     let mut m = pb
         .try_optimise(Sense::Minimise)
@@ -236,12 +355,22 @@ fn highs_model(
     Ok((m, vrow, rows.len()))
 }
 
-fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Result<(), SolverError> {
+fn options(
+    model: &mut highs::Model,
+    cfg: &SolverConfig,
+    integer: Option<MipStages>,
+) -> Result<(), SolverError> {
     model.make_quiet();
     let set = |m: &mut highs::Model, k: &str, v: f64| {
         m.try_set_option(k, v)
             .map_err(|e| SolverError(format!("option {k}: {e:?}")))
     };
+    let switch = |m: &mut highs::Model, k: &str, v: &str| {
+        m.try_set_option(k, v)
+            .map_err(|e| SolverError(format!("option {k}: {e:?}")))
+    };
+    let integer_stages = integer;
+    let integer = integer.is_some();
     if cfg.time_limit_s > 0.0 && integer {
         set(model, "time_limit", cfg.time_limit_s)?;
     }
@@ -252,12 +381,21 @@ fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Resul
             .map_err(|e| SolverError(format!("option mip_max_nodes: {e:?}")))?;
     }
     set(model, "mip_rel_gap", cfg.mip_gap)?;
-    if !integer {
+    match integer_stages {
         // Measured on a paper-scale epoch (64k columns): the dual simplex without presolve
         // solves this LP 3× faster than with it (0.10 s vs 0.29 s).
-        model
-            .try_set_option("presolve", "off")
-            .map_err(|e| SolverError(format!("option presolve: {e:?}")))?;
+        None => switch(model, "presolve", "off")?,
+        Some(stages) => {
+            if !stages.presolve {
+                switch(model, "presolve", "off")?;
+            }
+            if !stages.heuristics {
+                set(model, "mip_heuristic_effort", 0.0)?;
+                model
+                    .try_set_option("mip_heuristic_run_feasibility_jump", false)
+                    .map_err(|e| SolverError(format!("option feasibility jump: {e:?}")))?;
+            }
+        }
     }
     model
         .try_set_option("threads", cfg.threads as i32)
@@ -266,7 +404,7 @@ fn options(model: &mut highs::Model, cfg: &SolverConfig, integer: bool) -> Resul
 
 /// The LP relaxation of `sub` (no time limit), with its duals as row prices.
 fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<Lp, SolverError> {
-    let (model, vrow, n_vrows) = highs_model(p, sub, cfg, false)?;
+    let (model, vrow, n_vrows) = highs_model(p, sub, cfg, None)?;
     let solved = model
         .try_solve()
         .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
@@ -297,13 +435,20 @@ fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<L
     })
 }
 
-/// The MIP over `sub`; `Ok(None)` if HiGHS stopped without an incumbent.
+/// The MIP over `sub`, pruned at `cutoff` if given.
 fn solve_mip(
     p: &AssignmentProblem,
     sub: &Subset,
     cfg: &SolverConfig,
-) -> Result<Option<SolverOutput>, SolverError> {
-    let (model, _, _) = highs_model(p, sub, cfg, true)?;
+    stages: MipStages,
+    cutoff: Option<f64>,
+) -> Result<MipAnswer, SolverError> {
+    let (mut model, _, _) = highs_model(p, sub, cfg, Some(stages))?;
+    if let Some(bound) = cutoff {
+        model
+            .try_set_option("objective_bound", bound)
+            .map_err(|e| SolverError(format!("option objective_bound: {e:?}")))?;
+    }
     let n_cols = sub.columns.len() + sub.slacks.len();
     // No MIP start is passed: with one, HiGHS 1.16 returned a worse solution as "Optimal" on
     // a 30-column instance (its presolve mapped the start wrongly; see tests/fixing.rs, which
@@ -312,6 +457,11 @@ fn solve_mip(
         .try_solve()
         .map_err(|e| SolverError(format!("MIP run: {e:?}")))?;
     let status = solved.status();
+    if cutoff.is_some() && status == HighsModelStatus::Infeasible {
+        // Every selection of `sub` (the incumbent's among them) is feasible for HiGHS, so
+        // "infeasible" can only mean that none beats the cutoff.
+        return Ok(MipAnswer::NoneBetter);
+    }
     let usable = matches!(
         status,
         HighsModelStatus::Optimal
@@ -327,7 +477,7 @@ fn solve_mip(
     let sol = solved.get_solution();
     let vals = sol.columns();
     if vals.len() != n_cols {
-        return Ok(None);
+        return Ok(MipAnswer::Stopped);
     }
     let columns = sub
         .columns
@@ -336,7 +486,7 @@ fn solve_mip(
         .filter(|&(k, _)| vals[k] > 0.5)
         .map(|(_, &c)| c)
         .collect();
-    Ok(Some(SolverOutput {
+    Ok(MipAnswer::Found(SolverOutput {
         columns,
         status: format!("{status:?}"),
         gap: solved.mip_gap(),

@@ -9,6 +9,7 @@
 //! [`highs_solver`]) improves it. Whatever the solver returns is validated; if it fails or
 //! returns something unusable the greedy solution is used and the reason recorded.
 
+pub mod compare;
 pub mod decompose;
 pub mod fixing;
 pub mod greedy;
@@ -114,4 +115,20 @@ pub trait AssignmentSolver: Send + Sync {
     ) -> Result<SolverOutput, SolverError>;
     /// Short name for reports.
     fn name(&self) -> &'static str;
+}
+
+/// A shared solver (so a caller can keep a handle on one it lent to a dispatcher, as
+/// [`compare::Compare`]'s records are read after a run).
+impl<S: AssignmentSolver + ?Sized> AssignmentSolver for std::sync::Arc<S> {
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &crate::config::SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        (**self).solve(p, warm, cfg)
+    }
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
 }

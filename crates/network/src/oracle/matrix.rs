@@ -42,6 +42,18 @@ impl MatrixOracle {
 }
 
 impl TravelTimeOracle for MatrixOracle {
+    fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
+        let row = self.row(a);
+        out.clear();
+        out.extend(to.iter().map(|&(b, limit)| {
+            let t = match row[b.idx()] {
+                UNREACHED => Seconds::INFINITY,
+                d => Seconds::from_millis(d as i64),
+            };
+            (t <= limit).then_some(t)
+        }));
+    }
+
     #[inline]
     fn tt(&self, a: NodeId, b: NodeId) -> Seconds {
         match self.raw(a.idx(), b.idx()) {

@@ -55,6 +55,14 @@ pub trait TravelTimeOracle: Send + Sync {
         let t = self.tt(a, b);
         (t <= limit).then_some(t)
     }
+    /// [`Self::tt_within`] from one origin `a` to each `(b, limit)` of `to`, in order, into
+    /// `out` (cleared first). Exact like it; one call per origin lets the table read one row
+    /// while it stays in cache (the candidate scan asks every vehicle against every pool
+    /// request, and asking request by request read the table column-wise).
+    fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
+        out.clear();
+        out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
+    }
 }
 
 /// Default memory budget of an oracle, bytes (4 GB): the table is chosen by `auto` only when

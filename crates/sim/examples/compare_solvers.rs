@@ -1,0 +1,91 @@
+//! Runs a scenario with the solver as it was (stock HiGHS settings, multi-vehicle components
+//! merged) as the reference and the current solver as
+//! the candidate on every epoch's problem (`ridepool_dispatch::assign::compare`), then prints
+//! both solvers' total time and every epoch whose objectives differ.
+//! `cargo run --release -p ridepool-sim --example compare_solvers -- SCENARIO.toml [HH:MM-HH:MM]`
+#![allow(missing_docs)]
+
+use ridepool_dispatch::assign::compare::Compare;
+use ridepool_dispatch::assign::decompose::{Decomposing, Merged};
+use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
+use ridepool_dispatch::{rebalance, Dispatcher};
+use ridepool_sim::{load, Scenario};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+fn main() -> anyhow::Result<()> {
+    let args: Vec<String> = std::env::args().collect();
+    let mut s =
+        Scenario::from_file(args.get(1).map(std::path::Path::new).ok_or_else(|| {
+            anyhow::anyhow!("usage: compare_solvers SCENARIO.toml [HH:MM-HH:MM]")
+        })?)?;
+    if let Some(w) = args.get(2) {
+        s.window = w.clone();
+    }
+    let inputs = load::load(&s)?;
+    let cfg = s.dispatch_config()?;
+    let compare = Arc::new(Compare::new(
+        Merged::new(HighsStockSolver),
+        Decomposing::new(HighsSolver),
+    ));
+    let rebalancer = rebalance::build(&cfg, inputs.history.as_ref())?;
+    let d = Dispatcher::with_parts(cfg, Box::new(compare.clone()), rebalancer);
+    let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {})?;
+    let recs = compare.records();
+    if let Ok(path) = std::env::var("COMPARE_CSV") {
+        let mut out = String::from("problem,columns,reference_s,candidate_s,reference_objective,candidate_objective,reference_status,candidate_status\n");
+        for (i, r) in recs.iter().enumerate() {
+            out.push_str(&format!(
+                "{i},{},{},{},{},{},\"{}\",\"{}\"\n",
+                r.columns,
+                r.reference_s,
+                r.candidate_s,
+                r.reference_objective.unwrap_or(f64::NAN),
+                r.candidate_objective.unwrap_or(f64::NAN),
+                r.reference_status,
+                r.candidate_status
+            ));
+        }
+        std::fs::write(&path, out)?;
+    }
+    let (mut tr, mut tc, mut same, mut limited, mut differ) = (0.0, 0.0, 0, 0, 0);
+    for (i, r) in recs.iter().enumerate() {
+        tr += r.reference_s;
+        tc += r.candidate_s;
+        let equal = match (r.reference_objective, r.candidate_objective) {
+            (Some(a), Some(b)) => (a - b).abs() <= 1e-6,
+            _ => false,
+        };
+        if equal {
+            same += 1;
+        } else if r.limited() {
+            limited += 1;
+            println!(
+                "problem {i} (limited): {:?} vs {:?} | {} | {}",
+                r.reference_objective,
+                r.candidate_objective,
+                r.reference_status,
+                r.candidate_status
+            );
+        } else {
+            differ += 1;
+            println!(
+                "problem {i} DIFFERS: {:?} vs {:?} | {} | {}",
+                r.reference_objective,
+                r.candidate_objective,
+                r.reference_status,
+                r.candidate_status
+            );
+        }
+    }
+    println!(
+        "{} problems ({} epochs, audit violations {}): reference {tr:.2} s, candidate {tc:.2} s \
+         (ratio {:.3}); same objective {same}, differ under a limit {limited}, differ without \
+         one {differ}",
+        recs.len(),
+        res.epochs.len(),
+        res.summary.audit_violations,
+        tc / tr.max(1e-12)
+    );
+    Ok(())
+}

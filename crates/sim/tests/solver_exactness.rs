@@ -1,0 +1,108 @@
+//! Each change made to the assignment solver for the full-day run changes no epoch's
+//! objective on a real run: the full-day scenario's evening peak on Manhattan (3,000 vehicles,
+//! the synthesized Monday at its own scale, Ω/Δ 300/600), where the LP relaxations are
+//! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
+//! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
+//! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
+//! and heuristics), and by each change alone; no limit is set, so every answer is optimal and
+//! the objectives must be equal.
+
+mod common;
+
+use ridepool_dispatch::assign::compare::{Compare, Comparison};
+use ridepool_dispatch::assign::decompose::{Decomposing, Merged};
+use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
+use ridepool_dispatch::assign::AssignmentSolver;
+use ridepool_dispatch::{rebalance, Dispatcher};
+use ridepool_sim::config::DemandSpec;
+use ridepool_sim::{load, Method, Scenario};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// The evening peak of `experiments/scenarios/nyc-full-day.toml`, from a cold start.
+fn peak(data: &std::path::Path) -> Scenario {
+    Scenario {
+        network: data.join("manhattan").to_string_lossy().into_owned(),
+        demand: DemandSpec::Zones {
+            zones: data.join("nyc-2018-zones/taxi_zones.geojson"),
+            od: data.join("nyc-2018-zones/od_counts_15min.csv"),
+            weekday: "mon".into(),
+            total: None,
+            scale: None,
+            day_window: Some("00:00-24:00".into()),
+        },
+        window: "18:00-18:08".into(),
+        vehicles: 3000,
+        capacity: 4,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        method: Method::Speedup,
+        audit: true,
+        ..Default::default()
+    }
+}
+
+/// Runs `s` with `reference` deciding and `candidate` solving alongside; every comparison.
+fn shadow<A: AssignmentSolver + 'static, B: AssignmentSolver + 'static>(
+    s: &Scenario,
+    inputs: &load::Loaded,
+    reference: A,
+    candidate: B,
+) -> Vec<Comparison> {
+    let cfg = s.dispatch_config().expect("config");
+    let compare = Arc::new(Compare::new(reference, candidate));
+    let rebalancer = rebalance::build(&cfg, inputs.history.as_ref()).expect("rebalancer");
+    let d = Dispatcher::with_parts(cfg, Box::new(compare.clone()), rebalancer);
+    let res = ridepool_sim::simulate_with(s, inputs, &d, &AtomicBool::new(false), &mut |_| {})
+        .expect("run");
+    assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
+    compare.records()
+}
+
+fn assert_same_objectives(recs: &[Comparison], what: &str) {
+    assert!(!recs.is_empty(), "{what}: no problems solved");
+    for (i, r) in recs.iter().enumerate() {
+        assert!(!r.limited(), "{what}: problem {i} hit a limit: {r:?}");
+        let (Some(a), Some(b)) = (r.reference_objective, r.candidate_objective) else {
+            panic!("{what}: problem {i} has no valid answer: {r:?}");
+        };
+        assert!(
+            (a - b).abs() <= 1e-6,
+            "{what}: problem {i}: objective {a} (stock) vs {b} ({})",
+            r.candidate_status
+        );
+    }
+}
+
+#[test]
+fn every_solver_change_keeps_every_epochs_objective() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    if std::env::var_os("RIDEPOOL_REAL_DATA").is_none() {
+        eprintln!("skipped: set RIDEPOOL_REAL_DATA=1 to run the full-density evening peak");
+        return;
+    }
+    let s = peak(&data);
+    let inputs = load::load(&s).expect("inputs");
+    let stock = || Merged::new(HighsStockSolver);
+    // All changes together.
+    let all = shadow(&s, &inputs, stock(), Decomposing::new(HighsSolver));
+    assert_same_objectives(&all, "current solver");
+    // The MIP stages that ran: fractional LPs, so both MIP stages were exercised.
+    let fractional = all
+        .iter()
+        .filter(|r| r.reference_status.contains("MIP"))
+        .count();
+    assert!(
+        fractional >= 3,
+        "only {fractional} of {} epochs needed a MIP: {:?}",
+        all.len(),
+        all.iter().map(|r| &r.reference_status).collect::<Vec<_>>()
+    );
+    // Each change alone.
+    let lean = shadow(&s, &inputs, stock(), Merged::new(HighsSolver));
+    assert_same_objectives(&lean, "lean MIP stages alone");
+    let split = shadow(&s, &inputs, stock(), Decomposing::new(HighsStockSolver));
+    assert_same_objectives(&split, "components apart alone");
+}
