@@ -8,11 +8,13 @@
 //! its component (the inner solver runs single-threaded), and the answers are merged in
 //! component order, so the result does not depend on the number of threads.
 //!
-//! Why per component and not the multi-vehicle components as one problem (as before): the
-//! simplex's work grows faster than linearly with the model, and a fractional LP in one
-//! component used to send every component through the fixing and MIP stages. On the full-day
-//! run's 18:00 snapshot (`docs/results.md`, "A full NYC day") the ILP took X s as one problem
-//! and Y s per component.
+//! Why per component and not the multi-vehicle components as one problem (as before, kept as
+//! [`Merged`] for the exactness test): a fractional LP in one component used to send every
+//! component through the fixing and MIP stages, and the components can use both cores. How
+//! much it helps depends on the epoch: on the full-day run's 18:00 snapshot nearly everything
+//! is one component (47,683 of 47,915 columns; `solve_snapshot`, 0.50-0.53 s either way with
+//! the stock HiGHS settings), while off-peak epochs split into tens of components
+//! (`docs/results.md`, "A full NYC day").
 
 use super::{AssignmentProblem, AssignmentSolver, Column, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;

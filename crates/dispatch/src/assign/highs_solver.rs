@@ -47,8 +47,12 @@ pub struct HighsStockSolver;
 /// on the full-day run's 18:00 snapshot (pool 916, 47,915 columns, one component of 47,683;
 /// `solve_snapshot`, two runs each): the whole ILP took 0.54-0.58 s with HiGHS's defaults,
 /// 0.40-0.46 s with heuristics off, 0.79-0.81 s with presolve off alone, and 0.30-0.33 s with
-/// both off (the root LP and its clique cuts close the gap; one node). The stock settings are
-/// [`HighsStockSolver`].
+/// both off (the root LP and its clique cuts close the gap; one node). That snapshot needs no
+/// branching; where HiGHS must branch, the cutoff stands in for the incumbent its heuristics
+/// no longer find: on the evening peak from a cold start (`compare_solvers`, 18:00-18:30, the
+/// same 69 problems solved by both in one process) the stock solver took 59.4 s and these
+/// settings with the cutoff 47.1 s (0.79), without it 0.91 (another session), with equal
+/// objectives wherever no limit stopped either. The stock settings are [`HighsStockSolver`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct MipStages {
     /// HiGHS's MIP presolve.
