@@ -184,12 +184,17 @@ impl Dispatcher {
     /// Proactive rebalancing needs the history model: without one this is an error, never a
     /// silent downgrade.
     pub fn new(cfg: DispatchConfig, history: Option<&HistoryModel>) -> Result<Self, DispatchError> {
+        Self::with_solver(cfg, history, Box::new(Decomposing::new(HighsSolver)))
+    }
+
+    /// With a chosen solver and the configured rebalancer (as [`Dispatcher::new`]).
+    pub fn with_solver(
+        cfg: DispatchConfig,
+        history: Option<&HistoryModel>,
+        solver: Box<dyn AssignmentSolver>,
+    ) -> Result<Self, DispatchError> {
         let rebalancer = rebalance::build(&cfg, history)?;
-        Ok(Self::with_parts(
-            cfg,
-            Box::new(Decomposing::new(HighsSolver)),
-            rebalancer,
-        ))
+        Ok(Self::with_parts(cfg, solver, rebalancer))
     }
 
     /// With a chosen solver and rebalancer (fault injection, custom policies).

@@ -94,16 +94,20 @@ pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> V
             per_request[r.idx()].push((arrival, v.id));
         }
     }
+    // Each list is in vehicle order; the cap keeps the earliest arrivals, in vehicle order.
     let cap = cfg.tuning.max_vehicles_per_request;
     per_request
         .into_par_iter()
         .map(|mut c| {
-            if cap > 0 && c.len() > cap {
+            let capped = cap > 0 && c.len() > cap;
+            if capped {
                 c.sort_unstable();
                 c.truncate(cap);
             }
             let mut ids: Vec<VehicleId> = c.into_iter().map(|(_, v)| v).collect();
-            ids.sort_unstable();
+            if capped {
+                ids.sort_unstable();
+            }
             ids
         })
         .collect()

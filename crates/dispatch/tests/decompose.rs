@@ -84,7 +84,6 @@ fn decomposed_equals_whole_and_brute_force() {
 /// and the answer apart does not depend on the number of threads.
 #[test]
 fn components_apart_equal_merged_on_any_thread_count() {
-    use ridepool_dispatch::assign::decompose::Merged;
     let cfg = SolverConfig::default();
     let mut rng = Lcg(7);
     let mut multi = 0;
@@ -103,7 +102,7 @@ fn components_apart_equal_merged_on_any_thread_count() {
         };
         let (one, two) = (on(1), on(2));
         assert_eq!(one, two, "case {case}: 1 vs 2 threads");
-        let merged = Merged::new(HighsSolver)
+        let merged = Decomposing::merged(HighsSolver)
             .solve(&p, &warm, &cfg)
             .expect("merged");
         let obj = |columns: Vec<usize>| p.evaluate(&Selection { columns }).expect("valid");

@@ -8,17 +8,44 @@
 #![allow(missing_docs)]
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use ridepool_dispatch::assign::decompose::Merged;
+use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::HighsStockSolver;
 use ridepool_dispatch::planner::Planner;
-use ridepool_dispatch::rebalance::NoRebalancing;
-use ridepool_dispatch::{rtv, rv, Dispatcher};
+use ridepool_dispatch::{rtv, rv, Dispatcher, Snapshot};
 use ridepool_network::Seconds;
 use ridepool_sim::config::DemandSpec;
 use ridepool_sim::{engine, load, Method, RunParams, Scenario};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
+
+/// `base`'s inputs and the dispatcher's input at `at`, simulated from the window's start.
+fn capture(base: &Scenario, at: Seconds) -> (load::Loaded, Snapshot) {
+    let inputs = load::load(base).expect("inputs");
+    let params = RunParams {
+        capture_at: Some(at),
+        ..ridepool_sim::run_params(base, &inputs).expect("params")
+    };
+    let t = Instant::now();
+    let warm = engine::run(
+        inputs.run_inputs(),
+        &ridepool_sim::dispatcher_for(base, &inputs).expect("dispatcher"),
+        &params,
+        &AtomicBool::new(false),
+        &mut |_| {},
+    );
+    let snap = warm.captured.expect("captured snapshot");
+    eprintln!(
+        "warm-up {:.1} s; snapshot at {at}: {} requests in the pool, {} vehicles with passengers",
+        t.elapsed().as_secs_f64(),
+        snap.requests.len(),
+        snap.vehicles
+            .iter()
+            .filter(|v| !v.onboard.is_empty())
+            .count()
+    );
+    (inputs, snap)
+}
 
 fn bench(c: &mut Criterion) {
     let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data");
@@ -45,30 +72,7 @@ fn bench(c: &mut Criterion) {
         audit: false,
         ..Default::default()
     };
-    let inputs = load::load(&base).expect("inputs");
-    let at = Seconds::new(8 * 3600 + 360);
-    let params = RunParams {
-        capture_at: Some(at),
-        ..ridepool_sim::run_params(&base, &inputs).expect("params")
-    };
-    let t = Instant::now();
-    let warm = engine::run(
-        inputs.run_inputs(),
-        &ridepool_sim::dispatcher_for(&base, &inputs).expect("dispatcher"),
-        &params,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    );
-    let snap = warm.captured.expect("captured snapshot");
-    eprintln!(
-        "warm-up {:.1} s; snapshot at 08:06: {} requests in the pool, {} vehicles with passengers",
-        t.elapsed().as_secs_f64(),
-        snap.requests.len(),
-        snap.vehicles
-            .iter()
-            .filter(|v| !v.onboard.is_empty())
-            .count()
-    );
+    let (inputs, snap) = capture(&base, Seconds::new(8 * 3600 + 360));
     let (from, to) = snap.horizon();
     let times = inputs.times.view(from, to);
     let o = &times;
@@ -126,29 +130,7 @@ fn peak(c: &mut Criterion) {
         audit: false,
         ..Scenario::from_file(&file).expect("scenario")
     };
-    let inputs = load::load(&base).expect("inputs");
-    let params = RunParams {
-        capture_at: Some(Seconds::new(18 * 3600)),
-        ..ridepool_sim::run_params(&base, &inputs).expect("params")
-    };
-    let t = Instant::now();
-    let warm = engine::run(
-        inputs.run_inputs(),
-        &ridepool_sim::dispatcher_for(&base, &inputs).expect("dispatcher"),
-        &params,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    );
-    let snap = warm.captured.expect("captured snapshot");
-    eprintln!(
-        "warm-up {:.1} s; snapshot at 18:00: {} requests in the pool, {} vehicles with passengers",
-        t.elapsed().as_secs_f64(),
-        snap.requests.len(),
-        snap.vehicles
-            .iter()
-            .filter(|v| !v.onboard.is_empty())
-            .count()
-    );
+    let (inputs, snap) = capture(&base, Seconds::new(18 * 3600));
     let (from, to) = snap.horizon();
     let times = inputs.times.view(from, to);
     let o = &times;
@@ -157,11 +139,12 @@ fn peak(c: &mut Criterion) {
     let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
     let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
     let current = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
-    let stock = Dispatcher::with_parts(
+    let stock = Dispatcher::with_solver(
         cfg.clone(),
-        Box::new(Merged::new(HighsStockSolver)),
-        Box::new(NoRebalancing),
-    );
+        None,
+        Box::new(Decomposing::merged(HighsStockSolver)),
+    )
+    .expect("dispatcher");
     for (name, d) in [("current", &current), ("stock", &stock)] {
         let st = d.finish(&snap, o, &rvg, &rtvg, Default::default()).stats;
         eprintln!(

@@ -6,9 +6,9 @@
 #![allow(missing_docs)]
 
 use ridepool_dispatch::assign::compare::Compare;
-use ridepool_dispatch::assign::decompose::{Decomposing, Merged};
+use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
-use ridepool_dispatch::{rebalance, Dispatcher};
+use ridepool_dispatch::Dispatcher;
 use ridepool_sim::{load, Scenario};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -25,11 +25,10 @@ fn main() -> anyhow::Result<()> {
     let inputs = load::load(&s)?;
     let cfg = s.dispatch_config()?;
     let compare = Arc::new(Compare::new(
-        Merged::new(HighsStockSolver),
+        Decomposing::merged(HighsStockSolver),
         Decomposing::new(HighsSolver),
     ));
-    let rebalancer = rebalance::build(&cfg, inputs.history.as_ref())?;
-    let d = Dispatcher::with_parts(cfg, Box::new(compare.clone()), rebalancer);
+    let d = Dispatcher::with_solver(cfg, inputs.history.as_ref(), Box::new(compare.clone()))?;
     let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {})?;
     let recs = compare.records();
     if let Ok(path) = std::env::var("COMPARE_CSV") {

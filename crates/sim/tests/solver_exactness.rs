@@ -10,36 +10,28 @@
 mod common;
 
 use ridepool_dispatch::assign::compare::{Compare, Comparison};
-use ridepool_dispatch::assign::decompose::{Decomposing, Merged};
+use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
 use ridepool_dispatch::assign::AssignmentSolver;
-use ridepool_dispatch::{rebalance, Dispatcher};
+use ridepool_dispatch::Dispatcher;
 use ridepool_sim::config::DemandSpec;
-use ridepool_sim::{load, Method, Scenario};
+use ridepool_sim::{load, Scenario};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-/// The evening peak of `experiments/scenarios/nyc-full-day.toml`, from a cold start.
-fn peak(data: &std::path::Path) -> Scenario {
-    Scenario {
-        network: data.join("manhattan").to_string_lossy().into_owned(),
-        demand: DemandSpec::Zones {
-            zones: data.join("nyc-2018-zones/taxi_zones.geojson"),
-            od: data.join("nyc-2018-zones/od_counts_15min.csv"),
-            weekday: "mon".into(),
-            total: None,
-            scale: None,
-            day_window: Some("00:00-24:00".into()),
-        },
-        window: "18:00-18:08".into(),
-        vehicles: 3000,
-        capacity: 4,
-        max_wait_s: 300.0,
-        max_delay_s: 600.0,
-        method: Method::Speedup,
-        audit: true,
-        ..Default::default()
+/// The evening peak of `experiments/scenarios/nyc-full-day.toml` from a cold start, with no
+/// MIP limit (the demand still drawn over the whole day, so these are the day's requests).
+fn peak() -> Scenario {
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experiments/scenarios/nyc-full-day.toml");
+    let mut s = Scenario::from_file(&file).expect("scenario");
+    s.window = "18:00-18:08".into();
+    s.dispatch.solver.time_limit_s = 0.0;
+    match &mut s.demand {
+        DemandSpec::Zones { day_window, .. } => *day_window = Some("00:00-24:00".into()),
+        other => panic!("the full-day scenario's demand is {other:?}, not zones"),
     }
+    s
 }
 
 /// Runs `s` with `reference` deciding and `candidate` solving alongside; every comparison.
@@ -51,8 +43,8 @@ fn shadow<A: AssignmentSolver + 'static, B: AssignmentSolver + 'static>(
 ) -> Vec<Comparison> {
     let cfg = s.dispatch_config().expect("config");
     let compare = Arc::new(Compare::new(reference, candidate));
-    let rebalancer = rebalance::build(&cfg, inputs.history.as_ref()).expect("rebalancer");
-    let d = Dispatcher::with_parts(cfg, Box::new(compare.clone()), rebalancer);
+    let d = Dispatcher::with_solver(cfg, inputs.history.as_ref(), Box::new(compare.clone()))
+        .expect("dispatcher");
     let res = ridepool_sim::simulate_with(s, inputs, &d, &AtomicBool::new(false), &mut |_| {})
         .expect("run");
     assert_eq!(res.summary.audit_violations, 0, "{:?}", res.audit_messages);
@@ -76,16 +68,16 @@ fn assert_same_objectives(recs: &[Comparison], what: &str) {
 
 #[test]
 fn every_solver_change_keeps_every_epochs_objective() {
-    let Some(data) = common::shared_data() else {
+    if common::shared_data().is_none() {
         return;
-    };
+    }
     if std::env::var_os("RIDEPOOL_REAL_DATA").is_none() {
         eprintln!("skipped: set RIDEPOOL_REAL_DATA=1 to run the full-density evening peak");
         return;
     }
-    let s = peak(&data);
+    let s = peak();
     let inputs = load::load(&s).expect("inputs");
-    let stock = || Merged::new(HighsStockSolver);
+    let stock = || Decomposing::merged(HighsStockSolver);
     // All changes together.
     let all = shadow(&s, &inputs, stock(), Decomposing::new(HighsSolver));
     assert_same_objectives(&all, "current solver");
@@ -101,7 +93,7 @@ fn every_solver_change_keeps_every_epochs_objective() {
         all.iter().map(|r| &r.reference_status).collect::<Vec<_>>()
     );
     // Each change alone.
-    let lean = shadow(&s, &inputs, stock(), Merged::new(HighsSolver));
+    let lean = shadow(&s, &inputs, stock(), Decomposing::merged(HighsSolver));
     assert_same_objectives(&lean, "lean MIP stages alone");
     let split = shadow(&s, &inputs, stock(), Decomposing::new(HighsStockSolver));
     assert_same_objectives(&split, "components apart alone");

@@ -9,7 +9,7 @@
 //! component order, so the result does not depend on the number of threads.
 //!
 //! Why per component and not the multi-vehicle components as one problem (as before, kept as
-//! [`Merged`] for the exactness test): a fractional LP in one component used to send every
+//! [`Decomposing::merged`] for the exactness test): a fractional LP in one component used to send every
 //! component through the fixing and MIP stages, and the components can use both cores. How
 //! much it helps depends on the epoch: on the full-day run's 18:00 snapshot nearly everything
 //! is one component (47,683 of 47,915 columns; `solve_snapshot`, 0.50-0.53 s either way with
@@ -35,16 +35,10 @@ impl<S: AssignmentSolver> Decomposing<S> {
             merged: false,
         }
     }
-}
 
-/// The decomposition as it was: single-vehicle components enumerated, the multi-vehicle
-/// components given to the inner solver as one problem. The reference of the exactness test.
-pub struct Merged;
-
-impl Merged {
-    /// [`Decomposing`] with the multi-vehicle components merged.
-    #[allow(clippy::new_ret_no_self)]
-    pub fn new<S: AssignmentSolver>(inner: S) -> Decomposing<S> {
+    /// The decomposition as it was: single-vehicle components enumerated, the multi-vehicle
+    /// components given to `inner` as one problem. The reference of the exactness test.
+    pub fn merged(inner: S) -> Self {
         Decomposing {
             inner,
             merged: true,
@@ -213,9 +207,10 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
         }
         let mut chosen = Vec::new();
         let mut single = 0;
-        // Multi-vehicle components in order of their first vehicle, with their columns.
+        // Multi-vehicle components in order of their first vehicle: their columns and
+        // requests.
         let mut part_of = vec![usize::MAX; root.len()];
-        let mut part_cols: Vec<Vec<usize>> = Vec::new();
+        let mut part_cols: Vec<(Vec<usize>, Vec<u32>)> = Vec::new();
         for v in 0..nv {
             let cols = &by_vehicle[v];
             if cols.is_empty() {
@@ -229,9 +224,9 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             }
             if part_of[rt] == usize::MAX {
                 part_of[rt] = part_cols.len();
-                part_cols.push(Vec::new());
+                part_cols.push((Vec::new(), std::mem::take(&mut reqs_of[rt])));
             }
-            part_cols[part_of[rt]].extend_from_slice(cols);
+            part_cols[part_of[rt]].0.extend_from_slice(cols);
         }
         let mut in_warm = vec![false; p.columns.len()];
         for &c in &warm.columns {
@@ -240,18 +235,15 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             }
         }
         if self.merged && part_cols.len() > 1 {
-            part_cols = vec![part_cols.concat()];
+            let (cols, requests): (Vec<Vec<usize>>, Vec<Vec<u32>>) = part_cols.into_iter().unzip();
+            let mut requests = requests.concat();
+            requests.sort_unstable();
+            part_cols = vec![(cols.concat(), requests)];
         }
         let parts: Vec<Part> = part_cols
             .into_iter()
-            .map(|mut cols| {
+            .map(|(mut cols, requests)| {
                 cols.sort_unstable();
-                let mut requests: Vec<u32> = cols
-                    .iter()
-                    .flat_map(|&ci| p.columns[ci].requests.iter().copied())
-                    .collect();
-                requests.sort_unstable();
-                requests.dedup();
                 part(p, cols, &requests, &in_warm)
             })
             .collect();
@@ -262,20 +254,22 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
         let mut statuses = Vec::with_capacity(parts.len());
         let mut gap: f64 = 0.0;
         for (part, answer) in parts.iter().zip(answers) {
-            let out = answer?;
-            let local = Selection {
-                columns: out.columns.clone(),
-            };
-            part.problem.evaluate(&local).ok_or_else(|| {
-                SolverError(format!(
-                    "invalid solution for a component of {} columns ({})",
-                    part.columns.len(),
-                    out.status
-                ))
-            })?;
-            gap = gap.max(out.gap);
-            chosen.extend(out.columns.iter().map(|&k| part.columns[k]));
-            statuses.push(out.status);
+            let SolverOutput {
+                columns,
+                status,
+                gap: part_gap,
+            } = answer?;
+            // Checked here, where the local indices are mapped back.
+            let local = Selection { columns };
+            if part.problem.evaluate(&local).is_none() {
+                return Err(SolverError(format!(
+                    "invalid solution for a component of {} columns ({status})",
+                    part.columns.len()
+                )));
+            }
+            gap = gap.max(part_gap);
+            chosen.extend(local.columns.iter().map(|&k| part.columns[k]));
+            statuses.push(status);
         }
         chosen.sort_unstable();
         let status = if statuses.is_empty() {

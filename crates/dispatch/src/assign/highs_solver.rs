@@ -212,7 +212,8 @@ fn solve(
     };
     // A heuristic step: a failure here only means a weaker incumbent.
     let mut support_optimal = false;
-    let cutoff = |upper: f64| (stages.cutoff && whole_milliseconds(p)).then_some(upper - 0.0005);
+    let cutoffs = stages.cutoff && whole_milliseconds(p);
+    let cutoff = |upper: f64| cutoffs.then_some(upper - 0.0005);
     match solve_mip(p, &support, cfg, stages, cutoff(upper)) {
         Ok(MipAnswer::Found(out)) => {
             let sel = Selection {
@@ -359,51 +360,44 @@ fn highs_model(
     Ok((m, vrow, rows.len()))
 }
 
+/// Sets one HiGHS option; an error names it.
+fn set_option<V: highs::HighsOptionValue>(
+    model: &mut highs::Model,
+    key: &str,
+    value: V,
+) -> Result<(), SolverError> {
+    model
+        .try_set_option(key, value)
+        .map_err(|e| SolverError(format!("option {key}: {e:?}")))
+}
+
+/// The options of the LP (`integer` = `None`) or of a MIP stage.
 fn options(
     model: &mut highs::Model,
     cfg: &SolverConfig,
     integer: Option<MipStages>,
 ) -> Result<(), SolverError> {
     model.make_quiet();
-    let set = |m: &mut highs::Model, k: &str, v: f64| {
-        m.try_set_option(k, v)
-            .map_err(|e| SolverError(format!("option {k}: {e:?}")))
-    };
-    let switch = |m: &mut highs::Model, k: &str, v: &str| {
-        m.try_set_option(k, v)
-            .map_err(|e| SolverError(format!("option {k}: {e:?}")))
-    };
-    let integer_stages = integer;
-    let integer = integer.is_some();
-    if cfg.time_limit_s > 0.0 && integer {
-        set(model, "time_limit", cfg.time_limit_s)?;
-    }
-    if cfg.node_limit > 0 && integer {
-        let nodes = i32::try_from(cfg.node_limit).unwrap_or(i32::MAX);
-        model
-            .try_set_option("mip_max_nodes", nodes)
-            .map_err(|e| SolverError(format!("option mip_max_nodes: {e:?}")))?;
-    }
-    set(model, "mip_rel_gap", cfg.mip_gap)?;
-    match integer_stages {
-        // Measured on a paper-scale epoch (64k columns): the dual simplex without presolve
-        // solves this LP 3× faster than with it (0.10 s vs 0.29 s).
-        None => switch(model, "presolve", "off")?,
-        Some(stages) => {
-            if !stages.presolve {
-                switch(model, "presolve", "off")?;
-            }
-            if !stages.heuristics {
-                set(model, "mip_heuristic_effort", 0.0)?;
-                model
-                    .try_set_option("mip_heuristic_run_feasibility_jump", false)
-                    .map_err(|e| SolverError(format!("option feasibility jump: {e:?}")))?;
-            }
+    if let Some(stages) = integer {
+        if cfg.time_limit_s > 0.0 {
+            set_option(model, "time_limit", cfg.time_limit_s)?;
+        }
+        if cfg.node_limit > 0 {
+            let nodes = i32::try_from(cfg.node_limit).unwrap_or(i32::MAX);
+            set_option(model, "mip_max_nodes", nodes)?;
+        }
+        if !stages.heuristics {
+            set_option(model, "mip_heuristic_effort", 0.0)?;
+            set_option(model, "mip_heuristic_run_feasibility_jump", false)?;
         }
     }
-    model
-        .try_set_option("threads", cfg.threads as i32)
-        .map_err(|e| SolverError(format!("option threads: {e:?}")))
+    set_option(model, "mip_rel_gap", cfg.mip_gap)?;
+    // Measured on a paper-scale epoch (64k columns): the dual simplex without presolve
+    // solves the LP 3× faster than with it (0.10 s vs 0.29 s).
+    if integer.is_none_or(|stages| !stages.presolve) {
+        set_option(model, "presolve", "off")?;
+    }
+    set_option(model, "threads", cfg.threads as i32)
 }
 
 /// The LP relaxation of `sub` (no time limit), with its duals as row prices.
@@ -449,9 +443,7 @@ fn solve_mip(
 ) -> Result<MipAnswer, SolverError> {
     let (mut model, _, _) = highs_model(p, sub, cfg, Some(stages))?;
     if let Some(bound) = cutoff {
-        model
-            .try_set_option("objective_bound", bound)
-            .map_err(|e| SolverError(format!("option objective_bound: {e:?}")))?;
+        set_option(&mut model, "objective_bound", bound)?;
     }
     let n_cols = sub.columns.len() + sub.slacks.len();
     // No MIP start is passed: with one, HiGHS 1.16 returned a worse solution as "Optimal" on
