@@ -108,6 +108,53 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     for &(a, b) in pairs {
         check_path(&net, &reference, a, b);
     }
+    // The reference's own bounded queries, against the table (whose rows come from one-to-all
+    // searches, not from the point-to-point search the reference runs).
+    let all: Vec<&dyn TravelTimeOracle> = vec![&reference, table.as_ref()];
+    for &(a, b) in pairs {
+        let want = table.tt(a, b);
+        assert_eq!(reference.tt(a, b), want, "dijkstra tt({a},{b})");
+        for limit in [want - Seconds::from_millis(1), want, want + Seconds::new(5)] {
+            assert_eq!(
+                reference.tt_within(a, b, limit),
+                (want <= limit).then_some(want),
+                "dijkstra tt_within({a},{b},{limit})"
+            );
+        }
+    }
+    // One origin to many targets, with limits below, at and above the time, negative and
+    // infinite, as one call.
+    let mut origins: Vec<NodeId> = pairs.iter().map(|&(a, _)| a).collect();
+    origins.dedup();
+    for &a in origins.iter().take(20) {
+        let to: Vec<(NodeId, Seconds)> = pairs
+            .iter()
+            .enumerate()
+            .map(|(i, &(_, b))| {
+                let t = table.tt(a, b);
+                let limit = match i % 5 {
+                    0 => t - Seconds::from_millis(1),
+                    1 => t,
+                    2 => t + Seconds::new(5),
+                    3 => Seconds::new(-1),
+                    _ => Seconds::INFINITY,
+                };
+                (b, limit)
+            })
+            .collect();
+        let want: Vec<Option<Seconds>> = to
+            .iter()
+            .map(|&(b, limit)| {
+                let t = table.tt(a, b);
+                (t <= limit).then_some(t)
+            })
+            .collect();
+        for o in &all {
+            let mut got = Vec::new();
+            o.tt_from_within(a, &to, &mut got);
+            assert_eq!(got, want, "{} tt_from_within({a})", o.backend());
+        }
+    }
 }
 
 proptest! {
