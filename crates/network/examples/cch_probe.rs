@@ -1,5 +1,7 @@
 //! Costs of the CCH backend's parts on one network: build, tree depth and arcs, label
-//! computation, cached queries and paths, from 2,000 fixed pseudo-random nodes.
+//! computation (and what a label pruned at 300, 900 and 1,800 s would cost), cached queries
+//! and paths, from 2,000 fixed pseudo-random nodes (`CCH_PROBE_WORK_ONLY=1`: stop after the
+//! label work).
 //!
 //! `cargo run --release -p ridepool-network --example cch_probe -- NETWORK`
 //! (figures quoted in docs/results.md).
@@ -32,6 +34,27 @@ fn main() {
         NodeId(((x >> 33) % n as u64) as u32)
     };
     let nodes: Vec<NodeId> = (0..2000).map(|_| next()).collect();
+    for bound_s in [300u32, 900, 1800] {
+        let mut sum = ridepool_network::oracle::LabelWork::default();
+        for &v in &nodes {
+            let w = o.label_work(v, bound_s * 1000);
+            sum.arcs += w.arcs;
+            sum.entries += w.entries;
+            sum.pruned_arcs += w.pruned_arcs;
+            sum.pruned_entries += w.pruned_entries;
+        }
+        let per = |x: usize| x as f64 / nodes.len() as f64;
+        println!(
+            "label work per node: full {:.0} arcs, {:.0} entries; pruned at {bound_s} s {:.0} arcs, {:.0} entries",
+            per(sum.arcs),
+            per(sum.entries),
+            per(sum.pruned_arcs),
+            per(sum.pruned_entries)
+        );
+    }
+    if std::env::var_os("CCH_PROBE_WORK_ONLY").is_some() {
+        return;
+    }
     let t0 = Instant::now();
     let mut s = 0i64;
     for w in nodes.chunks(2) {

@@ -110,6 +110,19 @@ impl Label {
     }
 }
 
+/// What one label costs ([`CchOracle::label_work`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LabelWork {
+    /// Upward arcs the sweep relaxes (each in both directions).
+    pub arcs: usize,
+    /// Ancestors in the label.
+    pub entries: usize,
+    /// Arcs relaxed by a sweep pruned at the bound.
+    pub pruned_arcs: usize,
+    /// Ancestors within the bound either way.
+    pub pruned_entries: usize,
+}
+
 /// A label distance as [`Seconds`].
 fn seconds(ms: u32) -> Seconds {
     if ms >= INF_WEIGHT {
@@ -282,6 +295,28 @@ impl CchOracle {
     /// Arcs of the chordal supergraph, for reports.
     pub fn arc_count(&self) -> usize {
         self.cch.cch_arc_count()
+    }
+
+    /// The work of `v`'s label, for reports (`cch_probe`): the arcs its sweep relaxes and its
+    /// chain's length, and the same for a label *pruned* at `bound_ms` — one that relaxes only
+    /// from ancestors within `bound_ms` of `v` either way, which would still answer every
+    /// query whose time is within the bound exactly (no such label is used yet).
+    pub fn label_work(&self, v: NodeId, bound_ms: u32) -> LabelWork {
+        let view = self.cch.view();
+        let anc = self.chain(self.rank(v));
+        let (fwd, bwd) = self.sweep(&anc);
+        let degree =
+            |x: u32| (view.up_first_out[x as usize + 1] - view.up_first_out[x as usize]) as usize;
+        let near = |k: usize| fwd[k] <= bound_ms || bwd[k] <= bound_ms;
+        LabelWork {
+            arcs: anc.iter().map(|&x| degree(x)).sum(),
+            entries: anc.len(),
+            pruned_arcs: (0..anc.len())
+                .filter(|&k| near(k))
+                .map(|k| degree(anc[k]))
+                .sum(),
+            pruned_entries: (0..anc.len()).filter(|&k| near(k)).count(),
+        }
     }
 
     fn rank(&self, v: NodeId) -> u32 {

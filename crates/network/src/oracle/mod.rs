@@ -16,7 +16,7 @@ pub mod dijkstra;
 mod matrix;
 pub mod timed;
 
-pub use cch::{CchOracle, DEFAULT_LABEL_CACHE_BYTES};
+pub use cch::{CchOracle, LabelWork, DEFAULT_LABEL_CACHE_BYTES};
 pub use ch::ChOracle;
 pub use dijkstra::DijkstraOracle;
 pub use matrix::MatrixOracle;
