@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Per-cell summary of the assignment ILP over a grid's epochs.csv files (Markdown table).
 
-    python3 scripts/ilp_summary.py out/paper-table1-final [filter]
+    python3 scripts/ilp_summary.py out/paper-table1-nodes [filter]
 
 For each cell: epochs that had an ILP, how many were integral at the LP, solved to proven
 optimality, or stopped by a MIP time or node limit (the incumbent then kept), and the gap to the LP

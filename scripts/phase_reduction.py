@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Time of each method against `original` per phase, from a grid's results.csv (Markdown).
 
-    python3 scripts/phase_reduction.py out/paper-table1-final/results.csv
+    python3 scripts/phase_reduction.py out/paper-table1-nodes/results.csv
 
 Per (vehicles, capacity, Ω/Δ): RV + RTV seconds (the phases the paper's speed-ups target),
 ILP + rebalancing seconds, and the reductions of `speedup` and `proactive` against `original`.
