@@ -307,16 +307,18 @@ impl CchOracle {
         let (fwd, bwd) = self.sweep(&anc);
         let degree =
             |x: u32| (view.up_first_out[x as usize + 1] - view.up_first_out[x as usize]) as usize;
-        let near = |k: usize| fwd[k] <= bound_ms || bwd[k] <= bound_ms;
-        LabelWork {
-            arcs: anc.iter().map(|&x| degree(x)).sum(),
+        let mut work = LabelWork {
             entries: anc.len(),
-            pruned_arcs: (0..anc.len())
-                .filter(|&k| near(k))
-                .map(|k| degree(anc[k]))
-                .sum(),
-            pruned_entries: (0..anc.len()).filter(|&k| near(k)).count(),
+            ..LabelWork::default()
+        };
+        for (k, &x) in anc.iter().enumerate() {
+            work.arcs += degree(x);
+            if fwd[k] <= bound_ms || bwd[k] <= bound_ms {
+                work.pruned_arcs += degree(x);
+                work.pruned_entries += 1;
+            }
         }
+        work
     }
 
     fn rank(&self, v: NodeId) -> u32 {

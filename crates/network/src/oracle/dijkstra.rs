@@ -62,7 +62,7 @@ impl Search {
     /// Point-to-point search with parent pointers; returns `(time_ms, path)`.
     /// Ties are broken by CSR order, so the path is deterministic.
     pub fn point_to_point(&mut self, net: &RoadNetwork, s: u32, t: u32) -> Option<(u32, Vec<u32>)> {
-        let d = self.settle(net, s, t, u32::MAX)?;
+        let d = self.within(net, s, t, u32::MAX)?;
         let mut path = vec![t];
         let mut cur = t;
         while cur != s {
@@ -73,16 +73,10 @@ impl Search {
         Some((d, path))
     }
 
-    /// The time from `s` to `t` in ms if it is at most `limit_ms`: the search stops once every
-    /// node left in its heap is farther than that.
-    pub fn within(&mut self, net: &RoadNetwork, s: u32, t: u32, limit_ms: u32) -> Option<u32> {
-        self.settle(net, s, t, limit_ms)
-    }
-
     /// Settles every node within `limit_ms` of `s` (no target); their times are then read
     /// with [`Search::reached`].
     pub fn ball(&mut self, net: &RoadNetwork, s: u32, limit_ms: u32) {
-        self.settle(net, s, u32::MAX, limit_ms);
+        self.within(net, s, u32::MAX, limit_ms);
     }
 
     /// After [`Search::ball`] with limit `L`: the time to `v` in ms if it is at most `L`.
@@ -91,13 +85,10 @@ impl Search {
         (d != UNREACHED && d <= limit_ms).then_some(d)
     }
 
-    /// Dijkstra from `s` until `t` is settled or nothing within `limit_ms` is left; leaves
-    /// `parent` set along the way to `t` and resets the rest of the state it touched on the
-    /// next call.
-    fn settle(&mut self, net: &RoadNetwork, s: u32, t: u32, limit_ms: u32) -> Option<u32> {
-        if self.dist.len() != net.num_nodes() {
-            *self = Search::new(net.num_nodes());
-        }
+    /// The time from `s` to `t` in ms if it is at most `limit_ms`: Dijkstra until `t` is
+    /// settled or every node left in the heap is farther than the limit. Leaves `parent` set
+    /// along the way to `t`; the next search resets the nodes this one touched.
+    pub fn within(&mut self, net: &RoadNetwork, s: u32, t: u32, limit_ms: u32) -> Option<u32> {
         for x in self.touched.drain(..) {
             self.dist[x as usize] = UNREACHED;
             self.parent[x as usize] = u32::MAX;
@@ -136,6 +127,12 @@ impl Search {
     }
 }
 
+/// A bounded query's limit in ms: `None` (nothing admitted) if negative, `u32::MAX`
+/// (everything reachable) from there on.
+fn limit_ms(limit: Seconds) -> Option<u32> {
+    (limit >= Seconds::ZERO).then(|| u32::try_from(limit.millis()).unwrap_or(u32::MAX))
+}
+
 /// An oracle with no preprocessing: every query runs Dijkstra (each thread reuses its own
 /// search state; a bounded query stops at its limit). The reference for the other backends,
 /// and usable on small networks.
@@ -170,29 +167,21 @@ impl TravelTimeOracle for DijkstraOracle {
         }
     }
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        if limit < Seconds::ZERO {
-            return None;
-        }
-        // One past `u32` ms admits everything reachable.
-        let limit_ms = u32::try_from(limit.millis()).unwrap_or(u32::MAX);
+        let limit_ms = limit_ms(limit)?;
         self.with_search(|s| s.within(&self.net, a.0, b.0, limit_ms))
             .map(|d| Seconds::from_millis(d as i64))
     }
     /// One search from `a`, bounded by the largest limit, answers every target.
     fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
-        // A negative limit admits nothing; one past `u32` ms admits everything reachable.
-        let ms = |limit: Seconds| {
-            (limit >= Seconds::ZERO).then(|| u32::try_from(limit.millis()).unwrap_or(u32::MAX))
-        };
         out.clear();
-        let Some(widest) = to.iter().filter_map(|&(_, l)| ms(l)).max() else {
+        let Some(widest) = to.iter().filter_map(|&(_, l)| limit_ms(l)).max() else {
             out.extend(to.iter().map(|_| None));
             return;
         };
         self.with_search(|s| {
             s.ball(&self.net, a.0, widest);
             out.extend(to.iter().map(|&(b, limit)| {
-                ms(limit)
+                limit_ms(limit)
                     .and_then(|l| s.reached(b.0, l))
                     .map(|d| Seconds::from_millis(d as i64))
             }));
