@@ -9,8 +9,9 @@
 
 mod common;
 use common::{valid_selections, Lcg};
+use ridepool_dispatch::assign::cuts::{RowIndex, Triangle};
 use ridepool_dispatch::assign::fixing::{fix, Prices};
-use ridepool_dispatch::assign::highs_solver::HighsSolver;
+use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsWith, Steps};
 use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
 use ridepool_dispatch::config::SolverConfig;
 
@@ -82,6 +83,7 @@ fn fixing_keeps_every_optimum_for_any_prices() {
                 vehicle: (0..p.n_vehicles)
                     .map(|_| -(rng.below(100) as f64))
                     .collect(),
+                cuts: Vec::new(),
             }
         } else {
             let mut cheapest: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(f64::MAX)).collect();
@@ -97,8 +99,25 @@ fn fixing_keeps_every_optimum_for_any_prices() {
                     .map(|&m| m * (50 + rng.below(51)) as f64 / 100.0)
                     .collect(),
                 vehicle: vec![0.0; p.n_vehicles],
+                cuts: Vec::new(),
             }
         };
+        // Half the cases also price up to three triangle cuts over random rows (any price,
+        // either sign: the theorem holds for every price).
+        let mut y = y;
+        if case % 2 == 1 {
+            let index = RowIndex::new(&p);
+            let n_rows = (p.n_vehicles + p.n_requests) as u64;
+            for _ in 0..1 + rng.below(3) {
+                let mut rows: Vec<u32> = (0..3).map(|_| rng.below(n_rows) as u32).collect();
+                rows.sort_unstable();
+                rows.dedup();
+                if let [a, b, c] = rows[..] {
+                    let price = rng.below(120) as f64 - 100.0;
+                    y.cuts.push((Triangle::new(&p, &index, [a, b, c]), price));
+                }
+            }
+        }
         let kept = fix(&p, &y, known);
         assert!(kept.bound <= opt + 1e-9, "case {case}: bound above optimum");
         dropped += kept.columns.iter().filter(|k| !**k).count();
@@ -128,20 +147,29 @@ fn fixing_keeps_every_optimum_for_any_prices() {
     assert!(dropped > 1000, "only {dropped} columns fixed");
 }
 
-/// Triangles of requests, each pair served cheaply by its own vehicle: the LP takes every pair
-/// trip at 1/2. Plus random singles and noise.
+/// Odd cycles of requests (three or five), each consecutive pair served cheaply by its own
+/// vehicle: the LP takes every pair trip at 1/2. Triangle cuts make a three-cycle's LP
+/// integral; a five-cycle violates no triangle cut, so it still needs the MIP. Plus random
+/// singles and noise.
 fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
-    let tri = 1 + rng.below(3) as usize;
-    let nr = 3 * tri + rng.below(3) as usize;
+    let cycles: Vec<usize> = (0..1 + rng.below(2))
+        .map(|_| if rng.below(3) == 0 { 5 } else { 3 })
+        .collect();
+    let in_cycles: usize = cycles.iter().sum();
+    let nr = in_cycles + rng.below(3) as usize;
     let mut columns = Vec::new();
     let mut v = 0;
-    for t in 0..tri {
-        let (a, b, c) = (3 * t as u32, 3 * t as u32 + 1, 3 * t as u32 + 2);
-        for pair in [[a, b], [b, c], [a, c]] {
-            columns.push(col(v, &pair, 10.0 + rng.below(20) as f64));
+    let mut first = 0u32;
+    for &len in &cycles {
+        for k in 0..len as u32 {
+            let pair = [first + k, first + (k + 1) % len as u32];
+            let mut sorted = pair;
+            sorted.sort_unstable();
+            columns.push(col(v, &sorted, 10.0 + rng.below(20) as f64));
             columns.push(col(v, &[pair[0]], 60.0 + rng.below(60) as f64));
             v += 1;
         }
+        first += len as u32;
     }
     let nv = v + 1 + rng.below(2) as usize;
     for _ in 0..rng.below(4) {
@@ -158,10 +186,14 @@ fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
     problem(nv, nr, columns, slack)
 }
 
+/// The solver with and without triangle cuts returns the brute-force optimum, with and
+/// without a time limit, on problems whose LPs are fractional; each path is exercised: the
+/// MIP stages without cuts, the cuts alone (an integral LP after cuts), and cuts followed by
+/// the MIP stages (five-cycles), where fixing uses the cuts' prices.
 #[test]
 fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
     let mut rng = Lcg(77);
-    let mut fractional = 0;
+    let (mut fractional, mut cut_integral, mut cut_then_mip) = (0, 0, 0);
     for case in 0..150 {
         let p = odd_cycle_problem(&mut rng);
         let opt = valid_selections(&p)
@@ -174,26 +206,47 @@ fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
                 time_limit_s,
                 ..SolverConfig::default()
             };
-            let out = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
-            if !out.status.contains("integral LP") {
+            let before = HighsWith(Steps::BEFORE_CUTS)
+                .solve(&p, &warm, &cfg)
+                .expect("highs");
+            let with_cuts = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+            if !before.status.contains("integral LP") {
                 fractional += 1;
+                if with_cuts.status.contains("integral LP with") {
+                    cut_integral += 1;
+                } else if !with_cuts.status.contains("integral LP") {
+                    cut_then_mip += 1;
+                }
             }
-            let got = p
-                .evaluate(&ridepool_dispatch::assign::Selection {
-                    columns: out.columns.clone(),
-                })
-                .expect("valid selection");
-            assert!(
-                (got - opt).abs() < 1e-6,
-                "case {case} ({}): highs {got} vs brute force {opt}",
-                out.status
-            );
-            assert!(out.gap.abs() < 1e-6, "case {case}: gap {}", out.gap);
+            for out in [&before, &with_cuts] {
+                let got = p
+                    .evaluate(&ridepool_dispatch::assign::Selection {
+                        columns: out.columns.clone(),
+                    })
+                    .expect("valid selection");
+                assert!(
+                    (got - opt).abs() < 1e-6,
+                    "case {case} ({}): highs {got} vs brute force {opt}",
+                    out.status
+                );
+                assert!(out.gap.abs() < 1e-6, "case {case}: gap {}", out.gap);
+            }
         }
     }
     assert!(
         fractional >= 100,
         "only {fractional} of 300 solves had a fractional LP"
+    );
+    assert!(
+        cut_integral >= 50,
+        "cuts made only {cut_integral} LPs integral"
+    );
+    assert!(
+        cut_then_mip >= 20,
+        "only {cut_then_mip} solves went on from the cuts to the MIP stages"
+    );
+    eprintln!(
+        "fractional {fractional}, integral after cuts {cut_integral}, cuts then MIP {cut_then_mip}"
     );
 }
 

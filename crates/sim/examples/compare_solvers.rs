@@ -7,7 +7,8 @@
 
 use ridepool_dispatch::assign::compare::Compare;
 use ridepool_dispatch::assign::decompose::Decomposing;
-use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
+use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver, HighsWith, Steps};
+use ridepool_dispatch::assign::AssignmentSolver;
 use ridepool_dispatch::Dispatcher;
 use ridepool_sim::{load, Scenario};
 use std::sync::atomic::AtomicBool;
@@ -24,10 +25,28 @@ fn main() -> anyhow::Result<()> {
     }
     let inputs = load::load(&s)?;
     let cfg = s.dispatch_config()?;
-    let compare = Arc::new(Compare::new(
-        Decomposing::merged(HighsStockSolver),
-        Decomposing::new(HighsSolver),
-    ));
+    // COMPARE_CUT_ROUNDS=a,b: the current solver with at most a rounds of cuts as the
+    // reference and b as the candidate, instead of the stock reference.
+    let (reference, candidate): (Box<dyn AssignmentSolver>, Box<dyn AssignmentSolver>) =
+        match std::env::var("COMPARE_CUT_ROUNDS") {
+            Ok(v) => {
+                let (a, b) = v
+                    .split_once(',')
+                    .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
+                let with = |x: &str| -> anyhow::Result<Box<dyn AssignmentSolver>> {
+                    Ok(Box::new(Decomposing::new(HighsWith(Steps {
+                        cut_rounds: x.parse()?,
+                        ..Steps::CURRENT
+                    }))))
+                };
+                (with(a)?, with(b)?)
+            }
+            Err(_) => (
+                Box::new(Decomposing::merged(HighsStockSolver)),
+                Box::new(Decomposing::new(HighsSolver)),
+            ),
+        };
+    let compare = Arc::new(Compare::new(reference, candidate));
     let d = Dispatcher::with_solver(cfg, inputs.history.as_ref(), Box::new(compare.clone()))?;
     let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {})?;
     let recs = compare.records();

@@ -4,14 +4,14 @@
 //! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
-//! and heuristics), and by each change alone; no limit is set, so every answer is optimal and
+//! and heuristics; triangle cuts on fractional LPs), and by each change alone; no limit is set, so every answer is optimal and
 //! the objectives must be equal.
 
 mod common;
 
 use ridepool_dispatch::assign::compare::{Compare, Comparison};
 use ridepool_dispatch::assign::decompose::Decomposing;
-use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver};
+use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver, HighsWith, Steps};
 use ridepool_dispatch::assign::AssignmentSolver;
 use ridepool_dispatch::Dispatcher;
 use ridepool_sim::config::DemandSpec;
@@ -93,8 +93,19 @@ fn every_solver_change_keeps_every_epochs_objective() {
         all.iter().map(|r| &r.reference_status).collect::<Vec<_>>()
     );
     // Each change alone.
-    let lean = shadow(&s, &inputs, stock(), Decomposing::merged(HighsSolver));
+    let lean = shadow(
+        &s,
+        &inputs,
+        stock(),
+        Decomposing::merged(HighsWith(Steps::BEFORE_CUTS)),
+    );
     assert_same_objectives(&lean, "lean MIP stages alone");
+    let cuts = HighsWith(Steps {
+        cut_rounds: Steps::CURRENT.cut_rounds,
+        ..Steps::STOCK
+    });
+    let cuts = shadow(&s, &inputs, stock(), Decomposing::merged(cuts));
+    assert_same_objectives(&cuts, "triangle cuts alone");
     let split = shadow(&s, &inputs, stock(), Decomposing::new(HighsStockSolver));
     assert_same_objectives(&split, "components apart alone");
 }

@@ -17,16 +17,26 @@
 //! selection itself. The argument holds for *any* `y`, so the result does not depend on the LP
 //! solver's accuracy; a tolerance only guards the floating-point sums. Slack columns
 //! (`χ_r`, one row, cost `c_ko`) are treated the same way.
+//!
+//! Valid inequalities with 0/1 coefficients and right-hand side 1 ([`super::cuts`]'s
+//! triangles) are rows like the vehicle rows: every valid selection gives them 0 or 1, so
+//! with prices `π_k` (≤ 0 at an LP optimum) they add `Σ_k min(0, π_k)` to `L` and take
+//! `π_k` off the reduced cost of every column in them. Their prices come from the LP with the
+//! cuts, whose bound is stronger, so fixing removes more.
 
+use super::cuts::Triangle;
 use super::AssignmentProblem;
 
-/// Row prices: one per request row, one per vehicle (0 for vehicles without columns).
+/// Row prices: one per request row, one per vehicle (0 for vehicles without columns), one
+/// per cut row.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Prices {
     /// Per request.
     pub request: Vec<f64>,
     /// Per vehicle.
     pub vehicle: Vec<f64>,
+    /// Per cut: the cut and its price.
+    pub cuts: Vec<(Triangle, f64)>,
 }
 
 /// What survives fixing.
@@ -49,7 +59,8 @@ impl Kept {
 
 /// Reduced cost `c_j − Σ_i y_i a_ij` of every column.
 pub fn reduced_costs(p: &AssignmentProblem, y: &Prices) -> Vec<f64> {
-    p.columns
+    let mut d: Vec<f64> = p
+        .columns
         .iter()
         .map(|c| {
             c.cost
@@ -59,7 +70,13 @@ pub fn reduced_costs(p: &AssignmentProblem, y: &Prices) -> Vec<f64> {
                     .map(|&r| y.request[r as usize])
                     .sum::<f64>()
         })
-        .collect()
+        .collect();
+    for (cut, price) in &y.cuts {
+        for &j in cut.columns() {
+            d[j as usize] -= price;
+        }
+    }
+    d
 }
 
 /// Applies reduced-cost fixing with prices `y` against a valid selection of objective `upper`.
@@ -85,7 +102,8 @@ pub fn fix_with(p: &AssignmentProblem, y: &Prices, col_d: &[f64], upper: f64) ->
             .zip(&used_vehicle)
             .filter(|(_, u)| **u)
             .map(|(v, _)| v.min(0.0))
-            .sum::<f64>();
+            .sum::<f64>()
+        + y.cuts.iter().map(|(_, pi)| pi.min(0.0)).sum::<f64>();
     let n: f64 = col_d.iter().map(|d| d.min(0.0)).sum::<f64>()
         + slack_d.iter().flatten().map(|d| d.min(0.0)).sum::<f64>();
     let bound = l + n;
@@ -93,7 +111,8 @@ pub fn fix_with(p: &AssignmentProblem, y: &Prices, col_d: &[f64], upper: f64) ->
     let scale = 1.0
         + upper.abs()
         + y.request.iter().map(|v| v.abs()).sum::<f64>()
-        + y.vehicle.iter().map(|v| v.abs()).sum::<f64>();
+        + y.vehicle.iter().map(|v| v.abs()).sum::<f64>()
+        + y.cuts.iter().map(|(_, pi)| pi.abs()).sum::<f64>();
     let tol = 1e-9 * scale + 1e-6;
     let keep = |d: f64| bound + d <= upper + tol;
     Kept {
@@ -133,6 +152,7 @@ mod tests {
         let y = Prices {
             request: vec![0.0],
             vehicle: vec![0.0, 0.0],
+            cuts: Vec::new(),
         };
         // Known selection: column 0, objective 5. Bound L = 0, so anything costing > 5 goes.
         let upper = p.evaluate(&Selection { columns: vec![0] }).expect("valid");
@@ -148,6 +168,7 @@ mod tests {
         let y = Prices {
             request: vec![5.0],
             vehicle: vec![0.0, 0.0],
+            cuts: Vec::new(),
         };
         let k = fix(&p, &y, 5.0);
         assert!((k.bound - 5.0).abs() < 1e-12);

@@ -2,7 +2,11 @@
 //!
 //! Four steps:
 //! 1. The LP relaxation over every column (dual simplex, no presolve). Set-partitioning LPs of
-//!    this kind are often integral, and an integral LP optimum is an ILP optimum.
+//!    this kind are often integral, and an integral LP optimum is an ILP optimum. If it is
+//!    fractional, rounds of triangle cuts ([`super::cuts`]: valid inequalities every selection
+//!    satisfies), each re-solved from the previous basis, until it is integral (then it is an
+//!    ILP optimum too) or no cut is violated ([`Steps::cut_rounds`]). The cuts' prices then
+//!    take part in the fixing of step 3, whose bound they strengthen.
 //! 2. If it is fractional, an incumbent: the best of the caller's warm start, a greedy guided
 //!    by the LP values, and a small MIP over the LP's support plus the columns of least
 //!    reduced cost (as many as there are rows). The LP is nearly integral, so this MIP is
@@ -22,16 +26,32 @@
 //! does); when one stops it, the incumbent is kept if HiGHS has nothing better. On a
 //! paper-scale epoch (64k columns) the full-model MIP took 4.8 s and this path 0.3 s, with the
 //! same optimum.
+//!
+//! Why the cuts: at the full day's evening peak most of the ILP's time went to the MIP over
+//! the survivors of fixing, and in most of those problems the LP bound lay 4,000–23,000 s
+//! below the optimum (half a penalty `c_ko` or more: odd cycles of pair trips at ½), so
+//! fixing kept 40–80k columns and HiGHS spent 0.5–1 s at their root, or hit its 1 s limit.
+//! Paired in one process over 17:30–18:30 of the full-day scenario (`compare_solvers` with
+//! `COMPARE_CUT_ROUNDS=0,8`, 129 problems): 82.12 s without the cuts, 37.18 s with them
+//! (0.45). The 1 s limit stopped the solver without cuts in 12 problems and the one with
+//! them in 1; the objectives were equal wherever no limit bound, and in the 11 problems where
+//! they differed the solver with cuts had the lower one.
 
+use super::cuts;
 use super::fixing::{self, Prices};
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
+use std::collections::HashSet;
 
 /// HiGHS MIP solver: the four steps above, its MIP stages without HiGHS's presolve and
 /// primal heuristics (see [`MipStages`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct HighsSolver;
+
+/// The four steps with any [`Steps`]: how the variants are compared with each other.
+#[derive(Clone, Copy, Debug)]
+pub struct HighsWith(pub Steps);
 
 /// The same four steps with HiGHS's default MIP settings (presolve and primal heuristics on):
 /// the solver before the full-day work, kept as the reference that exactness tests and
@@ -65,6 +85,38 @@ pub struct MipStages {
     /// costs are; a penalty `c_ko_s` with finer digits turns it off), so that any better
     /// selection is better by at least a millisecond and no tolerance can hide it.
     pub cutoff: bool,
+}
+
+/// The knobs of the four steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Steps {
+    /// How the MIP stages run.
+    pub mip: MipStages,
+    /// The support MIP takes this many columns of least reduced cost per row of the problem,
+    /// besides the LP's support and the incumbents.
+    pub support_per_row: f64,
+    /// At most this many rounds of triangle cuts ([`super::cuts`]) on a fractional LP.
+    pub cut_rounds: usize,
+}
+
+impl Steps {
+    /// What [`HighsSolver`] uses.
+    pub const CURRENT: Steps = Steps {
+        mip: MipStages::LEAN,
+        support_per_row: 1.0,
+        cut_rounds: 8,
+    };
+    /// [`Steps::CURRENT`] without the cuts: the solver before them.
+    pub const BEFORE_CUTS: Steps = Steps {
+        cut_rounds: 0,
+        ..Steps::CURRENT
+    };
+    /// What [`HighsStockSolver`] uses.
+    pub const STOCK: Steps = Steps {
+        mip: MipStages::STOCK,
+        support_per_row: 1.0,
+        cut_rounds: 0,
+    };
 }
 
 impl MipStages {
@@ -120,6 +172,9 @@ struct Lp {
     vehicle_rows: usize,
 }
 
+/// At most this many cuts are added in one round.
+const MAX_CUTS_PER_ROUND: usize = 200;
+
 impl AssignmentSolver for HighsSolver {
     fn name(&self) -> &'static str {
         "highs"
@@ -131,7 +186,22 @@ impl AssignmentSolver for HighsSolver {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
-        solve(p, warm, cfg, MipStages::LEAN)
+        solve(p, warm, cfg, Steps::CURRENT)
+    }
+}
+
+impl AssignmentSolver for HighsWith {
+    fn name(&self) -> &'static str {
+        "highs-with"
+    }
+
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        solve(p, warm, cfg, self.0)
     }
 }
 
@@ -146,7 +216,7 @@ impl AssignmentSolver for HighsStockSolver {
         warm: &Selection,
         cfg: &SolverConfig,
     ) -> Result<SolverOutput, SolverError> {
-        solve(p, warm, cfg, MipStages::STOCK)
+        solve(p, warm, cfg, Steps::STOCK)
     }
 }
 
@@ -155,21 +225,26 @@ fn solve(
     p: &AssignmentProblem,
     warm: &Selection,
     cfg: &SolverConfig,
-    stages: MipStages,
+    steps: Steps,
 ) -> Result<SolverOutput, SolverError> {
+    let stages = steps.mip;
     let all = Subset {
         columns: (0..p.columns.len()).collect(),
         slacks: (0..p.n_requests)
             .filter(|&r| p.slack[r].is_some())
             .collect(),
     };
-    let lp = solve_lp(p, &all, cfg)?;
+    let lp = solve_lp(p, &all, cfg, steps.cut_rounds)?;
     if lp.integral {
+        let status = match lp.prices.cuts.len() {
+            0 => "Optimal (integral LP)".to_string(),
+            n => format!("Optimal (integral LP with {n} cuts)"),
+        };
         return Ok(SolverOutput {
             columns: (0..p.columns.len())
                 .filter(|&c| lp.values[c] > 0.5)
                 .collect(),
-            status: "Optimal (integral LP)".into(),
+            status,
             gap: 0.0,
         });
     }
@@ -196,7 +271,8 @@ fn solve(
     // and left 2.8k (whole ILP 0.3 s, against 4.8 s for HiGHS on the full model).
     let d = fixing::reduced_costs(p, &lp.prices);
     let mut order: Vec<usize> = (0..p.columns.len()).collect();
-    let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
+    let extra = ((((p.n_requests + lp.vehicle_rows) as f64) * steps.support_per_row) as usize)
+        .min(order.len());
     if extra > 0 && extra < order.len() {
         order.select_nth_unstable_by(extra, |&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
     }
@@ -400,18 +476,88 @@ fn options(
     set_option(model, "threads", cfg.threads as i32)
 }
 
-/// The LP relaxation of `sub` (no time limit), with its duals as row prices.
-fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<Lp, SolverError> {
+/// The LP relaxation of `sub` (no time limit), with its duals as row prices; if it is
+/// fractional, up to `cut_rounds` rounds of triangle cuts ([`super::cuts`]), each re-solved by
+/// HiGHS from the previous basis, until the LP is integral or no cut is violated.
+fn solve_lp(
+    p: &AssignmentProblem,
+    sub: &Subset,
+    cfg: &SolverConfig,
+    cut_rounds: usize,
+) -> Result<Lp, SolverError> {
     let (model, vrow, n_vrows) = highs_model(p, sub, cfg, None)?;
+    let mut solved = run_lp(model)?;
+    let mut lp = read_lp(p, sub, &solved, &vrow, n_vrows, Vec::new())?;
+    if lp.integral || cut_rounds == 0 {
+        return Ok(lp);
+    }
+    let index = cuts::RowIndex::new(p);
+    // The model's column of each problem column in `sub`, and a handle per model column (the
+    // highs crate numbers handles in the order columns are added, which is `sub`'s order).
+    let mut model_col = vec![None; p.columns.len()];
+    for (k, &c) in sub.columns.iter().enumerate() {
+        model_col[c] = Some(k);
+    }
+    let mut numbering = highs::RowProblem::default();
+    let handles: Vec<highs::Col> = (0..sub.columns.len() + sub.slacks.len())
+        .map(|_| numbering.add_column(0.0, 0.0..=1.0))
+        .collect();
+    let mut known = HashSet::new();
+    for _ in 0..cut_rounds {
+        let new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
+        if new.is_empty() {
+            break;
+        }
+        let mut model = highs::Model::from(solved);
+        for t in &new {
+            known.insert(t.rows());
+            let row = t
+                .columns()
+                .iter()
+                .filter_map(|&j| model_col[j as usize])
+                .map(|k| (handles[k], 1.0));
+            model
+                .try_add_row(..=1.0, row)
+                .map_err(|e| SolverError(format!("adding a cut: {e:?}")))?;
+        }
+        let mut all_cuts: Vec<cuts::Triangle> =
+            lp.prices.cuts.into_iter().map(|(t, _)| t).collect();
+        all_cuts.extend(new);
+        solved = run_lp(model)?;
+        lp = read_lp(p, sub, &solved, &vrow, n_vrows, all_cuts)?;
+        if lp.integral {
+            break;
+        }
+    }
+    Ok(lp)
+}
+
+/// Runs the LP; anything but an optimum is an error.
+fn run_lp(model: highs::Model) -> Result<highs::SolvedModel, SolverError> {
     let solved = model
         .try_solve()
         .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
     if solved.status() != HighsModelStatus::Optimal {
         return Err(SolverError(format!("LP status {:?}", solved.status())));
     }
+    Ok(solved)
+}
+
+/// The answer of a solved LP whose rows are the vehicle rows, the request rows and one row
+/// per cut of `cuts`, in that order.
+fn read_lp(
+    p: &AssignmentProblem,
+    sub: &Subset,
+    solved: &highs::SolvedModel,
+    vrow: &[Option<usize>],
+    n_vrows: usize,
+    cuts: Vec<cuts::Triangle>,
+) -> Result<Lp, SolverError> {
     let sol = solved.get_solution();
     let (vals, duals) = (sol.columns(), sol.dual_rows());
-    if vals.len() != sub.columns.len() + sub.slacks.len() || duals.len() != n_vrows + p.n_requests {
+    if vals.len() != sub.columns.len() + sub.slacks.len()
+        || duals.len() != n_vrows + p.n_requests + cuts.len()
+    {
         return Err(SolverError(
             "LP returned a solution of the wrong size".into(),
         ));
@@ -421,11 +567,13 @@ fn solve_lp(p: &AssignmentProblem, sub: &Subset, cfg: &SolverConfig) -> Result<L
         values[c] = vals[k];
     }
     let integral = vals.iter().all(|&x| x <= 1e-7 || (x - 1.0).abs() <= 1e-7);
+    let cut_duals = &duals[n_vrows + p.n_requests..];
     Ok(Lp {
         values,
         prices: Prices {
-            request: duals[n_vrows..].to_vec(),
+            request: duals[n_vrows..n_vrows + p.n_requests].to_vec(),
             vehicle: vrow.iter().map(|r| r.map_or(0.0, |i| duals[i])).collect(),
+            cuts: cuts.into_iter().zip(cut_duals.iter().copied()).collect(),
         },
         objective: solved.objective_value(),
         integral,

@@ -10,6 +10,7 @@
 //! returns something unusable the greedy solution is used and the reason recorded.
 
 pub mod compare;
+pub mod cuts;
 pub mod decompose;
 pub mod fixing;
 pub mod greedy;
@@ -115,6 +116,21 @@ pub trait AssignmentSolver: Send + Sync {
     ) -> Result<SolverOutput, SolverError>;
     /// Short name for reports.
     fn name(&self) -> &'static str;
+}
+
+/// A boxed solver (so a solver can be picked at run time, as `compare_solvers` does).
+impl<S: AssignmentSolver + ?Sized> AssignmentSolver for Box<S> {
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &crate::config::SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        (**self).solve(p, warm, cfg)
+    }
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
 }
 
 /// A shared solver (so a caller can keep a handle on one it lent to a dispatcher, as
