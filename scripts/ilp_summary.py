@@ -3,7 +3,8 @@
 
     python3 scripts/ilp_summary.py out/paper-table1-nodes [filter]
 
-For each cell: epochs that had an ILP, how many were integral at the LP, solved to proven
+For each cell: epochs that had an ILP, how many were integral at the LP (after triangle cuts
+included), solved to proven
 optimality, or stopped by a MIP time or node limit (the incumbent then kept), and the gap to the LP
 bound in the limited epochs (median / max).
 """
@@ -13,13 +14,16 @@ import re
 import statistics
 import sys
 
-COMPONENTS = re.compile(r"(\d+) components by the solver \((\d+) with an integral LP\)")
+COMPONENTS = re.compile(
+    r"(\d+) components by the solver \((\d+) with an integral LP(?:, \d+ of them after cuts)?\)"
+)
 
 
 def lp_integral(status):
     """Every part of the epoch's ILP was settled by its LP: the whole problem's LP was
     integral, or (components solved apart) every component's was."""
-    if status.startswith("Optimal (integral LP)"):
+    # "Optimal (integral LP)", or "Optimal (integral LP with N cuts)" after triangle cuts.
+    if status.startswith("Optimal (integral LP"):
         return True
     m = COMPONENTS.search(status)
     return bool(m) and m.group(1) == m.group(2) and not is_limited(status)
