@@ -4,9 +4,8 @@
     python3 scripts/ilp_summary.py out/paper-table1-nodes [filter]
 
 For each cell: epochs that had an ILP, how many were integral at the LP (after triangle cuts
-included), solved to proven
-optimality, or stopped by a MIP time or node limit (the incumbent then kept), and the gap to the LP
-bound in the limited epochs (median / max).
+included), solved to proven optimality, or stopped by a MIP time or node limit (the incumbent
+then kept), and the gap to the LP bound in the limited epochs (median / max).
 """
 import csv
 import pathlib

@@ -27,14 +27,14 @@ fn main() -> anyhow::Result<()> {
     let cfg = s.dispatch_config()?;
     // COMPARE_CUT_ROUNDS=a,b: the current solver with at most a rounds of cuts as the
     // reference and b as the candidate, instead of the stock reference.
-    let (reference, candidate): (Box<dyn AssignmentSolver>, Box<dyn AssignmentSolver>) =
+    let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match std::env::var("COMPARE_CUT_ROUNDS") {
             Ok(v) => {
                 let (a, b) = v
                     .split_once(',')
                     .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
-                let with = |x: &str| -> anyhow::Result<Box<dyn AssignmentSolver>> {
-                    Ok(Box::new(Decomposing::new(HighsWith(Steps {
+                let with = |x: &str| -> anyhow::Result<Arc<dyn AssignmentSolver>> {
+                    Ok(Arc::new(Decomposing::new(HighsWith(Steps {
                         cut_rounds: x.parse()?,
                         ..Steps::CURRENT
                     }))))
@@ -42,8 +42,8 @@ fn main() -> anyhow::Result<()> {
                 (with(a)?, with(b)?)
             }
             Err(_) => (
-                Box::new(Decomposing::merged(HighsStockSolver)),
-                Box::new(Decomposing::new(HighsSolver)),
+                Arc::new(Decomposing::merged(HighsStockSolver)),
+                Arc::new(Decomposing::new(HighsSolver)),
             ),
         };
     let compare = Arc::new(Compare::new(reference, candidate));

@@ -4,8 +4,8 @@
 //! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
-//! and heuristics; triangle cuts on fractional LPs), and by each change alone; no limit is set, so every answer is optimal and
-//! the objectives must be equal.
+//! and heuristics; triangle cuts on fractional LPs), and by each change alone; no limit is
+//! set, so every answer is optimal and the objectives must be equal.
 
 mod common;
 

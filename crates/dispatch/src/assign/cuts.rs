@@ -53,6 +53,14 @@ impl RowIndex {
     }
 }
 
+/// The values that occur at least twice in `sorted` (ascending), once each.
+fn repeated<T: PartialEq + Copy>(sorted: &[T]) -> impl Iterator<Item = T> + '_ {
+    sorted
+        .chunk_by(|a, b| a == b)
+        .filter(|run| run.len() >= 2)
+        .map(|run| run[0])
+}
+
 /// The global rows of column `j`: its vehicle's, then its requests'.
 fn rows_of(p: &AssignmentProblem, j: usize) -> impl Iterator<Item = u32> + '_ {
     let c = &p.columns[j];
@@ -70,21 +78,10 @@ impl Triangle {
     /// The cut over rows `rows` (distinct, ascending) of `p`.
     pub fn new(p: &AssignmentProblem, index: &RowIndex, rows: [u32; 3]) -> Self {
         let lists = rows.map(|r| &index.columns_of_row[r as usize]);
-        // Each list is ascending; a column in two or three of them is in the cut.
+        // A column in two or three of the rows' lists is in the cut.
         let mut all: Vec<u32> = lists.iter().flat_map(|l| l.iter().copied()).collect();
         all.sort_unstable();
-        let mut columns = Vec::new();
-        let mut k = 0;
-        while k < all.len() {
-            let mut n = 1;
-            while k + n < all.len() && all[k + n] == all[k] {
-                n += 1;
-            }
-            if n >= 2 {
-                columns.push(all[k]);
-            }
-            k += n;
-        }
+        let columns: Vec<u32> = repeated(&all).collect();
         debug_assert!(columns
             .iter()
             .all(|&j| rows_of(p, j as usize).filter(|r| rows.contains(r)).count() >= 2));
@@ -151,18 +148,7 @@ pub fn separate(
                             .flat_map(|&r| positive_of_row[r as usize].iter().copied())
                             .collect();
                         near.sort_unstable();
-                        let mut activity = 0.0;
-                        let mut k = 0;
-                        while k < near.len() {
-                            let mut n = 1;
-                            while k + n < near.len() && near[k + n] == near[k] {
-                                n += 1;
-                            }
-                            if n >= 2 {
-                                activity += values[near[k]];
-                            }
-                            k += n;
-                        }
+                        let activity: f64 = repeated(&near).map(|j| values[j]).sum();
                         if activity > 1.0 + MIN_VIOLATION {
                             found.push((activity, Triangle::new(p, index, t)));
                         }

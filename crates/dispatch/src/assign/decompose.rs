@@ -174,16 +174,13 @@ fn merged_status(statuses: &[String], single: usize) -> String {
         .iter()
         .filter(|s| s.contains("integral LP with"))
         .count();
-    let summary = if after_cuts > 0 {
-        format!(
-            "{n} components by the solver ({integral} with an integral LP, {after_cuts} of them \
-             after cuts), {single} single-vehicle"
-        )
-    } else {
-        format!(
-            "{n} components by the solver ({integral} with an integral LP), {single} single-vehicle"
-        )
+    let cuts = match after_cuts {
+        0 => String::new(),
+        k => format!(", {k} of them after cuts"),
     };
+    let summary = format!(
+        "{n} components by the solver ({integral} with an integral LP{cuts}), {single} single-vehicle"
+    );
     match bad.first() {
         None => format!("Optimal ({summary})"),
         Some(first) => format!("{first} [{} of {summary}]", bad.len()),

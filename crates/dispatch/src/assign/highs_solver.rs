@@ -92,9 +92,6 @@ pub struct MipStages {
 pub struct Steps {
     /// How the MIP stages run.
     pub mip: MipStages,
-    /// The support MIP takes this many columns of least reduced cost per row of the problem,
-    /// besides the LP's support and the incumbents.
-    pub support_per_row: f64,
     /// At most this many rounds of triangle cuts ([`super::cuts`]) on a fractional LP.
     pub cut_rounds: usize,
 }
@@ -103,7 +100,6 @@ impl Steps {
     /// What [`HighsSolver`] uses.
     pub const CURRENT: Steps = Steps {
         mip: MipStages::LEAN,
-        support_per_row: 1.0,
         cut_rounds: 8,
     };
     /// [`Steps::CURRENT`] without the cuts: the solver before them.
@@ -114,7 +110,6 @@ impl Steps {
     /// What [`HighsStockSolver`] uses.
     pub const STOCK: Steps = Steps {
         mip: MipStages::STOCK,
-        support_per_row: 1.0,
         cut_rounds: 0,
     };
 }
@@ -271,8 +266,7 @@ fn solve(
     // and left 2.8k (whole ILP 0.3 s, against 4.8 s for HiGHS on the full model).
     let d = fixing::reduced_costs(p, &lp.prices);
     let mut order: Vec<usize> = (0..p.columns.len()).collect();
-    let extra = ((((p.n_requests + lp.vehicle_rows) as f64) * steps.support_per_row) as usize)
-        .min(order.len());
+    let extra = (p.n_requests + lp.vehicle_rows).min(order.len());
     if extra > 0 && extra < order.len() {
         order.select_nth_unstable_by(extra, |&a, &b| d[a].total_cmp(&d[b]).then(a.cmp(&b)));
     }

@@ -118,23 +118,9 @@ pub trait AssignmentSolver: Send + Sync {
     fn name(&self) -> &'static str;
 }
 
-/// A boxed solver (so a solver can be picked at run time, as `compare_solvers` does).
-impl<S: AssignmentSolver + ?Sized> AssignmentSolver for Box<S> {
-    fn solve(
-        &self,
-        p: &AssignmentProblem,
-        warm: &Selection,
-        cfg: &crate::config::SolverConfig,
-    ) -> Result<SolverOutput, SolverError> {
-        (**self).solve(p, warm, cfg)
-    }
-    fn name(&self) -> &'static str {
-        (**self).name()
-    }
-}
-
 /// A shared solver (so a caller can keep a handle on one it lent to a dispatcher, as
-/// [`compare::Compare`]'s records are read after a run).
+/// [`compare::Compare`]'s records are read after a run; `Arc<dyn AssignmentSolver>` also
+/// picks a solver at run time, as `compare_solvers` does).
 impl<S: AssignmentSolver + ?Sized> AssignmentSolver for std::sync::Arc<S> {
     fn solve(
         &self,
