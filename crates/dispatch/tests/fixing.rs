@@ -9,7 +9,7 @@
 
 mod common;
 use common::{valid_selections, Lcg};
-use ridepool_dispatch::assign::cuts::{RowIndex, Triangle};
+use ridepool_dispatch::assign::cuts::{OddSet, RowIndex};
 use ridepool_dispatch::assign::fixing::{fix, Prices};
 use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsWith, Steps};
 use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
@@ -102,19 +102,23 @@ fn fixing_keeps_every_optimum_for_any_prices() {
                 cuts: Vec::new(),
             }
         };
-        // Half the cases also price up to three triangle cuts over random rows (any price,
-        // either sign: the theorem holds for every price).
+        // Half the cases also price up to three odd-set cuts over three or five random rows
+        // (any price, either sign: the theorem holds for every price).
         let mut y = y;
         if case % 2 == 1 {
             let index = RowIndex::new(&p);
             let n_rows = (p.n_vehicles + p.n_requests) as u64;
             for _ in 0..1 + rng.below(3) {
-                let mut rows: Vec<u32> = (0..3).map(|_| rng.below(n_rows) as u32).collect();
+                let size = if rng.below(2) == 0 { 3 } else { 5 };
+                let mut rows: Vec<u32> = (0..size).map(|_| rng.below(n_rows) as u32).collect();
                 rows.sort_unstable();
                 rows.dedup();
+                let price = rng.below(120) as f64 - 100.0;
                 if let [a, b, c] = rows[..] {
-                    let price = rng.below(120) as f64 - 100.0;
-                    y.cuts.push((Triangle::new(&p, &index, [a, b, c]), price));
+                    y.cuts
+                        .push((OddSet::triangle(&p, &index, [a, b, c]), price));
+                } else if rows.len() == 5 {
+                    y.cuts.push((OddSet::new(&p, &index, rows), price));
                 }
             }
         }
@@ -186,14 +190,16 @@ fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
     problem(nv, nr, columns, slack)
 }
 
-/// The solver with and without triangle cuts returns the brute-force optimum, with and
-/// without a time limit, on problems whose LPs are fractional; each path is exercised: the
-/// MIP stages without cuts, the cuts alone (an integral LP after cuts), and cuts followed by
-/// the MIP stages (five-cycles), where fixing uses the cuts' prices.
+/// The solver without cuts, with triangle cuts only and with odd-set cuts returns the
+/// brute-force optimum, with and without a time limit, on problems whose LPs are fractional;
+/// each path is exercised: the MIP stages without cuts, triangle cuts alone (an integral LP
+/// after cuts), triangle cuts followed by the MIP stages (five-cycles), where fixing uses the
+/// cuts' prices, and the odd sets that make those five-cycles integral.
 #[test]
 fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
     let mut rng = Lcg(77);
     let (mut fractional, mut cut_integral, mut cut_then_mip) = (0, 0, 0);
+    let (mut odd_integral, mut odd_then_mip) = (0, 0);
     for case in 0..150 {
         let p = odd_cycle_problem(&mut rng);
         let opt = valid_selections(&p)
@@ -209,16 +215,24 @@ fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
             let before = HighsWith(Steps::BEFORE_CUTS)
                 .solve(&p, &warm, &cfg)
                 .expect("highs");
-            let with_cuts = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
+            let with_cuts = HighsWith(Steps::TRIANGLES_ONLY)
+                .solve(&p, &warm, &cfg)
+                .expect("highs");
+            let with_odd = HighsSolver.solve(&p, &warm, &cfg).expect("highs");
             if !before.status.contains("integral LP") {
                 fractional += 1;
                 if with_cuts.status.contains("integral LP with") {
                     cut_integral += 1;
                 } else if !with_cuts.status.contains("integral LP") {
                     cut_then_mip += 1;
+                    if with_odd.status.contains("integral LP with") {
+                        odd_integral += 1;
+                    } else {
+                        odd_then_mip += 1;
+                    }
                 }
             }
-            for out in [&before, &with_cuts] {
+            for out in [&before, &with_cuts, &with_odd] {
                 let got = p
                     .evaluate(&ridepool_dispatch::assign::Selection {
                         columns: out.columns.clone(),
@@ -245,9 +259,66 @@ fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
         cut_then_mip >= 20,
         "only {cut_then_mip} solves went on from the cuts to the MIP stages"
     );
-    eprintln!(
-        "fractional {fractional}, integral after cuts {cut_integral}, cuts then MIP {cut_then_mip}"
+    assert!(
+        odd_integral >= 10,
+        "odd sets made only {odd_integral} of the {cut_then_mip} LPs integral"
     );
+    eprintln!(
+        "fractional {fractional}, integral after triangle cuts {cut_integral}, \
+         triangle cuts then MIP {cut_then_mip}: integral after odd sets {odd_integral}, \
+         odd sets then MIP {odd_then_mip}"
+    );
+}
+
+/// Every cut separated from a fractional point (triangles and longer odd sets, on random
+/// problems and odd cycles, at random points of halves, thirds and noise) holds for every
+/// valid selection (enumerated), and is violated by the point it was found from.
+#[test]
+fn separated_cuts_are_valid_and_violated() {
+    use ridepool_dispatch::assign::cuts::{separate, separate_odd_sets};
+    use std::collections::HashSet;
+    let mut rng = Lcg(2024);
+    let (mut triangles, mut odd_sets) = (0, 0);
+    for case in 0..300 {
+        let p = if case % 2 == 0 {
+            random_problem(&mut rng)
+        } else {
+            odd_cycle_problem(&mut rng)
+        };
+        let index = RowIndex::new(&p);
+        let x: Vec<f64> = (0..p.columns.len())
+            .map(|_| match rng.below(6) {
+                0 | 1 => 0.0,
+                2 | 3 => 0.5,
+                4 => 1.0 / 3.0,
+                _ => rng.below(100) as f64 / 100.0,
+            })
+            .collect();
+        let mut cuts = separate(&p, &index, &x, &HashSet::new(), 50);
+        triangles += cuts.len();
+        let odd = separate_odd_sets(&p, &index, &x, &HashSet::new(), 50);
+        odd_sets += odd.len();
+        cuts.extend(odd);
+        let all = valid_selections(&p);
+        for cut in &cuts {
+            assert!(cut.violation(&x) > 0.0, "case {case}: {cut:?} not violated");
+            for (sel, _) in &all {
+                let mut y = vec![0.0; p.columns.len()];
+                for &c in &sel.columns {
+                    y[c] = 1.0;
+                }
+                assert!(
+                    cut.violation(&y) <= 1e-12,
+                    "case {case}: {sel:?} violates {cut:?}"
+                );
+            }
+        }
+    }
+    assert!(
+        triangles >= 50 && odd_sets >= 20,
+        "{triangles} triangles, {odd_sets} odd sets"
+    );
+    eprintln!("{triangles} triangles, {odd_sets} odd sets checked");
 }
 
 #[test]

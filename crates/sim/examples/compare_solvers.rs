@@ -26,9 +26,15 @@ fn main() -> anyhow::Result<()> {
     let inputs = load::load(&s)?;
     let cfg = s.dispatch_config()?;
     // COMPARE_CUT_ROUNDS=a,b: the current solver with at most a rounds of cuts as the
-    // reference and b as the candidate, instead of the stock reference.
+    // reference and b as the candidate, instead of the stock reference. COMPARE_ODD_SETS=1:
+    // the current solver with triangle cuts only as the reference, the current one as the
+    // candidate.
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match std::env::var("COMPARE_CUT_ROUNDS") {
+            _ if std::env::var("COMPARE_ODD_SETS").is_ok() => (
+                Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
+                Arc::new(Decomposing::new(HighsSolver)),
+            ),
             Ok(v) => {
                 let (a, b) = v
                     .split_once(',')

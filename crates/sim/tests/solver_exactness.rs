@@ -4,7 +4,7 @@
 //! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
-//! and heuristics; triangle cuts on fractional LPs), and by each change alone; no limit is
+//! and heuristics; triangle and odd-set cuts on fractional LPs), and by each change alone; no limit is
 //! set, so every answer is optimal and the objectives must be equal.
 
 mod common;
@@ -106,6 +106,13 @@ fn every_solver_change_keeps_every_epochs_objective() {
     });
     let cuts = shadow(&s, &inputs, stock(), Decomposing::merged(cuts));
     assert_same_objectives(&cuts, "triangle cuts alone");
+    let odd = HighsWith(Steps {
+        cut_rounds: Steps::CURRENT.cut_rounds,
+        odd_sets: true,
+        ..Steps::STOCK
+    });
+    let odd = shadow(&s, &inputs, stock(), Decomposing::merged(odd));
+    assert_same_objectives(&odd, "triangle and odd-set cuts alone");
     let split = shadow(&s, &inputs, stock(), Decomposing::new(HighsStockSolver));
     assert_same_objectives(&split, "components apart alone");
 }

@@ -1,13 +1,18 @@
-//! Triangle clique cuts for the assignment LP.
+//! Odd-set cuts for the assignment LP: triangles, and any odd set of rows.
 //!
 //! Number the rows of the ILP globally: vehicle `v` is row `v`, request `r` is row
 //! `n_vehicles + r`; a column covers its vehicle's row and its requests' rows, a slack column
-//! only its request's row. Take any three rows `T`. Two columns that each cover at least two
-//! rows of `T` share a row (two 2-subsets of a 3-set meet), so no valid selection holds both:
+//! only its request's row. Take any odd set `S` of `2k + 1` rows. A valid selection uses each
+//! row at most once, so its columns cover at most `2k + 1` rows of `S` between them; a column
+//! covering `a_j = |rows(j) ∩ S|` of them counts `⌊a_j / 2⌋` at most `a_j / 2` times, so
 //!
 //! ```text
-//! Σ_{j : |rows(j) ∩ T| ≥ 2} x_j ≤ 1        for every valid selection x.
+//! Σ_j ⌊a_j / 2⌋ x_j ≤ k        for every valid selection x
 //! ```
+//!
+//! (the rows of `S` summed, halved and rounded down: a {0, ½}-Chvátal–Gomory cut). With three
+//! rows `T` this is the triangle clique cut `Σ_{j : |rows(j) ∩ T| ≥ 2} x_j ≤ 1`: two columns
+//! that each cover two rows of `T` share one.
 //!
 //! The LP relaxation does not know this. Its typical fractional optimum at the peak is an odd
 //! cycle: vehicle 1 takes `{a, b}` at ½, vehicle 2 `{b, c}` at ½, vehicle 3 `{a, c}` at ½, so
@@ -20,14 +25,33 @@
 //! [`separate`] finds triangles violated by an LP point: for two columns with positive value
 //! that share a row `b`, a row `a` of the first only and a row `c` of the second only give
 //! `T = {a, b, c}`; it is kept if the columns covering two of its rows sum to more than 1.
-//! A [`Triangle`] holds every column of the problem that covers two of its rows (the cut
+//! An [`OddSet`] holds every column of the problem that covers two of its rows (the cut
 //! "lifted" to all columns), so it is valid by construction whatever point it was found from.
 //! Measured on the full-day scenario's 17:30–17:50 (a prototype with the same separation,
 //! re-solving from scratch; 34 fractional LPs): one to four rounds of 1–33 cuts made 13 of the
 //! 34 LPs integral, among them one whose MIP had stopped at its 1 s limit with an incumbent
 //! 9,273 s above the optimum; in the 12 others whose optimum the MIP found, the bound came
 //! within 7–77 s of it (from 103–406 s without cuts).
+//!
+//! **Longer odd cycles.** Where no triangle is violated the LP can still sit at ½ on a longer
+//! odd cycle (at the evening peak: vehicle 825 on `{270}` and `{281}`, vehicle 2121 on `{506}`
+//! and `{158, 281}`, vehicle 765 on `{270, 506}`, all at ½, with 18 more columns at ½ around
+//! them; the five rows of vehicles 825, 2121 and requests 270, 281, 506 carry 2½ columns
+//! where at most 2 fit). [`separate_odd_sets`] finds such sets exactly for points like these.
+//! At the point, with `σ_r = 1 − Σ_j a_rj x_j` the slack of row `r` (a request's slack
+//! column, or an unused vehicle), the cut over `S` is violated by
+//!
+//! ```text
+//! ½ (1 − Σ_{r ∈ S} σ_r − Σ_{j : a_j odd} x_j)
+//! ```
+//!
+//! so an odd set of tight rows that every fractional column meets an even number of times is
+//! violated by ½. Those sets are the solutions of a linear system over GF(2) (one equation per
+//! fractional column, one for `|S|` odd), solved by elimination per connected component of
+//! the fractional columns; where it has none, one column at a time may meet `S` oddly (then
+//! the violation is `½ (1 − x_j)`).
 
+use super::decompose::find;
 use super::AssignmentProblem;
 use std::collections::HashSet;
 
@@ -67,40 +91,78 @@ fn rows_of(p: &AssignmentProblem, j: usize) -> impl Iterator<Item = u32> + '_ {
     std::iter::once(c.vehicle).chain(c.requests.iter().map(|&r| p.n_vehicles as u32 + r))
 }
 
-/// One triangle cut: its three rows, ascending, and every column covering at least two.
+/// One odd-set cut: its rows, ascending, and every column covering at least two of them with
+/// its coefficient `⌊a_j / 2⌋`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Triangle {
-    rows: [u32; 3],
+pub struct OddSet {
+    rows: Vec<u32>,
     columns: Vec<u32>,
+    coefficients: Vec<u32>,
 }
 
-impl Triangle {
-    /// The cut over rows `rows` (distinct, ascending) of `p`.
-    pub fn new(p: &AssignmentProblem, index: &RowIndex, rows: [u32; 3]) -> Self {
-        let lists = rows.map(|r| &index.columns_of_row[r as usize]);
-        // A column in two or three of the rows' lists is in the cut.
-        let mut all: Vec<u32> = lists.iter().flat_map(|l| l.iter().copied()).collect();
-        all.sort_unstable();
-        let columns: Vec<u32> = repeated(&all).collect();
-        debug_assert!(columns
+impl OddSet {
+    /// The cut over rows `rows` (distinct, ascending, an odd number of at least three) of `p`.
+    pub fn new(p: &AssignmentProblem, index: &RowIndex, rows: Vec<u32>) -> Self {
+        debug_assert!(rows.len() >= 3 && rows.len() % 2 == 1);
+        debug_assert!(rows.windows(2).all(|w| w[0] < w[1]));
+        // A column appears in the lists of as many rows of the set as it covers.
+        let mut all: Vec<u32> = rows
             .iter()
-            .all(|&j| rows_of(p, j as usize).filter(|r| rows.contains(r)).count() >= 2));
-        Triangle { rows, columns }
+            .flat_map(|&r| index.columns_of_row[r as usize].iter().copied())
+            .collect();
+        all.sort_unstable();
+        let (columns, coefficients): (Vec<u32>, Vec<u32>) = all
+            .chunk_by(|a, b| a == b)
+            .filter(|run| run.len() >= 2)
+            .map(|run| (run[0], run.len() as u32 / 2))
+            .unzip();
+        debug_assert!(columns.iter().zip(&coefficients).all(|(&j, &a)| {
+            rows_of(p, j as usize).filter(|r| rows.contains(r)).count() as u32 / 2 == a
+        }));
+        OddSet {
+            rows,
+            columns,
+            coefficients,
+        }
     }
 
-    /// The three rows.
-    pub fn rows(&self) -> [u32; 3] {
-        self.rows
+    /// The triangle cut over three rows (distinct, ascending).
+    pub fn triangle(p: &AssignmentProblem, index: &RowIndex, rows: [u32; 3]) -> Self {
+        Self::new(p, index, rows.to_vec())
     }
 
-    /// Columns with coefficient 1 (indices into the problem's columns), ascending.
+    /// The rows, ascending.
+    pub fn rows(&self) -> &[u32] {
+        &self.rows
+    }
+
+    /// Columns with a positive coefficient (indices into the problem's columns), ascending.
     pub fn columns(&self) -> &[u32] {
         &self.columns
     }
 
-    /// `Σ x_j` over the cut's columns.
+    /// The coefficient of each of [`OddSet::columns`].
+    pub fn coefficients(&self) -> &[u32] {
+        &self.coefficients
+    }
+
+    /// The right-hand side `k` (the set has `2k + 1` rows).
+    pub fn rhs(&self) -> u32 {
+        (self.rows.len() / 2) as u32
+    }
+
+    /// The left-hand side at `values`.
     pub fn activity(&self, values: &[f64]) -> f64 {
-        self.columns.iter().map(|&j| values[j as usize]).sum()
+        self.columns
+            .iter()
+            .zip(&self.coefficients)
+            .map(|(&j, &a)| f64::from(a) * values[j as usize])
+            .sum()
+    }
+
+    /// By how much `values` exceeds the right-hand side.
+    pub fn violation(&self, values: &[f64]) -> f64 {
+        self.activity(values) - f64::from(self.rhs())
     }
 }
 
@@ -110,9 +172,9 @@ pub fn separate(
     p: &AssignmentProblem,
     index: &RowIndex,
     values: &[f64],
-    known: &HashSet<[u32; 3]>,
+    known: &HashSet<Vec<u32>>,
     max: usize,
-) -> Vec<Triangle> {
+) -> Vec<OddSet> {
     let positive: Vec<usize> = (0..p.columns.len())
         .filter(|&j| values[j] > MIN_VIOLATION)
         .collect();
@@ -123,7 +185,7 @@ pub fn separate(
         }
     }
     let mut tried: HashSet<[u32; 3]> = HashSet::new();
-    let mut found: Vec<(f64, Triangle)> = Vec::new();
+    let mut found: Vec<(f64, OddSet)> = Vec::new();
     for &a in &positive {
         if values[a] >= 1.0 - MIN_VIOLATION {
             continue;
@@ -139,7 +201,7 @@ pub fn separate(
                     for &z in rows_b.iter().filter(|r| !rows_a.contains(r)) {
                         let mut t = [x, shared, z];
                         t.sort_unstable();
-                        if known.contains(&t) || !tried.insert(t) {
+                        if known.contains(t.as_slice()) || !tried.insert(t) {
                             continue;
                         }
                         // Activity over the positive columns (the others are 0).
@@ -150,11 +212,163 @@ pub fn separate(
                         near.sort_unstable();
                         let activity: f64 = repeated(&near).map(|j| values[j]).sum();
                         if activity > 1.0 + MIN_VIOLATION {
-                            found.push((activity, Triangle::new(p, index, t)));
+                            found.push((activity, OddSet::triangle(p, index, t)));
                         }
                     }
                 }
             }
+        }
+    }
+    found.sort_by(|(va, ta), (vb, tb)| vb.total_cmp(va).then(ta.rows.cmp(&tb.rows)));
+    found.truncate(max);
+    found.into_iter().map(|(_, t)| t).collect()
+}
+
+/// A value strictly between 0 and 1 (beyond the tolerance) is fractional.
+fn fractional(x: f64) -> bool {
+    x > MIN_VIOLATION && x < 1.0 - MIN_VIOLATION
+}
+
+/// Components with more rows than this are left alone (elimination is quadratic in them).
+const MAX_SET_ROWS: usize = 4096;
+
+/// A solution of the GF(2) system `equations` (each a bit set over `n` unknowns and its
+/// right-hand side), free unknowns 0; `None` if it has none. Deterministic.
+fn solve_gf2(mut equations: Vec<(Vec<u64>, bool)>, n: usize) -> Option<Vec<bool>> {
+    let bit = |w: &[u64], c: usize| w[c / 64] >> (c % 64) & 1 == 1;
+    let mut pivots: Vec<usize> = Vec::new();
+    let mut top = 0;
+    for c in 0..n {
+        let Some(p) = (top..equations.len()).find(|&i| bit(&equations[i].0, c)) else {
+            continue;
+        };
+        equations.swap(top, p);
+        let (head, tail) = equations.split_at_mut(top);
+        let (pivot, tail) = tail.split_first_mut().expect("row `top` exists");
+        for e in head.iter_mut().chain(tail.iter_mut()) {
+            if bit(&e.0, c) {
+                for (a, b) in e.0.iter_mut().zip(&pivot.0) {
+                    *a ^= b;
+                }
+                e.1 ^= pivot.1;
+            }
+        }
+        pivots.push(c);
+        top += 1;
+    }
+    if equations[top..].iter().any(|e| e.1) {
+        return None;
+    }
+    let mut u = vec![false; n];
+    for (i, &c) in pivots.iter().enumerate() {
+        u[c] = equations[i].1;
+    }
+    Some(u)
+}
+
+/// Odd sets of rows violated by `values` that no triangle need cover (see the module docs),
+/// not among `known`, at most `max`, most violated first (ties by rows): one per connected
+/// component of the fractional columns at most, found by [`solve_gf2`].
+pub fn separate_odd_sets(
+    p: &AssignmentProblem,
+    index: &RowIndex,
+    values: &[f64],
+    known: &HashSet<Vec<u32>>,
+    max: usize,
+) -> Vec<OddSet> {
+    let n_rows = p.n_vehicles + p.n_requests;
+    let mut activity = vec![0.0; n_rows];
+    for (j, &x) in values.iter().enumerate() {
+        if x > MIN_VIOLATION {
+            for r in rows_of(p, j) {
+                activity[r as usize] += x;
+            }
+        }
+    }
+    let tight = |r: u32| activity[r as usize] >= 1.0 - MIN_VIOLATION;
+    let frac: Vec<usize> = (0..p.columns.len())
+        .filter(|&j| fractional(values[j]))
+        .collect();
+    // Components: fractional columns joined by the tight rows they share.
+    let mut parent: Vec<usize> = (0..frac.len()).collect();
+    let mut first_of_row: Vec<Option<usize>> = vec![None; n_rows];
+    for (k, &j) in frac.iter().enumerate() {
+        for r in rows_of(p, j).filter(|&r| tight(r)) {
+            match first_of_row[r as usize] {
+                None => first_of_row[r as usize] = Some(k),
+                Some(o) => {
+                    let (a, b) = (find(&mut parent, o), find(&mut parent, k));
+                    parent[a.max(b)] = a.min(b);
+                }
+            }
+        }
+    }
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); frac.len()];
+    for (k, &j) in frac.iter().enumerate() {
+        let c = find(&mut parent, k);
+        members[c].push(j);
+    }
+    let mut found: Vec<(f64, OddSet)> = Vec::new();
+    for cols in members.iter().filter(|m| !m.is_empty()) {
+        let mut rows: Vec<u32> = cols
+            .iter()
+            .flat_map(|&j| rows_of(p, j))
+            .filter(|&r| tight(r))
+            .collect();
+        rows.sort_unstable();
+        rows.dedup();
+        if rows.len() < 3 || rows.len() > MAX_SET_ROWS {
+            continue;
+        }
+        let n = rows.len();
+        let words = n.div_ceil(64);
+        let equation = |j: usize| {
+            let mut w = vec![0u64; words];
+            for r in rows_of(p, j) {
+                if let Ok(i) = rows.binary_search(&r) {
+                    w[i / 64] |= 1 << (i % 64);
+                }
+            }
+            (w, false)
+        };
+        let odd = {
+            let mut w = vec![u64::MAX; words];
+            if n % 64 != 0 {
+                w[words - 1] = (1u64 << (n % 64)) - 1;
+            }
+            (w, true)
+        };
+        let all: Vec<(Vec<u64>, bool)> = cols.iter().map(|&j| equation(j)).collect();
+        let with = |skip: Option<usize>| {
+            let mut eqs: Vec<(Vec<u64>, bool)> = all
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| Some(*k) != skip)
+                .map(|(_, e)| e.clone())
+                .collect();
+            eqs.push(odd.clone());
+            solve_gf2(eqs, n)
+        };
+        // Every column even first; else let one column (the least valued first) be odd.
+        let mut relax: Vec<usize> = (0..cols.len()).collect();
+        relax.sort_by(|&a, &b| values[cols[a]].total_cmp(&values[cols[b]]).then(a.cmp(&b)));
+        let solution = with(None).or_else(|| relax.iter().take(16).find_map(|&k| with(Some(k))));
+        let Some(u) = solution else {
+            continue;
+        };
+        let set: Vec<u32> = rows
+            .iter()
+            .zip(&u)
+            .filter(|(_, &b)| b)
+            .map(|(&r, _)| r)
+            .collect();
+        if set.len() < 3 || known.contains(&set) {
+            continue;
+        }
+        let cut = OddSet::new(p, index, set);
+        let v = cut.violation(values);
+        if v > MIN_VIOLATION {
+            found.push((v, cut));
         }
     }
     found.sort_by(|(va, ta), (vb, tb)| vb.total_cmp(va).then(ta.rows.cmp(&tb.rows)));
@@ -215,7 +429,7 @@ mod tests {
                     x[c] = 1.0;
                 }
                 for t in &cuts {
-                    assert!(t.activity(&x) <= 1.0, "{sel:?} violates {t:?}");
+                    assert!(t.violation(&x) <= 0.0, "{sel:?} violates {t:?}");
                 }
             }
         }

@@ -46,7 +46,8 @@ impl<S: AssignmentSolver> Decomposing<S> {
     }
 }
 
-fn find(p: &mut [usize], mut x: usize) -> usize {
+/// The root of `x` in the union-find forest `p` (halving the path on the way).
+pub(super) fn find(p: &mut [usize], mut x: usize) -> usize {
     while p[x] != x {
         p[x] = p[p[x]];
         x = p[x];

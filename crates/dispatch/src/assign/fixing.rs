@@ -18,13 +18,13 @@
 //! solver's accuracy; a tolerance only guards the floating-point sums. Slack columns
 //! (`χ_r`, one row, cost `c_ko`) are treated the same way.
 //!
-//! Valid inequalities with 0/1 coefficients and right-hand side 1 ([`super::cuts`]'s
-//! triangles) are rows like the vehicle rows: every valid selection gives them 0 or 1, so
-//! with prices `π_k` (≤ 0 at an LP optimum) they add `Σ_k min(0, π_k)` to `L` and take
-//! `π_k` off the reduced cost of every column in them. Their prices come from the LP with the
+//! Valid inequalities `Σ_j a_kj x_j ≤ b_k` with `a_kj ≥ 0` ([`super::cuts`]'s odd sets) are
+//! rows like the vehicle rows: every valid selection gives them a value in `[0, b_k]`, so
+//! with prices `π_k` (≤ 0 at an LP optimum) they add `Σ_k min(0, π_k b_k)` to `L` and take
+//! `π_k a_kj` off the reduced cost of column `j`. Their prices come from the LP with the
 //! cuts, whose bound is stronger, so fixing removes more.
 
-use super::cuts::Triangle;
+use super::cuts::OddSet;
 use super::AssignmentProblem;
 
 /// Row prices: one per request row, one per vehicle (0 for vehicles without columns), one
@@ -36,7 +36,7 @@ pub struct Prices {
     /// Per vehicle.
     pub vehicle: Vec<f64>,
     /// Per cut: the cut and its price.
-    pub cuts: Vec<(Triangle, f64)>,
+    pub cuts: Vec<(OddSet, f64)>,
 }
 
 /// What survives fixing.
@@ -72,8 +72,8 @@ pub fn reduced_costs(p: &AssignmentProblem, y: &Prices) -> Vec<f64> {
         })
         .collect();
     for (cut, price) in &y.cuts {
-        for &j in cut.columns() {
-            d[j as usize] -= price;
+        for (&j, &a) in cut.columns().iter().zip(cut.coefficients()) {
+            d[j as usize] -= price * f64::from(a);
         }
     }
     d
@@ -103,7 +103,10 @@ pub fn fix_with(p: &AssignmentProblem, y: &Prices, col_d: &[f64], upper: f64) ->
             .filter(|(_, u)| **u)
             .map(|(v, _)| v.min(0.0))
             .sum::<f64>()
-        + y.cuts.iter().map(|(_, pi)| pi.min(0.0)).sum::<f64>();
+        + y.cuts
+            .iter()
+            .map(|(cut, pi)| (pi * f64::from(cut.rhs())).min(0.0))
+            .sum::<f64>();
     let n: f64 = col_d.iter().map(|d| d.min(0.0)).sum::<f64>()
         + slack_d.iter().flatten().map(|d| d.min(0.0)).sum::<f64>();
     let bound = l + n;
@@ -112,7 +115,10 @@ pub fn fix_with(p: &AssignmentProblem, y: &Prices, col_d: &[f64], upper: f64) ->
         + upper.abs()
         + y.request.iter().map(|v| v.abs()).sum::<f64>()
         + y.vehicle.iter().map(|v| v.abs()).sum::<f64>()
-        + y.cuts.iter().map(|(_, pi)| pi.abs()).sum::<f64>();
+        + y.cuts
+            .iter()
+            .map(|(cut, pi)| pi.abs() * f64::from(cut.rhs()))
+            .sum::<f64>();
     let tol = 1e-9 * scale + 1e-6;
     let keep = |d: f64| bound + d <= upper + tol;
     Kept {

@@ -94,6 +94,9 @@ pub struct Steps {
     pub mip: MipStages,
     /// At most this many rounds of triangle cuts ([`super::cuts`]) on a fractional LP.
     pub cut_rounds: usize,
+    /// Whether a round that finds no violated triangle looks for longer odd sets
+    /// ([`super::cuts::separate_odd_sets`]).
+    pub odd_sets: bool,
 }
 
 impl Steps {
@@ -101,6 +104,12 @@ impl Steps {
     pub const CURRENT: Steps = Steps {
         mip: MipStages::LEAN,
         cut_rounds: 8,
+        odd_sets: true,
+    };
+    /// [`Steps::CURRENT`] with triangle cuts only: the solver before the longer odd sets.
+    pub const TRIANGLES_ONLY: Steps = Steps {
+        odd_sets: false,
+        ..Steps::CURRENT
     };
     /// [`Steps::CURRENT`] without the cuts: the solver before them.
     pub const BEFORE_CUTS: Steps = Steps {
@@ -111,6 +120,7 @@ impl Steps {
     pub const STOCK: Steps = Steps {
         mip: MipStages::STOCK,
         cut_rounds: 0,
+        odd_sets: false,
     };
 }
 
@@ -229,7 +239,7 @@ fn solve(
             .filter(|&r| p.slack[r].is_some())
             .collect(),
     };
-    let lp = solve_lp(p, &all, cfg, steps.cut_rounds)?;
+    let lp = solve_lp(p, &all, cfg, steps)?;
     if lp.integral {
         let status = match lp.prices.cuts.len() {
             0 => "Optimal (integral LP)".to_string(),
@@ -477,12 +487,12 @@ fn solve_lp(
     p: &AssignmentProblem,
     sub: &Subset,
     cfg: &SolverConfig,
-    cut_rounds: usize,
+    steps: Steps,
 ) -> Result<Lp, SolverError> {
     let (model, vrow, n_vrows) = highs_model(p, sub, cfg, None)?;
     let mut solved = run_lp(model)?;
     let mut lp = read_lp(p, sub, &solved, &vrow, n_vrows, Vec::new())?;
-    if lp.integral || cut_rounds == 0 {
+    if lp.integral || steps.cut_rounds == 0 {
         return Ok(lp);
     }
     let index = cuts::RowIndex::new(p);
@@ -497,25 +507,27 @@ fn solve_lp(
         .map(|_| numbering.add_column(0.0, 0.0..=1.0))
         .collect();
     let mut known = HashSet::new();
-    for _ in 0..cut_rounds {
-        let new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
+    for _ in 0..steps.cut_rounds {
+        let mut new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
+        if new.is_empty() && steps.odd_sets {
+            new = cuts::separate_odd_sets(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
+        }
         if new.is_empty() {
             break;
         }
         let mut model = highs::Model::from(solved);
         for t in &new {
-            known.insert(t.rows());
+            known.insert(t.rows().to_vec());
             let row = t
                 .columns()
                 .iter()
-                .filter_map(|&j| model_col[j as usize])
-                .map(|k| (handles[k], 1.0));
+                .zip(t.coefficients())
+                .filter_map(|(&j, &a)| model_col[j as usize].map(|k| (handles[k], f64::from(a))));
             model
-                .try_add_row(..=1.0, row)
+                .try_add_row(..=f64::from(t.rhs()), row)
                 .map_err(|e| SolverError(format!("adding a cut: {e:?}")))?;
         }
-        let mut all_cuts: Vec<cuts::Triangle> =
-            lp.prices.cuts.into_iter().map(|(t, _)| t).collect();
+        let mut all_cuts: Vec<cuts::OddSet> = lp.prices.cuts.into_iter().map(|(t, _)| t).collect();
         all_cuts.extend(new);
         solved = run_lp(model)?;
         lp = read_lp(p, sub, &solved, &vrow, n_vrows, all_cuts)?;
@@ -545,7 +557,7 @@ fn read_lp(
     solved: &highs::SolvedModel,
     vrow: &[Option<usize>],
     n_vrows: usize,
-    cuts: Vec<cuts::Triangle>,
+    cuts: Vec<cuts::OddSet>,
 ) -> Result<Lp, SolverError> {
     let sol = solved.get_solution();
     let (vals, duals) = (sol.columns(), sol.dual_rows());
