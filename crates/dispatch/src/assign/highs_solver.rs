@@ -4,9 +4,10 @@
 //! 1. The LP relaxation over every column (dual simplex, no presolve). Set-partitioning LPs of
 //!    this kind are often integral, and an integral LP optimum is an ILP optimum. If it is
 //!    fractional, rounds of triangle cuts ([`super::cuts`]: valid inequalities every selection
-//!    satisfies), each re-solved from the previous basis, until it is integral (then it is an
-//!    ILP optimum too) or no cut is violated ([`Steps::cut_rounds`]). The cuts' prices then
-//!    take part in the fixing of step 3, whose bound they strengthen.
+//!    satisfies) or, in a round where no triangle is violated, longer odd-set cuts, each
+//!    re-solved from the previous basis, until it is integral (then it is an ILP optimum too)
+//!    or no cut is violated ([`Steps::cut_rounds`]). The cuts' prices then take part in the
+//!    fixing of step 3, whose bound they strengthen.
 //! 2. If it is fractional, an incumbent: the best of the caller's warm start, a greedy guided
 //!    by the LP values, and a small MIP over the LP's support plus the columns of least
 //!    reduced cost (as many as there are rows). The LP is nearly integral, so this MIP is
@@ -36,6 +37,12 @@
 //! (0.45). The 1 s limit stopped the solver without cuts in 12 problems and the one with
 //! them in 1; the objectives were equal wherever no limit bound, and in the 11 problems where
 //! they differed the solver with cuts had the lower one.
+//!
+//! The odd sets (a later session), paired the same way (`COMPARE_ODD_SETS=1`, triangle cuts
+//! only against triangles and odd sets, same window, 129 problems): 34.48 s against 27.23 s
+//! (0.79). With odd sets, 116 of the 129 problems ended with every component's LP integral
+//! (67 with triangles alone) and 8 needed a MIP (54); in the one problem the 1 s limit
+//! stopped with triangles alone, the odd sets made the LP integral, 7,092 s better.
 
 use super::cuts;
 use super::fixing::{self, Prices};
