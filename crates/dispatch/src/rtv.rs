@@ -12,7 +12,6 @@ use crate::route::Route;
 use crate::rv::RvGraph;
 use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
-use std::collections::HashSet;
 use std::time::{Duration, Instant};
 
 /// A feasible trip for one vehicle.
@@ -131,9 +130,16 @@ fn vehicle_trips(
             level.push(vec![r]);
         }
     }
+    // One buffer each for the candidate, its subsets and its requests, reused (most
+    // candidates are infeasible and need no copy).
+    let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
+    let mut sub: Vec<PoolIdx> = Vec::with_capacity(max_k);
+    let mut batch: Vec<&PoolRequest> = Vec::with_capacity(max_k);
     let mut k = 2;
     while k <= max_k && level.len() >= 2 && !out.truncated {
-        let known: HashSet<&[PoolIdx]> = level.iter().map(Vec::as_slice).collect();
+        // Each level is sorted lexicographically (level 1 is, and joining in this order keeps
+        // it so), so a subset is found by binary search.
+        debug_assert!(level.windows(2).all(|w| w[0] < w[1]));
         let mut next: Vec<Vec<PoolIdx>> = Vec::new();
         'outer: for i in 0..level.len() {
             for j in i + 1..level.len() {
@@ -146,11 +152,11 @@ fn vehicle_trips(
                 if k == 2 && !rv.shareable(x, y) {
                     continue;
                 }
-                let mut cand = a.clone();
+                cand.clear();
+                cand.extend_from_slice(a);
                 cand.push(y);
                 if k > 2 {
                     // Every (k-1)-subset must be a feasible trip of this vehicle.
-                    let mut sub = Vec::with_capacity(k - 1);
                     let all = (0..k).all(|skip| {
                         sub.clear();
                         sub.extend(
@@ -159,7 +165,7 @@ fn vehicle_trips(
                                 .filter(|(p, _)| *p != skip)
                                 .map(|(_, r)| *r),
                         );
-                        known.contains(sub.as_slice())
+                        level.binary_search(&sub).is_ok()
                     });
                     if !all {
                         continue;
@@ -168,12 +174,14 @@ fn vehicle_trips(
                 if over(&mut out) {
                     break 'outer;
                 }
-                if let Some(route) = planner.plan(v, &reqs(&cand), &mut nodes) {
+                batch.clear();
+                batch.extend(cand.iter().map(|&r| snap.request(r)));
+                if let Some(route) = planner.plan(v, &batch, &mut nodes) {
                     out.trips.push(Trip {
                         requests: cand.clone(),
                         route,
                     });
-                    next.push(cand);
+                    next.push(cand.clone());
                 }
             }
         }

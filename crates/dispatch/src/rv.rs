@@ -128,6 +128,41 @@ pub fn request_edges(
         .collect()
 }
 
+/// Per request `a`, the requests `b` whose origin an empty vehicle starting from `a`'s origin
+/// now reaches by `b`'s pickup deadline (one bit each), asked one origin at a time so that the
+/// table reads one row per request: the request–request scan needs both directions of every
+/// pair, and asking the second one pair by pair read the table column-wise.
+fn reach(planner: &Planner<'_>, snap: &Snapshot, live: &[bool]) -> Vec<Vec<u64>> {
+    let oracle = planner.times().lower();
+    let words = snap.requests.len().div_ceil(64);
+    snap.requests
+        .par_iter()
+        .enumerate()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(to, out), (a, ra)| {
+                let mut bits = vec![0u64; words];
+                if !live[a] {
+                    return bits;
+                }
+                to.clear();
+                to.extend(
+                    snap.requests
+                        .iter()
+                        .map(|rb| (rb.origin, rb.pickup_deadline - snap.now)),
+                );
+                oracle.tt_from_within(ra.origin, to, out);
+                for (b, t) in out.iter().enumerate() {
+                    if t.is_some() {
+                        bits[b / 64] |= 1 << (b % 64);
+                    }
+                }
+                bits
+            },
+        )
+        .collect()
+}
+
 /// RR edges of request `a` with every later request.
 fn rr_row(
     planner: &Planner<'_>,
@@ -135,21 +170,18 @@ fn rr_row(
     a: usize,
     cap: u8,
     live: &[bool],
+    reach: &[Vec<u64>],
     nodes: &mut u64,
 ) -> Vec<PoolIdx> {
-    let oracle = planner.times().lower();
     let ra = &snap.requests[a];
+    let reaches = |x: usize, y: usize| reach[x][y / 64] >> (y % 64) & 1 == 1;
     let mut out = Vec::new();
     for (b, rb) in snap.requests.iter().enumerate().skip(a + 1) {
         if !live[b] {
             continue;
         }
-        let ab = oracle
-            .tt_within(ra.origin, rb.origin, rb.pickup_deadline - snap.now)
-            .is_some();
-        let ba = oracle
-            .tt_within(rb.origin, ra.origin, ra.pickup_deadline - snap.now)
-            .is_some();
+        let ab = reaches(a, b);
+        let ba = reaches(b, a);
         if !ab && !ba {
             continue;
         }
@@ -242,6 +274,7 @@ pub fn assemble(
         .iter()
         .map(|e| !skip_unserviceable || !e.is_empty())
         .collect();
+    let reach = reach(planner, snap, &live);
     let half: Vec<(Vec<PoolIdx>, u64)> = (0..snap.requests.len())
         .into_par_iter()
         .map(|a| {
@@ -249,7 +282,7 @@ pub fn assemble(
             if !live[a] {
                 return (Vec::new(), 0);
             }
-            let mut row = rr_row(planner, snap, a, cap, &live, &mut n);
+            let mut row = rr_row(planner, snap, a, cap, &live, &reach, &mut n);
             row.retain(|&b| live[b.idx()]);
             (row, n)
         })

@@ -19,6 +19,13 @@ use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::{Seconds, Times};
+use std::cell::RefCell;
+
+thread_local! {
+    /// Each thread's leg table, reused by its searches (one allocation per thread, not per
+    /// search: the RTV step runs millions of searches an hour at the peak).
+    static LEGS: RefCell<Vec<i64>> = const { RefCell::new(Vec::new()) };
+}
 
 /// `Dfs::legs` entry of a leg not yet asked.
 const UNKNOWN: i64 = -1;
@@ -29,7 +36,7 @@ struct Dfs<'a> {
     /// The vehicle: leg origin index `specs.len()`.
     v: &'a VehicleState,
     /// Travel time in ms from origin `i` (a stop, or the start) to stop `j` at `i * n + j`.
-    legs: Vec<i64>,
+    legs: &'a mut [i64],
     /// Fixed times: a leg's time does not depend on when it departs.
     fixed: bool,
     /// The metric key each `legs` entry was asked for (hourly times only).
@@ -161,20 +168,41 @@ impl Dfs<'_> {
     }
 }
 
-/// The cheapest feasible order of `specs` for `v`, as indices into `specs`.
+/// The cheapest feasible order of `specs` for `v`, as indices into `specs` (the first
+/// `specs.len()` entries).
 pub(crate) fn search(
     times: &Times<'_>,
     v: &VehicleState,
     specs: &[Spec],
     pruning: Pruning,
     nodes: &mut u64,
-) -> Option<Vec<u8>> {
+) -> Option<[u8; MAX_STOPS]> {
+    let size = (specs.len() + 1) * specs.len();
+    LEGS.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut legs) => {
+            legs.clear();
+            legs.resize(size, UNKNOWN);
+            search_with(times, v, specs, pruning, nodes, &mut legs)
+        }
+        // A search inside a search on this thread (none today): a table of its own.
+        Err(_) => search_with(times, v, specs, pruning, nodes, &mut vec![UNKNOWN; size]),
+    })
+}
+
+fn search_with(
+    times: &Times<'_>,
+    v: &VehicleState,
+    specs: &[Spec],
+    pruning: Pruning,
+    nodes: &mut u64,
+    legs: &mut [i64],
+) -> Option<[u8; MAX_STOPS]> {
     let n = specs.len();
     let mut d = Dfs {
         times,
         specs,
         v,
-        legs: vec![UNKNOWN; (n + 1) * n],
+        legs,
         fixed: times.is_fixed(),
         keys: if times.is_fixed() {
             Vec::new()
@@ -200,5 +228,5 @@ pub(crate) fn search(
         d.go(0, n, v.time, v.load(), 0, 0);
     }
     *nodes += d.nodes;
-    d.found.then(|| d.best_order[..specs.len()].to_vec())
+    d.found.then_some(d.best_order)
 }

@@ -44,7 +44,7 @@ pub(crate) fn search(
 ) -> Option<Vec<u8>> {
     let n_on = v.onboard.len();
     let mut order: Vec<u8> = if n_on <= exhaustive_max {
-        exhaustive::search(times, v, &specs[..n_on], Pruning::AtArrival, nodes)?
+        exhaustive::search(times, v, &specs[..n_on], Pruning::AtArrival, nodes)?[..n_on].to_vec()
     } else {
         let mut o: Vec<u8> = (0..n_on as u8).collect();
         o.sort_by_key(|&i| (specs[i as usize].deadline, i));

@@ -215,7 +215,7 @@ impl<'a> Planner<'a> {
         }
         if specs.len() <= self.cfg.exhaustive_max_stops {
             let order = exhaustive::search(self.times, v, &specs, self.pruning, nodes)?;
-            Some(materialise(self.times, v, &specs, &order))
+            Some(materialise(self.times, v, &specs, &order[..specs.len()]))
         } else {
             let order =
                 insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
