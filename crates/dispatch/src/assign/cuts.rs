@@ -229,8 +229,14 @@ fn fractional(x: f64) -> bool {
     x > MIN_VIOLATION && x < 1.0 - MIN_VIOLATION
 }
 
-/// Components with more rows than this are left alone (elimination is quadratic in them).
-const MAX_SET_ROWS: usize = 4096;
+/// Components with more rows than this are left alone: elimination costs rows × columns ×
+/// rows / 64 word operations (the fractional components at the full day's peak have tens of
+/// rows).
+const MAX_SET_ROWS: usize = 512;
+
+/// Components with more rows than this get no second try with one column let odd (each try
+/// is an elimination of its own).
+const MAX_RELAX_ROWS: usize = 128;
 
 /// A solution of the GF(2) system `equations` (each a bit set over `n` unknowns and its
 /// right-hand side), free unknowns 0; `None` if it has none. Deterministic.
@@ -352,7 +358,8 @@ pub fn separate_odd_sets(
         // Every column even first; else let one column (the least valued first) be odd.
         let mut relax: Vec<usize> = (0..cols.len()).collect();
         relax.sort_by(|&a, &b| values[cols[a]].total_cmp(&values[cols[b]]).then(a.cmp(&b)));
-        let solution = with(None).or_else(|| relax.iter().take(16).find_map(|&k| with(Some(k))));
+        let tries = if n <= MAX_RELAX_ROWS { 16 } else { 0 };
+        let solution = with(None).or_else(|| relax.iter().take(tries).find_map(|&k| with(Some(k))));
         let Some(u) = solution else {
             continue;
         };
