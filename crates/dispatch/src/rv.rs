@@ -14,7 +14,7 @@ use crate::planner::Planner;
 use crate::route::Route;
 use crate::snapshot::{PoolIdx, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
-use ridepool_network::{Seconds, Times};
+use ridepool_network::{NodeId, Seconds, Times};
 
 /// Request–vehicle and request–request edges of one epoch. The outer vectors are indexed by
 /// [`PoolIdx`] (per request) or [`VehicleId`] (per vehicle).
@@ -55,6 +55,20 @@ impl RvGraph {
     }
 }
 
+/// Each pool request's origin with the time left from `at` to its pickup deadline, in pool
+/// order: the targets of one bounded scan ([`TravelTimeOracle::tt_from_within`]) from a node
+/// left at `at`.
+///
+/// [`TravelTimeOracle::tt_from_within`]: ridepool_network::TravelTimeOracle::tt_from_within
+fn origin_limits(snap: &Snapshot, at: Seconds, to: &mut Vec<(NodeId, Seconds)>) {
+    to.clear();
+    to.extend(
+        snap.requests
+            .iter()
+            .map(|r| (r.origin, r.pickup_deadline - at)),
+    );
+}
+
 /// Candidate vehicles for every request: reach the origin by the pickup deadline.
 ///
 /// Asked vehicle by vehicle (each vehicle's reachable requests in one
@@ -74,12 +88,7 @@ pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> V
                     return Vec::new();
                 }
                 // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
-                to.clear();
-                to.extend(
-                    snap.requests
-                        .iter()
-                        .map(|r| (r.origin, r.pickup_deadline - v.time)),
-                );
+                origin_limits(snap, v.time, to);
                 oracle.tt_from_within(v.node, to, out);
                 out.iter()
                     .enumerate()
@@ -135,31 +144,25 @@ pub fn request_edges(
 fn reach(planner: &Planner<'_>, snap: &Snapshot, live: &[bool]) -> Vec<Vec<u64>> {
     let oracle = planner.times().lower();
     let words = snap.requests.len().div_ceil(64);
+    // Every virtual vehicle leaves now: one target list for all of them.
+    let mut to = Vec::new();
+    origin_limits(snap, snap.now, &mut to);
     snap.requests
         .par_iter()
         .enumerate()
-        .map_init(
-            || (Vec::new(), Vec::new()),
-            |(to, out), (a, ra)| {
-                let mut bits = vec![0u64; words];
-                if !live[a] {
-                    return bits;
+        .map_init(Vec::new, |out, (a, ra)| {
+            let mut bits = vec![0u64; words];
+            if !live[a] {
+                return bits;
+            }
+            oracle.tt_from_within(ra.origin, &to, out);
+            for (b, t) in out.iter().enumerate() {
+                if t.is_some() {
+                    bits[b / 64] |= 1 << (b % 64);
                 }
-                to.clear();
-                to.extend(
-                    snap.requests
-                        .iter()
-                        .map(|rb| (rb.origin, rb.pickup_deadline - snap.now)),
-                );
-                oracle.tt_from_within(ra.origin, to, out);
-                for (b, t) in out.iter().enumerate() {
-                    if t.is_some() {
-                        bits[b / 64] |= 1 << (b % 64);
-                    }
-                }
-                bits
-            },
-        )
+            }
+            bits
+        })
         .collect()
 }
 

@@ -29,13 +29,14 @@ fn main() -> anyhow::Result<()> {
     // reference and b as the candidate, instead of the stock reference. COMPARE_ODD_SETS=1:
     // the current solver with triangle cuts only as the reference, the current one as the
     // candidate.
+    let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
-        match std::env::var("COMPARE_CUT_ROUNDS") {
-            _ if std::env::var("COMPARE_ODD_SETS").is_ok() => (
+        match (odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
+            (true, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
                 Arc::new(Decomposing::new(HighsSolver)),
             ),
-            Ok(v) => {
+            (false, Ok(v)) => {
                 let (a, b) = v
                     .split_once(',')
                     .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
@@ -47,7 +48,7 @@ fn main() -> anyhow::Result<()> {
                 };
                 (with(a)?, with(b)?)
             }
-            Err(_) => (
+            (false, Err(_)) => (
                 Arc::new(Decomposing::merged(HighsStockSolver)),
                 Arc::new(Decomposing::new(HighsSolver)),
             ),

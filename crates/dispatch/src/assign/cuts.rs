@@ -186,14 +186,11 @@ pub fn separate(
     }
     let mut tried: HashSet<[u32; 3]> = HashSet::new();
     let mut found: Vec<(f64, OddSet)> = Vec::new();
-    for &a in &positive {
-        if values[a] >= 1.0 - MIN_VIOLATION {
-            continue;
-        }
+    for &a in positive.iter().filter(|&&a| fractional(values[a])) {
         let rows_a: Vec<u32> = rows_of(p, a).collect();
         for &shared in &rows_a {
             for &b in &positive_of_row[shared as usize] {
-                if b <= a || values[b] >= 1.0 - MIN_VIOLATION {
+                if b <= a || !fractional(values[b]) {
                     continue;
                 }
                 let rows_b: Vec<u32> = rows_of(p, b).collect();
@@ -219,6 +216,12 @@ pub fn separate(
             }
         }
     }
+    most_violated(found, max)
+}
+
+/// The `max` cuts of `found` (each with its violation, or activity) violated most, ties by
+/// rows, so the result depends only on the inputs.
+fn most_violated(mut found: Vec<(f64, OddSet)>, max: usize) -> Vec<OddSet> {
     found.sort_by(|(va, ta), (vb, tb)| vb.total_cmp(va).then(ta.rows.cmp(&tb.rows)));
     found.truncate(max);
     found.into_iter().map(|(_, t)| t).collect()
@@ -378,9 +381,7 @@ pub fn separate_odd_sets(
             found.push((v, cut));
         }
     }
-    found.sort_by(|(va, ta), (vb, tb)| vb.total_cmp(va).then(ta.rows.cmp(&tb.rows)));
-    found.truncate(max);
-    found.into_iter().map(|(_, t)| t).collect()
+    most_violated(found, max)
 }
 
 #[cfg(test)]
