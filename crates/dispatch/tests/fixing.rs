@@ -6,12 +6,18 @@
 //! * On problems built to have fractional LP relaxations (odd cycles of pair trips), the
 //!   HiGHS solver (LP, support MIP, fixing, reduced MIP) returns the brute-force optimum,
 //!   with and without a time limit, and the fractional path is exercised.
+//! * Pricing (the LPs over a few columns, adding those of negative reduced cost) reaches the
+//!   objective of the LP over all columns, with and without cuts, from any start, and the
+//!   solver with it returns the brute-force optimum.
 
 mod common;
 use common::{valid_selections, Lcg};
 use ridepool_dispatch::assign::cuts::{OddSet, RowIndex};
 use ridepool_dispatch::assign::fixing::{fix, Prices};
-use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsWith, Steps};
+use ridepool_dispatch::assign::highs_solver::{
+    lp_relaxation, HighsSolver, HighsWith, Pricing, Steps,
+};
+use ridepool_dispatch::assign::Selection;
 use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
 use ridepool_dispatch::config::SolverConfig;
 
@@ -358,4 +364,155 @@ fn node_limit_is_a_deterministic_valid_budget() {
             "{obj} worse than greedy {greedy_obj}"
         );
     }
+}
+
+/// A problem with many columns per row (so that a pricing start leaves most out), some
+/// requests that must be covered, and odd cycles of pair trips in a third of the cases (so
+/// that cuts are added and columns are priced in after them).
+fn dense_problem(rng: &mut Lcg) -> AssignmentProblem {
+    if rng.below(3) == 0 {
+        let mut p = odd_cycle_problem(rng);
+        // More columns per row: extra singles and pairs over the cycle's requests.
+        for _ in 0..4 + rng.below(6) {
+            let v = rng.below(p.n_vehicles as u64) as usize;
+            let mut reqs: Vec<u32> = (0..1 + rng.below(2))
+                .map(|_| rng.below(p.n_requests as u64) as u32)
+                .collect();
+            reqs.sort_unstable();
+            reqs.dedup();
+            p.columns.push(col(v, &reqs, 20.0 + rng.below(150) as f64));
+        }
+        return p;
+    }
+    let (nv, nr) = (3 + rng.below(2) as usize, 4 + rng.below(4) as usize);
+    let mut columns = Vec::new();
+    for v in 0..nv {
+        for _ in 0..3 + rng.below(5) {
+            let mut reqs: Vec<u32> = (0..1 + rng.below(3))
+                .map(|_| rng.below(nr as u64) as u32)
+                .collect();
+            reqs.sort_unstable();
+            reqs.dedup();
+            let cost = (reqs.len() as u64 * 40 + rng.below(200)) as f64;
+            columns.push(col(v, &reqs, cost));
+        }
+    }
+    let slack = (0..nr)
+        .map(|_| (rng.below(4) != 0).then(|| 60.0 + rng.below(200) as f64))
+        .collect();
+    problem(nv, nr, columns, slack)
+}
+
+/// Pricing from 0, 1 and 3 columns per row (and from no warm start, so that a must-cover
+/// request can make the first restricted LP infeasible) gives the objective of the LP over
+/// all columns, with and without cuts, and the whole solver with it the brute-force optimum.
+/// Not vacuous: most cases leave columns out of the last LP, and most price columns in.
+#[test]
+fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
+    let mut rng = Lcg(4242);
+    let cfg = SolverConfig::default();
+    let (mut solved, mut left_out, mut with_cuts) = (0, 0, 0);
+    let (mut empty_starts, mut priced_in, mut full_solves) = (0, 0, 0);
+    for case in 0..300 {
+        let p = dense_problem(&mut rng);
+        let opt = valid_selections(&p)
+            .into_iter()
+            .map(|(_, o)| o)
+            .fold(f64::INFINITY, f64::min);
+        if !opt.is_finite() {
+            continue; // a must-cover request no selection can serve
+        }
+        solved += 1;
+        let greedy_warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        let no_warm = Selection {
+            columns: Vec::new(),
+        };
+        let unpriced_plain = Steps {
+            pricing: None,
+            ..Steps::BEFORE_CUTS
+        };
+        let plain = lp_relaxation(&p, &no_warm, &cfg, unpriced_plain)
+            .expect("full LP")
+            .objective;
+        for steps in [Steps::BEFORE_CUTS, Steps::CURRENT] {
+            let full = lp_relaxation(
+                &p,
+                &no_warm,
+                &cfg,
+                Steps {
+                    pricing: None,
+                    ..steps
+                },
+            )
+            .expect("full LP");
+            assert_eq!(full.model_columns, p.columns.len());
+            for start_per_row in [0, 1, 3] {
+                for warm in [&greedy_warm, &no_warm] {
+                    let priced = Steps {
+                        pricing: Some(Pricing { start_per_row }),
+                        ..steps
+                    };
+                    let lp = lp_relaxation(&p, warm, &cfg, priced).expect("priced LP");
+                    if steps.cut_rounds == 0 {
+                        // Without cuts both solve the same LP.
+                        assert!(
+                            (lp.objective - full.objective).abs() < 1e-6,
+                            "case {case}, start {start_per_row}: priced LP {} vs full {}",
+                            lp.objective,
+                            full.objective
+                        );
+                    } else {
+                        // With cuts, each may stop at another round (other fractional
+                        // points give other cuts); both lie between the LP and the optimum.
+                        assert!(lp.objective <= opt + 1e-6, "case {case}: LP above optimum");
+                        assert!(
+                            lp.objective >= plain - 1e-6,
+                            "case {case}: LP with cuts {} below the LP {plain}",
+                            lp.objective
+                        );
+                        with_cuts += usize::from(lp.cuts > 0);
+                    }
+                    left_out += usize::from(lp.model_columns < p.columns.len());
+                    if start_per_row == 0 {
+                        // The start held the warm start's columns alone.
+                        empty_starts += 1;
+                        priced_in += usize::from(lp.model_columns > warm.columns.len());
+                    }
+                    if p.evaluate(warm).is_none() {
+                        // The solver needs a valid warm start (the dispatcher always has
+                        // one); without it, only its LP is checked.
+                        continue;
+                    }
+                    full_solves += 1;
+                    let out = HighsWith(priced).solve(&p, warm, &cfg).expect("highs");
+                    let got = p
+                        .evaluate(&Selection {
+                            columns: out.columns.clone(),
+                        })
+                        .expect("valid selection");
+                    assert!(
+                        (got - opt).abs() < 1e-6,
+                        "case {case}, start {start_per_row} ({}): highs {got} vs brute force {opt}",
+                        out.status
+                    );
+                }
+            }
+        }
+    }
+    let runs = solved * 2 * 3 * 2;
+    assert!(solved >= 200, "only {solved} of 300 cases were feasible");
+    assert!(
+        left_out * 2 >= runs,
+        "only {left_out} of {runs} LPs left columns out"
+    );
+    assert!(
+        priced_in * 2 >= empty_starts,
+        "only {priced_in} of {empty_starts} LPs from a warm start alone priced columns in"
+    );
+    assert!(
+        full_solves * 2 >= runs,
+        "only {full_solves} of {runs} full solves"
+    );
+    assert!(with_cuts >= 30, "only {with_cuts} priced LPs added cuts");
+    eprintln!("{solved} cases, {runs} priced runs: {left_out} left columns out, {priced_in} of {empty_starts} from a warm start alone priced columns in, {with_cuts} added cuts, {full_solves} full solves");
 }

@@ -7,7 +7,9 @@
 
 use ridepool_dispatch::assign::compare::Compare;
 use ridepool_dispatch::assign::decompose::Decomposing;
-use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver, HighsWith, Steps};
+use ridepool_dispatch::assign::highs_solver::{
+    HighsSolver, HighsStockSolver, HighsWith, Pricing, Steps,
+};
 use ridepool_dispatch::assign::AssignmentSolver;
 use ridepool_dispatch::Dispatcher;
 use ridepool_sim::{load, Scenario};
@@ -29,9 +31,24 @@ fn main() -> anyhow::Result<()> {
     // reference and b as the candidate, instead of the stock reference. COMPARE_ODD_SETS=1:
     // the current solver with triangle cuts only as the reference, the current one as the
     // candidate.
+    // COMPARE_PRICING=k: the current solver without pricing (every LP over all columns) as
+    // the reference, the current one with pricing from k columns per row as the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
+    let pricing = match std::env::var("COMPARE_PRICING") {
+        Ok(k) => Some(Pricing {
+            start_per_row: k.parse()?,
+        }),
+        Err(_) => None,
+    };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match (odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
+            _ if pricing.is_some() => (
+                Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
+                Arc::new(Decomposing::new(HighsWith(Steps {
+                    pricing,
+                    ..Steps::CURRENT
+                }))),
+            ),
             (true, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
                 Arc::new(Decomposing::new(HighsSolver)),

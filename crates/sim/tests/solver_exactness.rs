@@ -4,8 +4,9 @@
 //! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
-//! and heuristics; triangle and odd-set cuts on fractional LPs), and by each change alone; no limit is
-//! set, so every answer is optimal and the objectives must be equal.
+//! and heuristics; triangle and odd-set cuts on fractional LPs; every LP solved by pricing),
+//! and by each change alone; no limit is set, so every answer is optimal and the objectives
+//! must be equal.
 
 mod common;
 
@@ -115,4 +116,10 @@ fn every_solver_change_keeps_every_epochs_objective() {
     assert_same_objectives(&odd, "triangle and odd-set cuts alone");
     let split = shadow(&s, &inputs, stock(), Decomposing::new(HighsStockSolver));
     assert_same_objectives(&split, "components apart alone");
+    let priced = HighsWith(Steps {
+        pricing: Steps::CURRENT.pricing,
+        ..Steps::STOCK
+    });
+    let priced = shadow(&s, &inputs, stock(), Decomposing::merged(priced));
+    assert_same_objectives(&priced, "LP pricing alone");
 }

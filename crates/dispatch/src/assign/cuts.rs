@@ -146,6 +146,13 @@ impl OddSet {
         &self.coefficients
     }
 
+    /// The coefficient of column `j` (0 if it covers fewer than two of the rows).
+    pub fn coefficient(&self, j: u32) -> u32 {
+        self.columns
+            .binary_search(&j)
+            .map_or(0, |k| self.coefficients[k])
+    }
+
     /// The right-hand side `k` (the set has `2k + 1` rows).
     pub fn rhs(&self) -> u32 {
         (self.rows.len() / 2) as u32

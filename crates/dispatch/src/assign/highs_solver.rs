@@ -8,6 +8,11 @@
 //!    re-solved from the previous basis, until it is integral (then it is an ILP optimum too)
 //!    or no cut is violated ([`Steps::cut_rounds`]). The cuts' prices then take part in the
 //!    fixing of step 3, whose bound they strengthen.
+//!    Every one of these LPs is solved by pricing ([`Steps::pricing`]): over a few columns
+//!    first (the warm start's and the cheapest few per row), then adding every column whose
+//!    reduced cost under the LP's duals is negative, until none is: the duals are then
+//!    feasible for the LP over every column, so its optimum is that LP's optimum, and fixing
+//!    with them stays exact.
 //! 2. If it is fractional, an incumbent: the best of the caller's warm start, a greedy guided
 //!    by the LP values, and a small MIP over the LP's support plus the columns of least
 //!    reduced cost (as many as there are rows). The LP is nearly integral, so this MIP is
@@ -43,6 +48,14 @@
 //! (0.79). With odd sets, 116 of the 129 problems ended with every component's LP integral
 //! (67 with triangles alone) and 8 needed a MIP (54); in the one problem the 1 s limit
 //! stopped with triangles alone, the odd sets made the LP integral, 7,092 s better.
+//!
+//! Pricing (a later session): an LP over every column costs HiGHS about one dual simplex
+//! iteration per row over all of them, and most columns never enter the basis. Paired the
+//! same way (`COMPARE_PRICING=3`, the solver without pricing against it, 17:30-18:30, 129
+//! problems): 24.45 s against 18.26 s (0.75); starting from 1 or 8 columns per row instead
+//! of 3 gave 0.75 and 0.74. On the 121 problems whose components' LPs all ended integral
+//! 19.29 s against 13.26 s (0.69); the MIP stages, which pricing does not touch, are the
+//! rest. Objectives equal in all 128 problems where no limit bound.
 
 use super::cuts;
 use super::fixing::{self, Prices};
@@ -104,6 +117,19 @@ pub struct Steps {
     /// Whether a round that finds no violated triangle looks for longer odd sets
     /// ([`super::cuts::separate_odd_sets`]).
     pub odd_sets: bool,
+    /// Whether the LPs are solved by pricing: over a few columns first, adding those of
+    /// negative reduced cost until there are none ([`LpModel::solve`]).
+    pub pricing: Option<Pricing>,
+}
+
+/// How the pricing LP starts: from the warm start's columns and, for every vehicle and every
+/// request, the `start_per_row` columns of least reduced cost under guessed prices
+/// ([`initial_columns`]). Any start gives the same LP optimum; a good one needs few columns
+/// priced in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pricing {
+    /// Columns per row in the start (0: the warm start's columns and the slacks alone).
+    pub start_per_row: usize,
 }
 
 impl Steps {
@@ -112,6 +138,12 @@ impl Steps {
         mip: MipStages::LEAN,
         cut_rounds: 8,
         odd_sets: true,
+        pricing: Some(Pricing { start_per_row: 3 }),
+    };
+    /// [`Steps::CURRENT`] without pricing: the solver before it (every LP over all columns).
+    pub const UNPRICED: Steps = Steps {
+        pricing: None,
+        ..Steps::CURRENT
     };
     /// [`Steps::CURRENT`] with triangle cuts only: the solver before the longer odd sets.
     pub const TRIANGLES_ONLY: Steps = Steps {
@@ -128,6 +160,7 @@ impl Steps {
         mip: MipStages::STOCK,
         cut_rounds: 0,
         odd_sets: false,
+        pricing: None,
     };
 }
 
@@ -173,6 +206,18 @@ struct Subset {
     slacks: Vec<usize>,
 }
 
+impl Subset {
+    /// Every column of `p`, and every slack it has.
+    fn all(p: &AssignmentProblem) -> Self {
+        Subset {
+            columns: (0..p.columns.len()).collect(),
+            slacks: (0..p.n_requests)
+                .filter(|&r| p.slack[r].is_some())
+                .collect(),
+        }
+    }
+}
+
 /// The LP relaxation's answer.
 struct Lp {
     /// Per column of the problem.
@@ -182,6 +227,40 @@ struct Lp {
     integral: bool,
     /// Number of vehicle rows.
     vehicle_rows: usize,
+    /// How many of the problem's columns the model held (all of the subset's without
+    /// pricing).
+    model_columns: usize,
+}
+
+/// The LP relaxation (cuts included) as the four steps with some [`Steps`] solve it: what
+/// the exactness tests compare across [`Steps`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct LpRelaxation {
+    /// Its optimum.
+    pub objective: f64,
+    /// Whether its optimum (the one HiGHS returned) is integral.
+    pub integral: bool,
+    /// The cuts added.
+    pub cuts: usize,
+    /// How many of the problem's columns the last LP held (fewer than all with pricing).
+    pub model_columns: usize,
+}
+
+/// Step 1 alone: the LP relaxation of `p` over all its columns, with `steps`' cuts and
+/// pricing.
+pub fn lp_relaxation(
+    p: &AssignmentProblem,
+    warm: &Selection,
+    cfg: &SolverConfig,
+    steps: Steps,
+) -> Result<LpRelaxation, SolverError> {
+    let lp = solve_lp(p, &Subset::all(p), warm, cfg, steps)?;
+    Ok(LpRelaxation {
+        objective: lp.objective,
+        integral: lp.integral,
+        cuts: lp.prices.cuts.len(),
+        model_columns: lp.model_columns,
+    })
 }
 
 /// At most this many cuts are added in one round.
@@ -240,13 +319,8 @@ fn solve(
     steps: Steps,
 ) -> Result<SolverOutput, SolverError> {
     let stages = steps.mip;
-    let all = Subset {
-        columns: (0..p.columns.len()).collect(),
-        slacks: (0..p.n_requests)
-            .filter(|&r| p.slack[r].is_some())
-            .collect(),
-    };
-    let lp = solve_lp(p, &all, cfg, steps)?;
+    let all = Subset::all(p);
+    let lp = solve_lp(p, &all, warm, cfg, steps)?;
     if lp.integral {
         let status = match lp.prices.cuts.len() {
             0 => "Optimal (integral LP)".to_string(),
@@ -394,26 +468,59 @@ fn solve(
     })
 }
 
-/// The HiGHS model of `sub` with its options set, the model row of each vehicle (if it has
-/// columns in `sub`) and the number of vehicle rows (they come first, then one row per
-/// request).
+/// The rows of a HiGHS model: one per vehicle with columns in the subset (these come first),
+/// then one per request.
+struct Rows {
+    /// Per vehicle: the index of its row among the vehicle rows, if it has one.
+    vehicle: Vec<Option<usize>>,
+    /// The vehicle rows.
+    vehicle_rows: Vec<highs::Row>,
+    /// Per request: its row.
+    request: Vec<highs::Row>,
+}
+
+impl Rows {
+    /// The rows column `c` of `p` has a 1 in.
+    fn of<'a>(
+        &'a self,
+        p: &'a AssignmentProblem,
+        c: usize,
+    ) -> impl Iterator<Item = (highs::Row, f64)> + 'a {
+        let col = &p.columns[c];
+        let vehicle = self.vehicle[col.vehicle as usize].map(|i| (self.vehicle_rows[i], 1.0));
+        vehicle.into_iter().chain(
+            col.requests
+                .iter()
+                .map(|&r| (self.request[r as usize], 1.0)),
+        )
+    }
+}
+
+/// The HiGHS model with the rows of `sub` (see [`Rows`]), the columns `columns` (a part of
+/// `sub.columns`) and then the slacks of `sub`, with its options set.
 fn highs_model(
     p: &AssignmentProblem,
     sub: &Subset,
+    columns: &[usize],
     cfg: &SolverConfig,
     integer: Option<MipStages>,
-) -> Result<(highs::Model, Vec<Option<usize>>, usize), SolverError> {
+) -> Result<(highs::Model, Rows), SolverError> {
     let mut pb = ColProblem::default();
-    let mut vrow = vec![None; p.n_vehicles];
-    let mut rows = Vec::new();
+    let mut vehicle = vec![None; p.n_vehicles];
+    let mut vehicle_rows = Vec::new();
     for &c in &sub.columns {
         let v = p.columns[c].vehicle as usize;
-        if vrow[v].is_none() {
-            vrow[v] = Some(rows.len());
-            rows.push(pb.add_row(..=1.0));
+        if vehicle[v].is_none() {
+            vehicle[v] = Some(vehicle_rows.len());
+            vehicle_rows.push(pb.add_row(..=1.0));
         }
     }
-    let rrow: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
+    let request: Vec<_> = (0..p.n_requests).map(|_| pb.add_row(1.0..=1.0)).collect();
+    let rows = Rows {
+        vehicle,
+        vehicle_rows,
+        request,
+    };
     // Upper bounds x ≤ 1 are implied by the rows (every column has a row with right-hand side
     // 1), so the LP leaves them out: then every reduced cost is ≥ 0 at its optimum.
     let upper = if integer.is_some() {
@@ -421,30 +528,28 @@ fn highs_model(
     } else {
         f64::INFINITY
     };
-    let mut coefs = Vec::new();
-    for &c in &sub.columns {
-        let col = &p.columns[c];
-        coefs.clear();
-        if let Some(row) = vrow[col.vehicle as usize] {
-            coefs.push((rows[row], 1.0));
-        }
-        coefs.extend(col.requests.iter().map(|&r| (rrow[r as usize], 1.0)));
+    for &c in columns {
         pb.add_column_with_integrality(
-            col.cost,
+            p.columns[c].cost,
             0.0..=upper,
-            coefs.iter().copied(),
+            rows.of(p, c),
             integer.is_some(),
         );
     }
     for &r in &sub.slacks {
         let cost = p.slack[r].unwrap_or(0.0);
-        pb.add_column_with_integrality(cost, 0.0..=upper, [(rrow[r], 1.0)], integer.is_some());
+        pb.add_column_with_integrality(
+            cost,
+            0.0..=upper,
+            [(rows.request[r], 1.0)],
+            integer.is_some(),
+        );
     }
     let mut m = pb
         .try_optimise(Sense::Minimise)
         .map_err(|e| SolverError(format!("{e:?}")))?;
     options(&mut m, cfg, integer)?;
-    Ok((m, vrow, rows.len()))
+    Ok((m, rows))
 }
 
 /// Sets one HiGHS option; an error names it.
@@ -489,30 +594,29 @@ fn options(
 
 /// The LP relaxation of `sub` (no time limit), with its duals as row prices; if it is
 /// fractional, up to `cut_rounds` rounds of triangle cuts ([`super::cuts`]), each re-solved by
-/// HiGHS from the previous basis, until the LP is integral or no cut is violated.
+/// HiGHS from the previous basis, until the LP is integral or no cut is violated. With
+/// [`Steps::pricing`], every one of these LPs is solved by pricing ([`LpModel::solve`]),
+/// starting from the columns [`initial_columns`] picks with the help of `warm`.
 fn solve_lp(
     p: &AssignmentProblem,
     sub: &Subset,
+    warm: &Selection,
     cfg: &SolverConfig,
     steps: Steps,
 ) -> Result<Lp, SolverError> {
-    let (model, vrow, n_vrows) = highs_model(p, sub, cfg, None)?;
-    let mut solved = run_lp(model)?;
-    let mut lp = read_lp(p, sub, &solved, &vrow, n_vrows, Vec::new())?;
+    let start = if let Some(pricing) = steps.pricing {
+        initial_columns(p, sub, warm, pricing.start_per_row)
+    } else {
+        sub.columns.clone()
+    };
+    let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
+    let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing.is_some());
+    let mut cuts_in: Vec<cuts::OddSet> = Vec::new();
+    let (mut solved, mut lp) = lp_model.solve(p, sub, model, &cuts_in)?;
     if lp.integral || steps.cut_rounds == 0 {
         return Ok(lp);
     }
     let index = cuts::RowIndex::new(p);
-    // The model's column of each problem column in `sub`, and a handle per model column (the
-    // highs crate numbers handles in the order columns are added, which is `sub`'s order).
-    let mut model_col = vec![None; p.columns.len()];
-    for (k, &c) in sub.columns.iter().enumerate() {
-        model_col[c] = Some(k);
-    }
-    let mut numbering = highs::RowProblem::default();
-    let handles: Vec<highs::Col> = (0..sub.columns.len() + sub.slacks.len())
-        .map(|_| numbering.add_column(0.0, 0.0..=1.0))
-        .collect();
     let mut known = HashSet::new();
     for _ in 0..steps.cut_rounds {
         let mut new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
@@ -525,19 +629,10 @@ fn solve_lp(
         let mut model = highs::Model::from(solved);
         for t in &new {
             known.insert(t.rows().to_vec());
-            let row = t
-                .columns()
-                .iter()
-                .zip(t.coefficients())
-                .filter_map(|(&j, &a)| model_col[j as usize].map(|k| (handles[k], f64::from(a))));
-            model
-                .try_add_row(..=f64::from(t.rhs()), row)
-                .map_err(|e| SolverError(format!("adding a cut: {e:?}")))?;
+            lp_model.add_cut(&mut model, t)?;
         }
-        let mut all_cuts: Vec<cuts::OddSet> = lp.prices.cuts.into_iter().map(|(t, _)| t).collect();
-        all_cuts.extend(new);
-        solved = run_lp(model)?;
-        lp = read_lp(p, sub, &solved, &vrow, n_vrows, all_cuts)?;
+        cuts_in.extend(new);
+        (solved, lp) = lp_model.solve(p, sub, model, &cuts_in)?;
         if lp.integral {
             break;
         }
@@ -545,53 +640,255 @@ fn solve_lp(
     Ok(lp)
 }
 
-/// Runs the LP; anything but an optimum is an error.
-fn run_lp(model: highs::Model) -> Result<highs::SolvedModel, SolverError> {
-    let solved = model
-        .try_solve()
-        .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
-    if solved.status() != HighsModelStatus::Optimal {
-        return Err(SolverError(format!("LP status {:?}", solved.status())));
-    }
-    Ok(solved)
+/// Pricing adds the columns whose reduced cost is below minus this (seconds). HiGHS's own
+/// dual feasibility tolerance is 1e-7; a column it then leaves at 0 is harmless (it is in the
+/// model, so it is not priced again, and fixing absorbs any negative reduced cost).
+const PRICING_TOLERANCE: f64 = 1e-7;
+
+/// What a column of the LP model is.
+#[derive(Clone, Copy, Debug)]
+enum ModelColumn {
+    /// A column of the problem.
+    Trip(usize),
+    /// The slack column of a request.
+    Slack,
 }
 
-/// The answer of a solved LP whose rows are the vehicle rows, the request rows and one row
-/// per cut of `cuts`, in that order.
-fn read_lp(
+/// The LP model's layout, kept while columns and cut rows are added to it.
+struct LpModel {
+    rows: Rows,
+    /// What each model column is, in model order.
+    columns: Vec<ModelColumn>,
+    /// A handle per model column (the highs crate numbers handles in the order columns are
+    /// added).
+    handles: Vec<highs::Col>,
+    /// Per problem column: its model column, if it is in the model.
+    position: Vec<Option<usize>>,
+    /// The cut rows, in the order added.
+    cut_rows: Vec<highs::Row>,
+    /// Whether columns of `sub` outside the model are priced in ([`LpModel::solve`]).
+    pricing: bool,
+}
+
+impl LpModel {
+    /// The layout of [`highs_model`]'s model with columns `start` and the slacks of `sub`.
+    fn new(
+        p: &AssignmentProblem,
+        sub: &Subset,
+        start: &[usize],
+        rows: Rows,
+        pricing: bool,
+    ) -> Self {
+        let columns: Vec<ModelColumn> = start
+            .iter()
+            .map(|&c| ModelColumn::Trip(c))
+            .chain(sub.slacks.iter().map(|_| ModelColumn::Slack))
+            .collect();
+        let mut numbering = highs::RowProblem::default();
+        let handles = columns
+            .iter()
+            .map(|_| numbering.add_column(0.0, 0.0..=1.0))
+            .collect();
+        let mut position = vec![None; p.columns.len()];
+        for (k, &c) in start.iter().enumerate() {
+            position[c] = Some(k);
+        }
+        LpModel {
+            rows,
+            columns,
+            handles,
+            position,
+            cut_rows: Vec::new(),
+            pricing,
+        }
+    }
+
+    /// Adds the row of cut `t` over the model's columns.
+    fn add_cut(&mut self, model: &mut highs::Model, t: &cuts::OddSet) -> Result<(), SolverError> {
+        let row = t
+            .columns()
+            .iter()
+            .zip(t.coefficients())
+            .filter_map(|(&j, &a)| {
+                self.position[j as usize].map(|k| (self.handles[k], f64::from(a)))
+            });
+        let handle = model
+            .try_add_row(..=f64::from(t.rhs()), row)
+            .map_err(|e| SolverError(format!("adding a cut: {e:?}")))?;
+        self.cut_rows.push(handle);
+        Ok(())
+    }
+
+    /// Adds problem column `c`, with its coefficients in the cut rows (`cuts`, in the order
+    /// their rows were added).
+    fn add_column(
+        &mut self,
+        model: &mut highs::Model,
+        p: &AssignmentProblem,
+        c: usize,
+        cuts: &[cuts::OddSet],
+    ) -> Result<(), SolverError> {
+        let in_cuts = cuts.iter().zip(&self.cut_rows).filter_map(|(t, &row)| {
+            let a = t.coefficient(c as u32);
+            (a > 0).then_some((row, f64::from(a)))
+        });
+        let entries: Vec<_> = self.rows.of(p, c).chain(in_cuts).collect();
+        let handle = model
+            .try_add_column(p.columns[c].cost, 0.0.., entries)
+            .map_err(|e| SolverError(format!("adding a priced column: {e:?}")))?;
+        self.position[c] = Some(self.columns.len());
+        self.columns.push(ModelColumn::Trip(c));
+        self.handles.push(handle);
+        Ok(())
+    }
+
+    /// Solves `model` (this layout, with the rows of `cuts`).
+    ///
+    /// With pricing: then prices every column of `sub` outside the model with the LP's duals
+    /// (reduced cost [`fixing::reduced_costs`], cuts included), adds those below
+    /// `-PRICING_TOLERANCE` and solves again from the basis it has, until none is left. The
+    /// last duals then are feasible for the LP over all of `sub`, so its optimum is that LP's
+    /// optimum (the objective is the same; where the optimum is not unique the point may be
+    /// another one). A restricted LP that is infeasible (a must-cover request whose columns
+    /// all wait outside) or has no column at all gets every remaining column at once.
+    fn solve(
+        &mut self,
+        p: &AssignmentProblem,
+        sub: &Subset,
+        mut model: highs::Model,
+        cuts: &[cuts::OddSet],
+    ) -> Result<(highs::SolvedModel, Lp), SolverError> {
+        loop {
+            let solved = model
+                .try_solve()
+                .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
+            let status = solved.status();
+            let priced: Vec<usize> = match status {
+                HighsModelStatus::Optimal if !self.pricing => {
+                    let lp = self.read(p, &solved, cuts)?;
+                    return Ok((solved, lp));
+                }
+                HighsModelStatus::Optimal => {
+                    let lp = self.read(p, &solved, cuts)?;
+                    let d = fixing::reduced_costs(p, &lp.prices);
+                    let priced: Vec<usize> = self
+                        .outside(sub)
+                        .filter(|&c| d[c] < -PRICING_TOLERANCE)
+                        .collect();
+                    if priced.is_empty() {
+                        return Ok((solved, lp));
+                    }
+                    priced
+                }
+                HighsModelStatus::Infeasible | HighsModelStatus::ModelEmpty
+                    if self.pricing && self.outside(sub).next().is_some() =>
+                {
+                    self.outside(sub).collect()
+                }
+                s => return Err(SolverError(format!("LP status {s:?}"))),
+            };
+            model = highs::Model::from(solved);
+            for c in priced {
+                self.add_column(&mut model, p, c, cuts)?;
+            }
+        }
+    }
+
+    /// The columns of `sub` not in the model.
+    fn outside<'a>(&'a self, sub: &'a Subset) -> impl Iterator<Item = usize> + 'a {
+        sub.columns
+            .iter()
+            .copied()
+            .filter(|&c| self.position[c].is_none())
+    }
+
+    /// The answer of the solved model (with the rows of `cuts`).
+    fn read(
+        &self,
+        p: &AssignmentProblem,
+        solved: &highs::SolvedModel,
+        cuts: &[cuts::OddSet],
+    ) -> Result<Lp, SolverError> {
+        let sol = solved.get_solution();
+        let (vals, duals) = (sol.columns(), sol.dual_rows());
+        let n_vrows = self.rows.vehicle_rows.len();
+        if vals.len() != self.columns.len() || duals.len() != n_vrows + p.n_requests + cuts.len() {
+            return Err(SolverError(
+                "LP returned a solution of the wrong size".into(),
+            ));
+        }
+        let mut values = vec![0.0; p.columns.len()];
+        for (k, column) in self.columns.iter().enumerate() {
+            if let ModelColumn::Trip(c) = *column {
+                values[c] = vals[k];
+            }
+        }
+        let integral = vals.iter().all(|&x| x <= 1e-7 || (x - 1.0).abs() <= 1e-7);
+        let cut_duals = &duals[n_vrows + p.n_requests..];
+        Ok(Lp {
+            values,
+            prices: Prices {
+                request: duals[n_vrows..n_vrows + p.n_requests].to_vec(),
+                vehicle: self
+                    .rows
+                    .vehicle
+                    .iter()
+                    .map(|r| r.map_or(0.0, |i| duals[i]))
+                    .collect(),
+                cuts: cuts
+                    .iter()
+                    .cloned()
+                    .zip(cut_duals.iter().copied())
+                    .collect(),
+            },
+            objective: solved.objective_value(),
+            integral,
+            vehicle_rows: n_vrows,
+            model_columns: self.position.iter().filter(|k| k.is_some()).count(),
+        })
+    }
+}
+
+/// The columns the pricing LP starts from: the warm start's, and for every vehicle and every
+/// request the `per_row` columns of least reduced cost under guessed prices (every
+/// request at its penalty, a must-cover one at the largest penalty, vehicles at 0), ascending.
+/// Any start gives the same LP optimum; a good one needs few columns priced in.
+fn initial_columns(
     p: &AssignmentProblem,
     sub: &Subset,
-    solved: &highs::SolvedModel,
-    vrow: &[Option<usize>],
-    n_vrows: usize,
-    cuts: Vec<cuts::OddSet>,
-) -> Result<Lp, SolverError> {
-    let sol = solved.get_solution();
-    let (vals, duals) = (sol.columns(), sol.dual_rows());
-    if vals.len() != sub.columns.len() + sub.slacks.len()
-        || duals.len() != n_vrows + p.n_requests + cuts.len()
-    {
-        return Err(SolverError(
-            "LP returned a solution of the wrong size".into(),
-        ));
+    warm: &Selection,
+    per_row: usize,
+) -> Vec<usize> {
+    let largest = p.slack.iter().flatten().copied().fold(0.0, f64::max);
+    let guess: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(largest)).collect();
+    let d = |c: usize| {
+        let col = &p.columns[c];
+        col.cost - col.requests.iter().map(|&r| guess[r as usize]).sum::<f64>()
+    };
+    let mut of_row: Vec<Vec<(f64, usize)>> = vec![Vec::new(); p.n_vehicles + p.n_requests];
+    for &c in &sub.columns {
+        let (dc, col) = (d(c), &p.columns[c]);
+        of_row[col.vehicle as usize].push((dc, c));
+        for &r in &col.requests {
+            of_row[p.n_vehicles + r as usize].push((dc, c));
+        }
     }
-    let mut values = vec![0.0; p.columns.len()];
-    for (k, &c) in sub.columns.iter().enumerate() {
-        values[c] = vals[k];
+    let mut chosen = vec![false; p.columns.len()];
+    for &c in &warm.columns {
+        if let Some(x) = chosen.get_mut(c) {
+            *x = true;
+        }
     }
-    let integral = vals.iter().all(|&x| x <= 1e-7 || (x - 1.0).abs() <= 1e-7);
-    let cut_duals = &duals[n_vrows + p.n_requests..];
-    Ok(Lp {
-        values,
-        prices: Prices {
-            request: duals[n_vrows..n_vrows + p.n_requests].to_vec(),
-            vehicle: vrow.iter().map(|r| r.map_or(0.0, |i| duals[i])).collect(),
-            cuts: cuts.into_iter().zip(cut_duals.iter().copied()).collect(),
-        },
-        objective: solved.objective_value(),
-        integral,
-        vehicle_rows: n_vrows,
-    })
+    let by_cost = |a: &(f64, usize), b: &(f64, usize)| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1));
+    for list in &mut of_row {
+        if list.len() > per_row {
+            list.select_nth_unstable_by(per_row, by_cost);
+        }
+        for &(_, c) in list.iter().take(per_row) {
+            chosen[c] = true;
+        }
+    }
+    sub.columns.iter().copied().filter(|&c| chosen[c]).collect()
 }
 
 /// The MIP over `sub`, pruned at `cutoff` if given.
@@ -602,7 +899,7 @@ fn solve_mip(
     stages: MipStages,
     cutoff: Option<f64>,
 ) -> Result<MipAnswer, SolverError> {
-    let (mut model, _, _) = highs_model(p, sub, cfg, Some(stages))?;
+    let (mut model, _) = highs_model(p, sub, &sub.columns, cfg, Some(stages))?;
     if let Some(bound) = cutoff {
         set_option(&mut model, "objective_bound", bound)?;
     }
