@@ -11,6 +11,12 @@ mod simulate_cmd;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// mimalloc instead of the system allocator: the dispatch allocates many small short-lived
+/// vectors per epoch (candidate trips, routes), and glibc's malloc/free were about a tenth of
+/// the samples in a profile of the full day's peak (docs/results.md, "A full NYC day").
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Ride-pooling dispatch (RTV with exact speed-ups and proactive rebalancing) and city-scale
 /// simulation.
 #[derive(Parser)]
