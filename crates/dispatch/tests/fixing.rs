@@ -30,17 +30,23 @@ fn col(vehicle: usize, requests: &[u32], cost: f64) -> Column {
     }
 }
 
+/// One to `most` distinct random requests of `n_requests`, sorted.
+fn random_requests(rng: &mut Lcg, n_requests: usize, most: u64) -> Vec<u32> {
+    let mut reqs: Vec<u32> = (0..1 + rng.below(most))
+        .map(|_| rng.below(n_requests as u64) as u32)
+        .collect();
+    reqs.sort_unstable();
+    reqs.dedup();
+    reqs
+}
+
 /// Random small problem; some requests must be covered (no slack) where a column covers them.
 fn random_problem(rng: &mut Lcg) -> AssignmentProblem {
     let (nv, nr) = (2 + rng.below(4) as usize, 2 + rng.below(5) as usize);
     let mut columns = Vec::new();
     for v in 0..nv {
         for _ in 0..1 + rng.below(3) {
-            let mut reqs: Vec<u32> = (0..1 + rng.below(3))
-                .map(|_| rng.below(nr as u64) as u32)
-                .collect();
-            reqs.sort_unstable();
-            reqs.dedup();
+            let reqs = random_requests(rng, nr, 3);
             columns.push(col(v, &reqs, rng.below(400) as f64 / 3.0));
         }
     }
@@ -375,11 +381,7 @@ fn dense_problem(rng: &mut Lcg) -> AssignmentProblem {
         // More columns per row: extra singles and pairs over the cycle's requests.
         for _ in 0..4 + rng.below(6) {
             let v = rng.below(p.n_vehicles as u64) as usize;
-            let mut reqs: Vec<u32> = (0..1 + rng.below(2))
-                .map(|_| rng.below(p.n_requests as u64) as u32)
-                .collect();
-            reqs.sort_unstable();
-            reqs.dedup();
+            let reqs = random_requests(rng, p.n_requests, 2);
             p.columns.push(col(v, &reqs, 20.0 + rng.below(150) as f64));
         }
         return p;
@@ -388,11 +390,7 @@ fn dense_problem(rng: &mut Lcg) -> AssignmentProblem {
     let mut columns = Vec::new();
     for v in 0..nv {
         for _ in 0..3 + rng.below(5) {
-            let mut reqs: Vec<u32> = (0..1 + rng.below(3))
-                .map(|_| rng.below(nr as u64) as u32)
-                .collect();
-            reqs.sort_unstable();
-            reqs.dedup();
+            let reqs = random_requests(rng, nr, 3);
             let cost = (reqs.len() as u64 * 40 + rng.below(200)) as f64;
             columns.push(col(v, &reqs, cost));
         }
@@ -427,24 +425,17 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
         let no_warm = Selection {
             columns: Vec::new(),
         };
-        let unpriced_plain = Steps {
-            pricing: None,
-            ..Steps::BEFORE_CUTS
-        };
-        let plain = lp_relaxation(&p, &no_warm, &cfg, unpriced_plain)
-            .expect("full LP")
-            .objective;
-        for steps in [Steps::BEFORE_CUTS, Steps::CURRENT] {
-            let full = lp_relaxation(
-                &p,
-                &no_warm,
-                &cfg,
-                Steps {
-                    pricing: None,
-                    ..steps
-                },
-            )
-            .expect("full LP");
+        // The LP over all columns, without and with cuts; the first is the plain LP.
+        let steps_tried = [Steps::BEFORE_CUTS, Steps::CURRENT];
+        let fulls = steps_tried.map(|steps| {
+            let unpriced = Steps {
+                pricing: None,
+                ..steps
+            };
+            lp_relaxation(&p, &no_warm, &cfg, unpriced).expect("full LP")
+        });
+        let plain = fulls[0].objective;
+        for (steps, full) in steps_tried.into_iter().zip(&fulls) {
             assert_eq!(full.model_columns, p.columns.len());
             for start_per_row in [0, 1, 3] {
                 for warm in [&greedy_warm, &no_warm] {

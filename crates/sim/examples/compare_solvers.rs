@@ -41,19 +41,19 @@ fn main() -> anyhow::Result<()> {
         Err(_) => None,
     };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
-        match (odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
-            _ if pricing.is_some() => (
+        match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
+            (Some(pricing), _, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
                 Arc::new(Decomposing::new(HighsWith(Steps {
-                    pricing,
+                    pricing: Some(pricing),
                     ..Steps::CURRENT
                 }))),
             ),
-            (true, _) => (
+            (None, true, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
                 Arc::new(Decomposing::new(HighsSolver)),
             ),
-            (false, Ok(v)) => {
+            (None, false, Ok(v)) => {
                 let (a, b) = v
                     .split_once(',')
                     .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
@@ -65,7 +65,7 @@ fn main() -> anyhow::Result<()> {
                 };
                 (with(a)?, with(b)?)
             }
-            (false, Err(_)) => (
+            (None, false, Err(_)) => (
                 Arc::new(Decomposing::merged(HighsStockSolver)),
                 Arc::new(Decomposing::new(HighsSolver)),
             ),

@@ -611,8 +611,7 @@ fn solve_lp(
     };
     let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
     let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing.is_some());
-    let mut cuts_in: Vec<cuts::OddSet> = Vec::new();
-    let (mut solved, mut lp) = lp_model.solve(p, sub, model, &cuts_in)?;
+    let (mut solved, mut lp) = lp_model.solve(p, sub, model)?;
     if lp.integral || steps.cut_rounds == 0 {
         return Ok(lp);
     }
@@ -627,12 +626,11 @@ fn solve_lp(
             break;
         }
         let mut model = highs::Model::from(solved);
-        for t in &new {
+        for t in new {
             known.insert(t.rows().to_vec());
             lp_model.add_cut(&mut model, t)?;
         }
-        cuts_in.extend(new);
-        (solved, lp) = lp_model.solve(p, sub, model, &cuts_in)?;
+        (solved, lp) = lp_model.solve(p, sub, model)?;
         if lp.integral {
             break;
         }
@@ -664,8 +662,8 @@ struct LpModel {
     handles: Vec<highs::Col>,
     /// Per problem column: its model column, if it is in the model.
     position: Vec<Option<usize>>,
-    /// The cut rows, in the order added.
-    cut_rows: Vec<highs::Row>,
+    /// The cuts and their rows, in the order added.
+    cuts: Vec<(cuts::OddSet, highs::Row)>,
     /// Whether columns of `sub` outside the model are priced in ([`LpModel::solve`]).
     pricing: bool,
 }
@@ -698,13 +696,13 @@ impl LpModel {
             columns,
             handles,
             position,
-            cut_rows: Vec::new(),
+            cuts: Vec::new(),
             pricing,
         }
     }
 
     /// Adds the row of cut `t` over the model's columns.
-    fn add_cut(&mut self, model: &mut highs::Model, t: &cuts::OddSet) -> Result<(), SolverError> {
+    fn add_cut(&mut self, model: &mut highs::Model, t: cuts::OddSet) -> Result<(), SolverError> {
         let row = t
             .columns()
             .iter()
@@ -715,22 +713,20 @@ impl LpModel {
         let handle = model
             .try_add_row(..=f64::from(t.rhs()), row)
             .map_err(|e| SolverError(format!("adding a cut: {e:?}")))?;
-        self.cut_rows.push(handle);
+        self.cuts.push((t, handle));
         Ok(())
     }
 
-    /// Adds problem column `c`, with its coefficients in the cut rows (`cuts`, in the order
-    /// their rows were added).
+    /// Adds problem column `c`, with its coefficients in the cut rows.
     fn add_column(
         &mut self,
         model: &mut highs::Model,
         p: &AssignmentProblem,
         c: usize,
-        cuts: &[cuts::OddSet],
     ) -> Result<(), SolverError> {
-        let in_cuts = cuts.iter().zip(&self.cut_rows).filter_map(|(t, &row)| {
+        let in_cuts = self.cuts.iter().filter_map(|(t, row)| {
             let a = t.coefficient(c as u32);
-            (a > 0).then_some((row, f64::from(a)))
+            (a > 0).then_some((*row, f64::from(a)))
         });
         let entries: Vec<_> = self.rows.of(p, c).chain(in_cuts).collect();
         let handle = model
@@ -742,7 +738,7 @@ impl LpModel {
         Ok(())
     }
 
-    /// Solves `model` (this layout, with the rows of `cuts`).
+    /// Solves `model` (this layout, with its cut rows).
     ///
     /// With pricing: then prices every column of `sub` outside the model with the LP's duals
     /// (reduced cost [`fixing::reduced_costs`], cuts included), adds those below
@@ -756,7 +752,6 @@ impl LpModel {
         p: &AssignmentProblem,
         sub: &Subset,
         mut model: highs::Model,
-        cuts: &[cuts::OddSet],
     ) -> Result<(highs::SolvedModel, Lp), SolverError> {
         loop {
             let solved = model
@@ -764,17 +759,9 @@ impl LpModel {
                 .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
             let status = solved.status();
             let priced: Vec<usize> = match status {
-                HighsModelStatus::Optimal if !self.pricing => {
-                    let lp = self.read(p, &solved, cuts)?;
-                    return Ok((solved, lp));
-                }
                 HighsModelStatus::Optimal => {
-                    let lp = self.read(p, &solved, cuts)?;
-                    let d = fixing::reduced_costs(p, &lp.prices);
-                    let priced: Vec<usize> = self
-                        .outside(sub)
-                        .filter(|&c| d[c] < -PRICING_TOLERANCE)
-                        .collect();
+                    let lp = self.read(p, &solved)?;
+                    let priced = self.priced_in(p, sub, &lp.prices);
                     if priced.is_empty() {
                         return Ok((solved, lp));
                     }
@@ -789,9 +776,21 @@ impl LpModel {
             };
             model = highs::Model::from(solved);
             for c in priced {
-                self.add_column(&mut model, p, c, cuts)?;
+                self.add_column(&mut model, p, c)?;
             }
         }
+    }
+
+    /// With pricing, the columns of `sub` outside the model whose reduced cost under
+    /// `prices` is below `-PRICING_TOLERANCE`; none without.
+    fn priced_in(&self, p: &AssignmentProblem, sub: &Subset, prices: &Prices) -> Vec<usize> {
+        if !self.pricing {
+            return Vec::new();
+        }
+        let d = fixing::reduced_costs(p, prices);
+        self.outside(sub)
+            .filter(|&c| d[c] < -PRICING_TOLERANCE)
+            .collect()
     }
 
     /// The columns of `sub` not in the model.
@@ -802,25 +801,24 @@ impl LpModel {
             .filter(|&c| self.position[c].is_none())
     }
 
-    /// The answer of the solved model (with the rows of `cuts`).
-    fn read(
-        &self,
-        p: &AssignmentProblem,
-        solved: &highs::SolvedModel,
-        cuts: &[cuts::OddSet],
-    ) -> Result<Lp, SolverError> {
+    /// The answer of the solved model.
+    fn read(&self, p: &AssignmentProblem, solved: &highs::SolvedModel) -> Result<Lp, SolverError> {
         let sol = solved.get_solution();
         let (vals, duals) = (sol.columns(), sol.dual_rows());
         let n_vrows = self.rows.vehicle_rows.len();
-        if vals.len() != self.columns.len() || duals.len() != n_vrows + p.n_requests + cuts.len() {
+        if vals.len() != self.columns.len()
+            || duals.len() != n_vrows + p.n_requests + self.cuts.len()
+        {
             return Err(SolverError(
                 "LP returned a solution of the wrong size".into(),
             ));
         }
         let mut values = vec![0.0; p.columns.len()];
+        let mut model_columns = 0;
         for (k, column) in self.columns.iter().enumerate() {
             if let ModelColumn::Trip(c) = *column {
                 values[c] = vals[k];
+                model_columns += 1;
             }
         }
         let integral = vals.iter().all(|&x| x <= 1e-7 || (x - 1.0).abs() <= 1e-7);
@@ -835,16 +833,17 @@ impl LpModel {
                     .iter()
                     .map(|r| r.map_or(0.0, |i| duals[i]))
                     .collect(),
-                cuts: cuts
+                cuts: self
+                    .cuts
                     .iter()
-                    .cloned()
+                    .map(|(t, _)| t.clone())
                     .zip(cut_duals.iter().copied())
                     .collect(),
             },
             objective: solved.objective_value(),
             integral,
             vehicle_rows: n_vrows,
-            model_columns: self.position.iter().filter(|k| k.is_some()).count(),
+            model_columns,
         })
     }
 }
