@@ -27,10 +27,29 @@
 //! exactly the pairs whose window reaches past an hour whose times differ. Vehicles that were
 //! not even candidates (the lower metric says they cannot reach the origin in time) stay
 //! out: the lower metric is one fixed metric no hour beats, so that bound only tightens.
+//!
+//! **Trips of two or more requests** (our extension; the paper caches single requests). The
+//! argument above never used that the trip had one request: a vehicle that cannot serve its
+//! passengers and a set `T` of pool requests at epoch `k` cannot at `k + 1` either, as long
+//! as every request of `T` is still waiting (its stops are then still to be placed, with the
+//! same deadlines) — a route at `k + 1`, prefixed by what the vehicle drove, with the stops of
+//! the passengers it picked up meanwhile removed, would serve them from its state at `k`. So
+//! the cache also keeps, per vehicle, the trips of size ≥ 2 its RTV search checked and found
+//! infeasible ([`InfeasibleTrips`]); the next epoch's search skips those candidates without
+//! planning them. The search only ever meets a trip as a candidate when all its
+//! (size − 1)-subsets are feasible trips, so the list holds exactly the candidates met this
+//! epoch that are infeasible — planned and found so, or skipped because they were known to
+//! be — and requests that left the pool drop out with it. The same conditions hold: only a
+//! "none" of the exhaustive planner counts (not one of the insertion heuristic), one
+//! travel-time version, and with hourly times one metric over the trip's window
+//! ([`trip_infeasibility_survives`], the latest drop-off deadline of its requests in place of
+//! `r`'s). Skipping a trip the planner would reject changes no trip set and no route: the
+//! RTV graph, and so every epoch's assignment, is the one the search without it builds
+//! (checked by `sim/tests/trip_cache.rs`, which compares the trip digests of every epoch).
 
 use crate::snapshot::{PoolRequest, Snapshot, VehicleId};
 use ridepool_demand::RequestId;
-use ridepool_network::Times;
+use ridepool_network::{Seconds, Times};
 use std::collections::HashMap;
 
 /// Whether vehicle `v`, infeasible for the single-request trip `{r}` at `snap`, is certainly
@@ -42,10 +61,90 @@ pub fn infeasibility_survives(
     r: &PoolRequest,
     v: VehicleId,
 ) -> bool {
+    trip_infeasibility_survives(times, snap, r.dropoff_deadline, v)
+}
+
+/// Whether vehicle `v`, infeasible at `snap` for a trip whose requests' latest drop-off
+/// deadline is `latest_dropoff`, is certainly infeasible for it at the next epoch too: as
+/// [`infeasibility_survives`], with the trip's latest deadline in place of one request's.
+pub fn trip_infeasibility_survives(
+    times: &Times<'_>,
+    snap: &Snapshot,
+    latest_dropoff: Seconds,
+    v: VehicleId,
+) -> bool {
     let veh = snap.vehicle(v);
     let from = veh.heading.map_or(snap.now, |h| h.since.min(snap.now));
-    let to = r.dropoff_deadline.max(veh.latest_deadline());
+    let to = latest_dropoff.max(veh.latest_deadline());
     times.constant_between(from, to)
+}
+
+/// The trips of two or more pool requests one vehicle was found unable to serve, by size:
+/// size `k`'s trips as `k` request ids each (sorted within the trip), one after the other in
+/// lexicographic order — the order the RTV search meets its candidates in, so that a
+/// [`TripCursor`] answers membership in one merge walk.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct InfeasibleTrips {
+    /// Index `k - 2`: the trips of size `k`, flattened.
+    by_size: Vec<Vec<RequestId>>,
+}
+
+impl InfeasibleTrips {
+    /// Appends a trip (its ids sorted; after every trip of its size already held).
+    pub fn push(&mut self, trip: &[RequestId]) {
+        let k = trip.len();
+        debug_assert!(k >= 2 && trip.windows(2).all(|w| w[0] < w[1]));
+        if self.by_size.len() < k - 1 {
+            self.by_size.resize(k - 1, Vec::new());
+        }
+        let flat = &mut self.by_size[k - 2];
+        debug_assert!(flat.len() < k || flat[flat.len() - k..] < *trip);
+        flat.extend_from_slice(trip);
+    }
+
+    /// A cursor over the trips of size `k`.
+    pub fn cursor(&self, k: usize) -> TripCursor<'_> {
+        TripCursor {
+            flat: self
+                .by_size
+                .get(k.wrapping_sub(2))
+                .map_or(&[], Vec::as_slice),
+            k,
+            at: 0,
+        }
+    }
+
+    /// Number of trips held.
+    pub fn len(&self) -> usize {
+        self.by_size
+            .iter()
+            .enumerate()
+            .map(|(i, flat)| flat.len() / (i + 2))
+            .sum()
+    }
+
+    /// Whether none is held.
+    pub fn is_empty(&self) -> bool {
+        self.by_size.iter().all(Vec::is_empty)
+    }
+}
+
+/// Membership in the trips of one size of an [`InfeasibleTrips`], asked in increasing order.
+pub struct TripCursor<'a> {
+    flat: &'a [RequestId],
+    k: usize,
+    at: usize,
+}
+
+impl TripCursor<'_> {
+    /// Whether `trip` is held. Each call must ask a trip greater than the last one asked.
+    pub fn contains(&mut self, trip: &[RequestId]) -> bool {
+        debug_assert_eq!(trip.len(), self.k);
+        while self.at < self.flat.len() && self.flat[self.at..self.at + self.k] < *trip {
+            self.at += self.k;
+        }
+        self.at < self.flat.len() && self.flat[self.at..self.at + self.k] == *trip
+    }
 }
 
 /// Per-request vehicle sets to check again: the feasible ones, and with hourly times the
@@ -54,6 +153,8 @@ pub fn infeasibility_survives(
 pub struct FeasibilityCache {
     version: Option<u64>,
     sets: HashMap<RequestId, Vec<VehicleId>>,
+    /// Per vehicle (index = [`VehicleId`]): the trips of two or more requests it cannot serve.
+    trips: Vec<InfeasibleTrips>,
     /// Times the cache was cleared by a version change.
     pub invalidations: u64,
 }
@@ -67,7 +168,12 @@ impl FeasibilityCache {
                 self.invalidations += 1;
             }
             self.sets.clear();
+            self.trips.clear();
             self.version = Some(snap.travel_time_version);
+        }
+        if self.trips.len() != snap.vehicles.len() {
+            // A fleet of another size is another fleet: nothing known about it carries over.
+            self.trips = vec![InfeasibleTrips::default(); snap.vehicles.len()];
         }
         let open: std::collections::HashSet<RequestId> =
             snap.requests.iter().map(|r| r.id).collect();
@@ -92,6 +198,23 @@ impl FeasibilityCache {
         self.sets.insert(r, feasible);
     }
 
+    /// The trips of two or more requests vehicle `v` was found unable to serve, valid for the
+    /// snapshot of the last [`FeasibilityCache::begin_epoch`].
+    pub fn infeasible_trips(&self, v: VehicleId) -> &InfeasibleTrips {
+        &self.trips[v.idx()]
+    }
+
+    /// Replaces every vehicle's infeasible trips with this epoch's (index = [`VehicleId`]).
+    pub fn store_trips(&mut self, trips: Vec<InfeasibleTrips>) {
+        debug_assert_eq!(trips.len(), self.trips.len());
+        self.trips = trips;
+    }
+
+    /// Number of infeasible trips held, over all vehicles.
+    pub fn trips_held(&self) -> usize {
+        self.trips.iter().map(InfeasibleTrips::len).sum()
+    }
+
     /// Number of requests cached.
     pub fn len(&self) -> usize {
         self.sets.len()
@@ -100,5 +223,42 @@ impl FeasibilityCache {
     /// Whether nothing is cached.
     pub fn is_empty(&self) -> bool {
         self.sets.is_empty()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ids(v: &[u32]) -> Vec<RequestId> {
+        v.iter().map(|&i| RequestId(i)).collect()
+    }
+
+    #[test]
+    fn the_cursor_finds_exactly_the_trips_held() {
+        let mut t = InfeasibleTrips::default();
+        let held = [vec![1, 4], vec![1, 7], vec![3, 4], vec![9, 10]];
+        for h in &held {
+            t.push(&ids(h));
+        }
+        t.push(&ids(&[1, 4, 7]));
+        assert_eq!(t.len(), 5);
+        // Every pair of 0..12 in lexicographic order, as the RTV search asks them.
+        let mut c = t.cursor(2);
+        let mut found = Vec::new();
+        for a in 0..12u32 {
+            for b in a + 1..12 {
+                if c.contains(&ids(&[a, b])) {
+                    found.push(vec![a, b]);
+                }
+            }
+        }
+        assert_eq!(found, held);
+        let mut c3 = t.cursor(3);
+        assert!(!c3.contains(&ids(&[1, 2, 3])));
+        assert!(c3.contains(&ids(&[1, 4, 7])));
+        assert!(!c3.contains(&ids(&[2, 4, 7])));
+        assert!(!t.cursor(4).contains(&ids(&[1, 2, 3, 4])));
+        assert!(InfeasibleTrips::default().is_empty());
     }
 }

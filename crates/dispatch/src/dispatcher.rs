@@ -69,6 +69,8 @@ pub struct EpochStats {
     pub infeasible_base: usize,
     /// Planner search nodes (RV + RTV).
     pub search_nodes: u64,
+    /// RTV candidates skipped because the feasibility cache knew them to be infeasible.
+    pub rtv_known_infeasible: u64,
     /// Requests assigned this epoch.
     pub assigned: usize,
     /// Idle vehicles after assignment.
@@ -129,6 +131,7 @@ impl EpochStats {
         self.rtv_truncated = rtvg.vehicles.iter().filter(|v| v.truncated).count();
         self.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
         self.search_nodes = rvg.search_nodes + rtvg.search_nodes();
+        self.rtv_known_infeasible = rtvg.known_infeasible();
         self.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
             std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
                 std::iter::once(u32::MAX).chain(t.requests.iter().map(|&r| snap.request(r).id.0))
@@ -238,11 +241,20 @@ impl Dispatcher {
         }
     }
 
+    fn rtv(&self, planner: &Planner<'_>, snap: &Snapshot, rvg: &RvGraph) -> RtvGraph {
+        if self.cfg.techniques.cache {
+            let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
+            rtv::build_cached(planner, snap, rvg, &self.cfg, &mut guard)
+        } else {
+            rtv::build(planner, snap, rvg, &self.cfg)
+        }
+    }
+
     /// RV and RTV graphs (for tests and benchmarks; uses and updates the cache like an epoch).
     pub fn graphs(&self, snap: &Snapshot, times: &Times<'_>) -> (RvGraph, RtvGraph) {
         let planner = self.planner(times);
         let (rvg, _) = self.rv(&planner, snap);
-        let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
+        let rtvg = self.rtv(&planner, snap, &rvg);
         (rvg, rtvg)
     }
 
@@ -258,7 +270,7 @@ impl Dispatcher {
         st.rv_s = t.elapsed().as_secs_f64();
         st.record_rv(rs);
         let t = Instant::now();
-        let rtvg = rtv::build(&planner, snap, &rvg, &self.cfg);
+        let rtvg = self.rtv(&planner, snap, &rvg);
         st.rtv_s = t.elapsed().as_secs_f64();
         self.finish(snap, times, &rvg, &rtvg, st)
     }

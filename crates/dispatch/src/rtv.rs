@@ -3,15 +3,20 @@
 //! Size 1 comes from the vehicle's RV edges; size 2 from pairs of them joined by an RR edge;
 //! size k ≥ 3 from two size-(k−1) trips sharing their first k−2 requests (apriori join, so each
 //! candidate is generated once) whose every (k−1)-subset is feasible. Every candidate is
-//! checked by the route planner. A per-vehicle time budget makes the search anytime; without
-//! one it is exhaustive. Vehicles are processed in parallel; results are in vehicle order.
+//! checked by the route planner — unless the feasibility cache knows it to be infeasible
+//! from the last epoch ([`crate::cache`]: skipping it changes nothing but the work). A
+//! per-vehicle time budget makes the search anytime; without one it is exhaustive. Vehicles
+//! are processed in parallel; results are in vehicle order.
 
+use crate::cache::{self, FeasibilityCache, InfeasibleTrips};
 use crate::config::DispatchConfig;
 use crate::planner::Planner;
 use crate::route::Route;
 use crate::rv::RvGraph;
 use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
+use ridepool_demand::RequestId;
+use ridepool_network::Seconds;
 use std::time::{Duration, Instant};
 
 /// A feasible trip for one vehicle.
@@ -36,6 +41,8 @@ pub struct VehicleTrips {
     pub truncated: bool,
     /// Planner search nodes spent.
     pub search_nodes: u64,
+    /// Candidates skipped because the feasibility cache knew them to be infeasible.
+    pub known_infeasible: u64,
 }
 
 /// The RTV graph.
@@ -64,6 +71,10 @@ impl RtvGraph {
     pub fn search_nodes(&self) -> u64 {
         self.vehicles.iter().map(|v| v.search_nodes).sum()
     }
+    /// Candidates skipped as known infeasible, over all vehicles.
+    pub fn known_infeasible(&self) -> u64 {
+        self.vehicles.iter().map(|v| v.known_infeasible).sum()
+    }
 }
 
 /// A route that delivers the passengers in deadline order, ignoring feasibility: the fallback
@@ -85,14 +96,20 @@ fn best_effort(planner: &Planner<'_>, v: &VehicleState) -> Route {
     planner.plan(&relaxed, &[], &mut n).unwrap_or_default()
 }
 
+/// The trips of vehicle `vi`. With `known` (the feasibility cache's infeasible trips of this
+/// vehicle), candidates in it are not planned, and the infeasible candidates met this epoch
+/// are returned for the next one; without, the second result is empty.
 fn vehicle_trips(
     planner: &Planner<'_>,
     snap: &Snapshot,
     rv: &RvGraph,
     cfg: &DispatchConfig,
     vi: VehicleId,
-) -> VehicleTrips {
+    known: Option<&InfeasibleTrips>,
+) -> (VehicleTrips, InfeasibleTrips) {
     let v = snap.vehicle(vi);
+    let times = planner.times();
+    let mut infeasible = InfeasibleTrips::default();
     let mut out = VehicleTrips::default();
     let mut nodes = 0u64;
     match planner.plan(v, &[], &mut nodes) {
@@ -135,12 +152,17 @@ fn vehicle_trips(
     let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
     let mut sub: Vec<PoolIdx> = Vec::with_capacity(max_k);
     let mut batch: Vec<&PoolRequest> = Vec::with_capacity(max_k);
+    let mut ids: Vec<RequestId> = Vec::with_capacity(max_k);
     let mut k = 2;
     while k <= max_k && level.len() >= 2 && !out.truncated {
         // Each level is sorted lexicographically (level 1 is, and joining in this order keeps
         // it so), so a subset is found by binary search.
         debug_assert!(level.windows(2).all(|w| w[0] < w[1]));
         let mut next: Vec<Vec<PoolIdx>> = Vec::new();
+        // Candidates come in lexicographic order (of pool index, and so of request id).
+        let mut cursor = known.map(|t| t.cursor(k));
+        // Whether the planner's "none" for a trip of this size proves it infeasible.
+        let proves = known.is_some() && planner.proves_infeasible(v, k);
         'outer: for i in 0..level.len() {
             for j in i + 1..level.len() {
                 let (a, b) = (&level[i], &level[j]);
@@ -171,17 +193,38 @@ fn vehicle_trips(
                         continue;
                     }
                 }
-                if over(&mut out) {
-                    break 'outer;
-                }
-                batch.clear();
-                batch.extend(cand.iter().map(|&r| snap.request(r)));
-                if let Some(route) = planner.plan(v, &batch, &mut nodes) {
-                    out.trips.push(Trip {
-                        requests: cand.clone(),
-                        route,
-                    });
-                    next.push(cand.clone());
+                ids.clear();
+                ids.extend(cand.iter().map(|&r| snap.request(r).id));
+                let skip = cursor.as_mut().is_some_and(|c| c.contains(&ids));
+                let route = if skip {
+                    out.known_infeasible += 1;
+                    None
+                } else {
+                    if over(&mut out) {
+                        break 'outer;
+                    }
+                    batch.clear();
+                    batch.extend(cand.iter().map(|&r| snap.request(r)));
+                    planner.plan(v, &batch, &mut nodes)
+                };
+                match route {
+                    Some(route) => {
+                        out.trips.push(Trip {
+                            requests: cand.clone(),
+                            route,
+                        });
+                        next.push(cand.clone());
+                    }
+                    None if (skip || proves)
+                        && (times.is_fixed() || {
+                            let latest = cand.iter().map(|&r| snap.request(r).dropoff_deadline);
+                            let latest = latest.max().unwrap_or(Seconds::ZERO);
+                            cache::trip_infeasibility_survives(times, snap, latest, vi)
+                        }) =>
+                    {
+                        infeasible.push(&ids);
+                    }
+                    None => {}
                 }
             }
         }
@@ -209,10 +252,10 @@ fn vehicle_trips(
         }
     }
     out.search_nodes = nodes;
-    out
+    (out, infeasible)
 }
 
-/// Builds the RTV graph for every vehicle (in parallel).
+/// Builds the RTV graph for every vehicle (in parallel), planning every candidate.
 pub fn build(
     planner: &Planner<'_>,
     snap: &Snapshot,
@@ -221,7 +264,30 @@ pub fn build(
 ) -> RtvGraph {
     let vehicles = (0..snap.vehicles.len())
         .into_par_iter()
-        .map(|vi| vehicle_trips(planner, snap, rv, cfg, VehicleId(vi as u32)))
+        .map(|vi| vehicle_trips(planner, snap, rv, cfg, VehicleId(vi as u32), None).0)
         .collect();
+    RtvGraph { vehicles }
+}
+
+/// Builds the RTV graph as [`build`] does, skipping the candidates the feasibility cache
+/// knows to be infeasible, and stores this epoch's infeasible candidates in the cache (whose
+/// [`FeasibilityCache::begin_epoch`] the RV step has called for this snapshot).
+pub fn build_cached(
+    planner: &Planner<'_>,
+    snap: &Snapshot,
+    rv: &RvGraph,
+    cfg: &DispatchConfig,
+    cache: &mut FeasibilityCache,
+) -> RtvGraph {
+    let known: &FeasibilityCache = cache;
+    let (vehicles, infeasible): (Vec<VehicleTrips>, Vec<InfeasibleTrips>) =
+        (0..snap.vehicles.len())
+            .into_par_iter()
+            .map(|vi| {
+                let vi = VehicleId(vi as u32);
+                vehicle_trips(planner, snap, rv, cfg, vi, Some(known.infeasible_trips(vi)))
+            })
+            .unzip();
+    cache.store_trips(infeasible);
     RtvGraph { vehicles }
 }

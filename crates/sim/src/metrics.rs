@@ -130,6 +130,9 @@ pub struct EpochRecord {
     /// Legs timed outside the epoch's resolved horizon (plain Dijkstra, exact; expected 0).
     #[serde(default)]
     pub travel_time_fallbacks: u64,
+    /// RTV candidates skipped as known infeasible (the feasibility cache's trips).
+    #[serde(default)]
+    pub rtv_known_infeasible: u64,
 }
 
 /// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
@@ -165,6 +168,7 @@ impl EpochRecord {
             lost_assigned,
             infeasible_base,
             search_nodes,
+            rtv_known_infeasible,
             assigned,
             idle_vehicles,
             rebalancing_moves,
@@ -225,6 +229,7 @@ impl EpochRecord {
             trips_digest: format!("{trips_digest:016x}"),
             assignment_digest: format!("{assignment_digest:016x}"),
             travel_time_fallbacks,
+            rtv_known_infeasible,
         }
     }
 }

@@ -1,6 +1,8 @@
 //! The speed-ups are exact: `speedup` with PNAS rebalancing gives byte-identical
 //! `requests.csv` and identical per-epoch trip sets, assignments and objectives to `original`,
-//! while searching fewer planner nodes and making fewer single-request checks.
+//! while searching fewer planner nodes and making fewer single-request checks. The cache's
+//! trips of two or more requests are exercised too: `speedup` skips RTV candidates it knows
+//! to be infeasible (`rtv_known_infeasible`), and the trip sets stay the same.
 
 mod common;
 
@@ -45,6 +47,10 @@ fn compare(base: &Scenario) {
         checks(&b),
         checks(&a)
     );
+    let skipped =
+        |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rtv_known_infeasible).sum::<u64>();
+    assert_eq!(skipped(&a), 0, "original has no cache");
+    assert!(skipped(&b) > 0, "the trip cache skipped no candidate");
 }
 
 #[test]

@@ -206,6 +206,16 @@ impl<'a> Planner<'a> {
         self.times
     }
 
+    /// Whether [`Planner::plan`] answering "none" for `v` and `trip_size` requests proves that
+    /// no feasible route exists: the search is exhaustive for that many stops (the insertion
+    /// heuristic's "none" proves nothing) and the vehicle is not already over capacity.
+    pub fn proves_infeasible(&self, v: &VehicleState, trip_size: usize) -> bool {
+        let stops = v.onboard.len() + 2 * trip_size;
+        stops <= MAX_STOPS
+            && stops <= self.cfg.exhaustive_max_stops
+            && v.load() <= u32::from(v.capacity)
+    }
+
     /// The cheapest feasible route for `v` serving its passengers and `reqs`, or `None`.
     /// `nodes` is increased by the number of search nodes (stops tried) spent.
     pub fn plan(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> Option<Route> {
