@@ -193,6 +193,11 @@ impl FeasibilityCache {
         }
     }
 
+    /// The vehicles cached for `r` (sorted), if it was seen before.
+    pub fn cached(&self, r: RequestId) -> Option<&[VehicleId]> {
+        self.sets.get(&r).map(Vec::as_slice)
+    }
+
     /// Records the feasible vehicles found for `r` this epoch (sorted).
     pub fn store(&mut self, r: RequestId, feasible: Vec<VehicleId>) {
         self.sets.insert(r, feasible);

@@ -85,7 +85,9 @@ pub struct EpochStats {
     pub ilp_s: f64,
     /// Rebalancing phase.
     pub rebalance_s: f64,
-    /// Candidate vehicles over all requests (single-request checks without the cache).
+    /// Candidate vehicles found over all requests: the single-request checks without the
+    /// cache. With the cache and fixed times a request seen before is scanned only against its
+    /// cached vehicles (`rv::candidates_among`), so there this counts those found among them.
     pub rv_candidates: usize,
     /// Single-request checks made.
     pub rv_checks: usize,

@@ -20,7 +20,8 @@ use ridepool_network::{NodeId, Seconds, Times};
 /// [`PoolIdx`] (per request) or [`VehicleId`] (per vehicle).
 #[derive(Clone, Debug, Default)]
 pub struct RvGraph {
-    /// Per request: candidate vehicles that can reach its origin in time (sorted).
+    /// Per request: candidate vehicles that can reach its origin in time (sorted; with the
+    /// cache's narrower scan, only those among its cached vehicles: [`candidates_among`]).
     pub candidates: Vec<Vec<VehicleId>>,
     /// Per request: `(vehicle, single-request route)` for every feasible vehicle (sorted).
     pub rv: Vec<Vec<(VehicleId, Route)>>,
@@ -77,32 +78,8 @@ fn origin_limits(snap: &Snapshot, at: Seconds, to: &mut Vec<(NodeId, Seconds)>) 
 /// lists as asking request by request. On the full-day run's peak the request-by-request scan
 /// read 3,000 × 1,000 table entries column-wise per epoch.
 pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> Vec<Vec<VehicleId>> {
-    let oracle = times.lower();
-    let per_vehicle: Vec<Vec<(PoolIdx, Seconds)>> = snap
-        .vehicles
-        .par_iter()
-        .map_init(
-            || (Vec::new(), Vec::new()),
-            |(to, out), v| {
-                if v.capacity == 0 {
-                    return Vec::new();
-                }
-                // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
-                origin_limits(snap, v.time, to);
-                oracle.tt_from_within(v.node, to, out);
-                out.iter()
-                    .enumerate()
-                    .filter_map(|(r, tt)| tt.map(|tt| (PoolIdx(r as u32), v.time + tt)))
-                    .collect()
-            },
-        )
-        .collect();
-    let mut per_request: Vec<Vec<(Seconds, VehicleId)>> = vec![Vec::new(); snap.requests.len()];
-    for (v, reachable) in snap.vehicles.iter().zip(per_vehicle) {
-        for (r, arrival) in reachable {
-            per_request[r.idx()].push((arrival, v.id));
-        }
-    }
+    let all: Vec<PoolIdx> = snap.pool_indices().collect();
+    let per_request = scan(snap, times, &all);
     // Each list is in vehicle order; the cap keeps the earliest arrivals, in vehicle order.
     let cap = cfg.tuning.max_vehicles_per_request;
     per_request
@@ -120,6 +97,86 @@ pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> V
             ids
         })
         .collect()
+}
+
+/// For each request of `targets` (in that order), the vehicles that reach its origin by its
+/// pickup deadline, with their arrival there, in vehicle order: asked vehicle by vehicle,
+/// each vehicle's targets in one bounded call.
+fn scan(snap: &Snapshot, times: &Times<'_>, targets: &[PoolIdx]) -> Vec<Vec<(Seconds, VehicleId)>> {
+    let oracle = times.lower();
+    let per_vehicle: Vec<Vec<(usize, Seconds)>> = snap
+        .vehicles
+        .par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(to, out), v| {
+                if v.capacity == 0 || targets.is_empty() {
+                    return Vec::new();
+                }
+                // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
+                to.clear();
+                to.extend(targets.iter().map(|&r| {
+                    let r = snap.request(r);
+                    (r.origin, r.pickup_deadline - v.time)
+                }));
+                oracle.tt_from_within(v.node, to, out);
+                out.iter()
+                    .enumerate()
+                    .filter_map(|(k, tt)| tt.map(|tt| (k, v.time + tt)))
+                    .collect()
+            },
+        )
+        .collect();
+    let mut per_target: Vec<Vec<(Seconds, VehicleId)>> = vec![Vec::new(); targets.len()];
+    for (v, reachable) in snap.vehicles.iter().zip(per_vehicle) {
+        for (k, arrival) in reachable {
+            per_target[k].push((arrival, v.id));
+        }
+    }
+    per_target
+}
+
+/// Candidate vehicles of every request as [`candidates`] finds them without a cap, except
+/// that a request with a list in `known` is asked only about the vehicles in it (sorted):
+/// its entry is `candidates ∩ known`. The feasibility cache checks a request it knows only
+/// against its cached vehicles, so with fixed times and no cap this gives every check the
+/// full scan gives, without scanning the fleet for the requests seen before (most of the
+/// pool). The requests not known are scanned vehicle by vehicle as in [`candidates`].
+pub fn candidates_among(
+    snap: &Snapshot,
+    times: &Times<'_>,
+    known: &[Option<&[VehicleId]>],
+) -> Vec<Vec<VehicleId>> {
+    let oracle = times.lower();
+    let unknown: Vec<PoolIdx> = snap
+        .pool_indices()
+        .filter(|r| known[r.idx()].is_none())
+        .collect();
+    let mut scanned = scan(snap, times, &unknown).into_iter();
+    let mut out: Vec<Vec<VehicleId>> = snap
+        .requests
+        .par_iter()
+        .zip(known)
+        .map(|(r, set)| {
+            set.map_or_else(Vec::new, |set| {
+                set.iter()
+                    .copied()
+                    .filter(|&v| {
+                        let v = snap.vehicle(v);
+                        v.capacity > 0
+                            && oracle
+                                .tt_within(v.node, r.origin, r.pickup_deadline - v.time)
+                                .is_some()
+                    })
+                    .collect()
+            })
+        })
+        .collect();
+    for r in unknown {
+        let found = scanned.next().unwrap_or_default();
+        out[r.idx()] = found.into_iter().map(|(_, v)| v).collect();
+    }
+    out
 }
 
 /// RV edges of one request against the given candidate vehicles.
@@ -211,7 +268,8 @@ fn rr_row(
 /// Figures of the RV step.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RvStats {
-    /// Candidate vehicles over all requests (the checks without the cache).
+    /// Candidate vehicles found over all requests (see [`candidates_among`] for the cache's
+    /// narrower scan).
     pub candidates: usize,
     /// Single-request checks actually made.
     pub checks: usize,
@@ -321,16 +379,26 @@ pub fn build(
     mut cache: Option<&mut FeasibilityCache>,
 ) -> (RvGraph, RvStats) {
     let times = planner.times();
-    let cands = candidates(snap, times, cfg);
-    let check: Vec<Vec<VehicleId>> = match cache.as_deref_mut() {
-        Some(c) => {
-            c.begin_epoch(snap);
-            snap.requests
-                .iter()
-                .zip(&cands)
-                .map(|(r, cv)| c.filter(r.id, cv))
-                .collect()
+    if let Some(c) = cache.as_deref_mut() {
+        c.begin_epoch(snap);
+    }
+    let cands = match cache.as_deref() {
+        // With hourly times the cache's update below also needs every candidate it does not
+        // hold (their infeasibility may not last), and a cap ranks all of them.
+        Some(c) if times.is_fixed() && cfg.tuning.max_vehicles_per_request == 0 => {
+            let known: Vec<Option<&[VehicleId]>> =
+                snap.requests.iter().map(|r| c.cached(r.id)).collect();
+            candidates_among(snap, times, &known)
         }
+        _ => candidates(snap, times, cfg),
+    };
+    let check: Vec<Vec<VehicleId>> = match cache.as_deref() {
+        Some(c) => snap
+            .requests
+            .iter()
+            .zip(&cands)
+            .map(|(r, cv)| c.filter(r.id, cv))
+            .collect(),
         None => cands.clone(),
     };
     let mut stats = RvStats {

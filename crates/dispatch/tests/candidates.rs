@@ -1,7 +1,9 @@
 //! The candidate scan (asked vehicle by vehicle through `tt_from_within`) equals asking every
 //! (request, vehicle) pair with `tt` directly, on the table and on plain Dijkstra (which uses
 //! the trait's default `tt_from_within`), with and without the per-request cap, and with
-//! vehicles of no capacity left out.
+//! vehicles of no capacity left out. The feasibility cache's narrower scan
+//! (`rv::candidates_among`: requests seen before asked only about their cached vehicles)
+//! equals the full scan intersected with those vehicles.
 
 mod common;
 use common::{request, vehicle, Lcg};
@@ -41,6 +43,7 @@ fn candidates_equal_every_pair_asked_directly() {
         import::load("grid:12x12,block=120,speed=6,seed=4", &Default::default()).expect("grid");
     let net = Arc::new(net);
     let mut nonempty = 0;
+    let mut narrowed = 0;
     for backend in [Backend::Matrix, Backend::Dijkstra] {
         let o = oracle::build(net.clone(), backend);
         let mut rng = Lcg(5);
@@ -73,7 +76,35 @@ fn candidates_equal_every_pair_asked_directly() {
                 assert_eq!(got, want, "{backend:?}, case {case}, cap {cap}");
                 nonempty += got.iter().filter(|c| !c.is_empty()).count();
             }
+            // Every other request known, with a random third of the fleet (sorted) cached.
+            let sets: Vec<Vec<VehicleId>> = (0..snap.requests.len())
+                .map(|_| {
+                    (0..snap.vehicles.len() as u32)
+                        .filter(|_| rng.below(3) == 0)
+                        .map(VehicleId)
+                        .collect()
+                })
+                .collect();
+            let known: Vec<Option<&[VehicleId]>> = sets
+                .iter()
+                .enumerate()
+                .map(|(r, s)| (r % 2 == 0).then_some(s.as_slice()))
+                .collect();
+            let full = direct(o.as_ref(), &snap, 0);
+            let got = rv::candidates_among(&snap, &Times::fixed(o.as_ref()), &known);
+            for (r, (g, f)) in got.iter().zip(&full).enumerate() {
+                let want: Vec<VehicleId> = match known[r] {
+                    Some(set) => f.iter().copied().filter(|v| set.contains(v)).collect(),
+                    None => f.clone(),
+                };
+                assert_eq!(*g, want, "{backend:?}, case {case}, request {r}");
+                narrowed += usize::from(known[r].is_some() && g.len() < f.len());
+            }
         }
     }
     assert!(nonempty > 1000, "only {nonempty} requests had candidates");
+    assert!(
+        narrowed > 100,
+        "only {narrowed} known requests lost candidates"
+    );
 }

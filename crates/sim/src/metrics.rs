@@ -115,7 +115,8 @@ pub struct EpochRecord {
     pub epoch_s: f64,
     /// Single-request checks made (after the feasibility cache).
     pub rv_checks: usize,
-    /// Candidate vehicles (checks without the cache).
+    /// Candidate vehicles found (checks without the cache; with the cache and fixed times,
+    /// for requests seen before only among their cached vehicles).
     pub rv_candidates: usize,
     /// Vehicle states a k-means split ships (partitioned mode).
     pub shipped_kmeans: usize,
