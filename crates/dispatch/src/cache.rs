@@ -45,7 +45,17 @@
 //! ([`trip_infeasibility_survives`], the latest drop-off deadline of its requests in place of
 //! `r`'s). Skipping a trip the planner would reject changes no trip set and no route: the
 //! RTV graph, and so every epoch's assignment, is the one the search without it builds
-//! (checked by `sim/tests/trip_cache.rs`, which compares the trip digests of every epoch).
+//! (checked by the exactness tests of `sim/tests/exactness.rs`, which compare the trip
+//! digests of every epoch with `original`'s and require candidates to have been skipped).
+//!
+//! **Request pairs** (the RR edges; ours too). An empty virtual vehicle at `a`'s origin at
+//! `now` that cannot serve `a` and `b` (nor one at `b`'s origin) cannot at a later `now`
+//! either: any stop order started later arrives at every stop later by as much, when one
+//! metric times all its legs, and the deadlines do not move. So the pairs the RR scan planned
+//! and found unshareable are kept ([`FeasibilityCache::unshareable`]) and not planned again
+//! while both requests wait: with fixed times, or with hourly times when one metric holds
+//! from `now` to the later drop-off deadline of the two. They belong to one virtual-vehicle
+//! capacity (the fleet's largest); another capacity starts afresh.
 
 use crate::snapshot::{PoolRequest, Snapshot, VehicleId};
 use ridepool_demand::RequestId;
@@ -155,6 +165,10 @@ pub struct FeasibilityCache {
     sets: HashMap<RequestId, Vec<VehicleId>>,
     /// Per vehicle (index = [`VehicleId`]): the trips of two or more requests it cannot serve.
     trips: Vec<InfeasibleTrips>,
+    /// Per request: the requests of larger id it cannot share an empty vehicle with (sorted),
+    /// for a virtual vehicle of `pairs_capacity` seats.
+    pairs: HashMap<RequestId, Vec<RequestId>>,
+    pairs_capacity: u8,
     /// Times the cache was cleared by a version change.
     pub invalidations: u64,
 }
@@ -169,6 +183,7 @@ impl FeasibilityCache {
             }
             self.sets.clear();
             self.trips.clear();
+            self.pairs.clear();
             self.version = Some(snap.travel_time_version);
         }
         if self.trips.len() != snap.vehicles.len() {
@@ -213,6 +228,21 @@ impl FeasibilityCache {
     pub fn store_trips(&mut self, trips: Vec<InfeasibleTrips>) {
         debug_assert_eq!(trips.len(), self.trips.len());
         self.trips = trips;
+    }
+
+    /// The requests of larger id than `r` that cannot share an empty vehicle of `capacity`
+    /// seats with it (sorted; empty if none are known).
+    pub fn unshareable(&self, r: RequestId, capacity: u8) -> &[RequestId] {
+        match self.pairs.get(&r) {
+            Some(list) if capacity == self.pairs_capacity => list,
+            _ => &[],
+        }
+    }
+
+    /// Replaces the unshareable pairs with this epoch's, found for `capacity` seats.
+    pub fn store_unshareable(&mut self, capacity: u8, pairs: HashMap<RequestId, Vec<RequestId>>) {
+        self.pairs_capacity = capacity;
+        self.pairs = pairs;
     }
 
     /// Number of infeasible trips held, over all vehicles.

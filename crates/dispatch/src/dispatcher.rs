@@ -71,6 +71,8 @@ pub struct EpochStats {
     pub search_nodes: u64,
     /// RTV candidates skipped because the feasibility cache knew them to be infeasible.
     pub rtv_known_infeasible: u64,
+    /// Request pairs the RR scan did not plan because the cache knew them to be unshareable.
+    pub rr_known_unshareable: u64,
     /// Requests assigned this epoch.
     pub assigned: usize,
     /// Idle vehicles after assignment.
@@ -134,6 +136,7 @@ impl EpochStats {
         self.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
         self.search_nodes = rvg.search_nodes + rtvg.search_nodes();
         self.rtv_known_infeasible = rtvg.known_infeasible();
+        self.rr_known_unshareable = rvg.known_unshareable;
         self.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
             std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
                 std::iter::once(u32::MAX).chain(t.requests.iter().map(|&r| snap.request(r).id.0))

@@ -14,6 +14,7 @@ use crate::planner::Planner;
 use crate::route::Route;
 use crate::snapshot::{PoolIdx, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
+use ridepool_demand::RequestId;
 use ridepool_network::{NodeId, Seconds, Times};
 
 /// Request–vehicle and request–request edges of one epoch. The outer vectors are indexed by
@@ -31,6 +32,8 @@ pub struct RvGraph {
     pub rr: Vec<Vec<PoolIdx>>,
     /// Planner search nodes spent.
     pub search_nodes: u64,
+    /// Request pairs not planned because the feasibility cache knew them to be unshareable.
+    pub known_unshareable: u64,
 }
 
 impl RvGraph {
@@ -223,7 +226,10 @@ fn reach(planner: &Planner<'_>, snap: &Snapshot, live: &[bool]) -> Vec<Vec<u64>>
         .collect()
 }
 
-/// RR edges of request `a` with every later request.
+/// RR edges of request `a` with every later request. With `known` (the cache's unshareable
+/// partners of `a`, sorted), those are not planned, and every partner unshareable this epoch
+/// whose unshareability lasts to the next ([`crate::cache`]) is pushed to `found`.
+#[allow(clippy::too_many_arguments)]
 fn rr_row(
     planner: &Planner<'_>,
     snap: &Snapshot,
@@ -231,10 +237,15 @@ fn rr_row(
     cap: u8,
     live: &[bool],
     reach: &[Vec<u64>],
+    known: Option<&[RequestId]>,
+    found: &mut Vec<RequestId>,
+    skipped: &mut u64,
     nodes: &mut u64,
 ) -> Vec<PoolIdx> {
     let ra = &snap.requests[a];
+    let times = planner.times();
     let reaches = |x: usize, y: usize| reach[x][y / 64] >> (y % 64) & 1 == 1;
+    let mut known_at = 0;
     let mut out = Vec::new();
     for (b, rb) in snap.requests.iter().enumerate().skip(a + 1) {
         if !live[b] {
@@ -244,6 +255,24 @@ fn rr_row(
         let ba = reaches(b, a);
         if !ab && !ba {
             continue;
+        }
+        if let Some(known) = known {
+            // Ids ascend with b, as the list does: one merge walk.
+            while known_at < known.len() && known[known_at] < rb.id {
+                known_at += 1;
+            }
+            let lasts = || {
+                times.is_fixed()
+                    || times
+                        .constant_between(snap.now, ra.dropoff_deadline.max(rb.dropoff_deadline))
+            };
+            if known.get(known_at) == Some(&rb.id) {
+                *skipped += 1;
+                if lasts() {
+                    found.push(rb.id);
+                }
+                continue;
+            }
         }
         let virt = |at| VehicleState {
             id: crate::snapshot::VehicleId(u32::MAX),
@@ -260,6 +289,12 @@ fn rr_row(
             || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
         if ok {
             out.push(PoolIdx(b as u32));
+        } else if known.is_some()
+            && planner.proves_infeasible(&virt(ra.origin), 2)
+            && (times.is_fixed()
+                || times.constant_between(snap.now, ra.dropoff_deadline.max(rb.dropoff_deadline)))
+        {
+            found.push(rb.id);
         }
     }
     out
@@ -282,7 +317,9 @@ pub struct RvStats {
 }
 
 /// Assembles the graph from per-request RV edges, applying the per-vehicle cap, and computes
-/// the RR edges (skipping requests without RV edges when `skip_unserviceable`).
+/// the RR edges (skipping requests without RV edges when `skip_unserviceable`; with a
+/// cache, not planning the pairs it knows to be unshareable, and storing this epoch's).
+#[allow(clippy::too_many_arguments)]
 pub fn assemble(
     planner: &Planner<'_>,
     snap: &Snapshot,
@@ -291,6 +328,7 @@ pub fn assemble(
     mut rv: Vec<Vec<(VehicleId, Route)>>,
     mut search_nodes: u64,
     skip_unserviceable: bool,
+    cache: Option<&mut FeasibilityCache>,
 ) -> RvGraph {
     let nv = snap.vehicles.len();
     let mut by_vehicle: Vec<Vec<(Seconds, PoolIdx)>> = vec![Vec::new(); nv];
@@ -336,20 +374,40 @@ pub fn assemble(
         .map(|e| !skip_unserviceable || !e.is_empty())
         .collect();
     let reach = reach(planner, snap, &live);
-    let half: Vec<(Vec<PoolIdx>, u64)> = (0..snap.requests.len())
+    let known = cache.as_deref();
+    let half: Vec<(Vec<PoolIdx>, Vec<RequestId>, u64, u64)> = (0..snap.requests.len())
         .into_par_iter()
         .map(|a| {
-            let mut n = 0;
+            let (mut n, mut skipped) = (0, 0);
+            let mut found = Vec::new();
             if !live[a] {
-                return (Vec::new(), 0);
+                return (Vec::new(), found, 0, 0);
             }
-            let mut row = rr_row(planner, snap, a, cap, &live, &reach, &mut n);
+            let unshareable = known.map(|c| c.unshareable(snap.requests[a].id, cap));
+            let mut row = rr_row(
+                planner,
+                snap,
+                a,
+                cap,
+                &live,
+                &reach,
+                unshareable,
+                &mut found,
+                &mut skipped,
+                &mut n,
+            );
             row.retain(|&b| live[b.idx()]);
-            (row, n)
+            (row, found, skipped, n)
         })
         .collect();
     let mut rr: Vec<Vec<PoolIdx>> = vec![Vec::new(); snap.requests.len()];
-    for (a, (row, n)) in half.into_iter().enumerate() {
+    let mut unshareable = std::collections::HashMap::new();
+    let mut known_unshareable = 0;
+    for (a, (row, found, skipped, n)) in half.into_iter().enumerate() {
+        known_unshareable += skipped;
+        if !found.is_empty() {
+            unshareable.insert(snap.requests[a].id, found);
+        }
         search_nodes += n;
         for b in row {
             rr[a].push(b);
@@ -359,12 +417,16 @@ pub fn assemble(
     for row in &mut rr {
         row.sort_unstable();
     }
+    if let Some(c) = cache {
+        c.store_unshareable(cap, unshareable);
+    }
     RvGraph {
         candidates,
         rv,
         by_vehicle,
         rr,
         search_nodes,
+        known_unshareable,
     }
 }
 
@@ -456,7 +518,7 @@ pub fn build(
             (rv, nodes)
         }
     };
-    if let Some(c) = cache {
+    if let Some(c) = cache.as_deref_mut() {
         for ((r, edges), cv) in snap.requests.iter().zip(&rv).zip(&cands) {
             let mut recheck: Vec<VehicleId> = edges.iter().map(|e| e.0).collect();
             if !times.is_fixed() {
@@ -472,6 +534,15 @@ pub fn build(
         }
     }
     stats.unserviceable = rv.iter().filter(|e| e.is_empty()).count();
-    let g = assemble(planner, snap, cfg, cands, rv, nodes, cfg.techniques.cache);
+    let g = assemble(
+        planner,
+        snap,
+        cfg,
+        cands,
+        rv,
+        nodes,
+        cfg.techniques.cache,
+        cache,
+    );
     (g, stats)
 }

@@ -134,6 +134,9 @@ pub struct EpochRecord {
     /// RTV candidates skipped as known infeasible (the feasibility cache's trips).
     #[serde(default)]
     pub rtv_known_infeasible: u64,
+    /// Request pairs not planned as known unshareable (the feasibility cache's pairs).
+    #[serde(default)]
+    pub rr_known_unshareable: u64,
 }
 
 /// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
@@ -170,6 +173,7 @@ impl EpochRecord {
             infeasible_base,
             search_nodes,
             rtv_known_infeasible,
+            rr_known_unshareable,
             assigned,
             idle_vehicles,
             rebalancing_moves,
@@ -231,6 +235,7 @@ impl EpochRecord {
             assignment_digest: format!("{assignment_digest:016x}"),
             travel_time_fallbacks,
             rtv_known_infeasible,
+            rr_known_unshareable,
         }
     }
 }

@@ -2,7 +2,8 @@
 //! `requests.csv` and identical per-epoch trip sets, assignments and objectives to `original`,
 //! while searching fewer planner nodes and making fewer single-request checks. The cache's
 //! trips of two or more requests are exercised too: `speedup` skips RTV candidates it knows
-//! to be infeasible (`rtv_known_infeasible`), and the trip sets stay the same.
+//! to be infeasible (`rtv_known_infeasible`) and request pairs it knows to be unshareable
+//! (`rr_known_unshareable`), and the trip sets and RR edges stay the same.
 
 mod common;
 
@@ -51,6 +52,10 @@ fn compare(base: &Scenario) {
         |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rtv_known_infeasible).sum::<u64>();
     assert_eq!(skipped(&a), 0, "original has no cache");
     assert!(skipped(&b) > 0, "the trip cache skipped no candidate");
+    let pairs =
+        |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rr_known_unshareable).sum::<u64>();
+    assert_eq!(pairs(&a), 0, "original has no cache");
+    assert!(pairs(&b) > 0, "the pair cache skipped no pair");
 }
 
 #[test]
