@@ -193,8 +193,10 @@ fn vehicle_trips(
                         continue;
                     }
                 }
-                ids.clear();
-                ids.extend(cand.iter().map(|&r| snap.request(r).id));
+                if known.is_some() {
+                    ids.clear();
+                    ids.extend(cand.iter().map(|&r| snap.request(r).id));
+                }
                 let skip = cursor.as_mut().is_some_and(|c| c.contains(&ids));
                 let route = if skip {
                     out.known_infeasible += 1;
