@@ -114,14 +114,11 @@ impl InfeasibleTrips {
 
     /// A cursor over the trips of size `k`.
     pub fn cursor(&self, k: usize) -> TripCursor<'_> {
-        TripCursor {
-            flat: self
-                .by_size
-                .get(k.wrapping_sub(2))
-                .map_or(&[], Vec::as_slice),
-            k,
-            at: 0,
-        }
+        let flat: &[RequestId] = self
+            .by_size
+            .get(k.wrapping_sub(2))
+            .map_or(&[], Vec::as_slice);
+        TripCursor::over(flat, k)
     }
 
     /// Number of trips held.
@@ -139,14 +136,22 @@ impl InfeasibleTrips {
     }
 }
 
-/// Membership in the trips of one size of an [`InfeasibleTrips`], asked in increasing order.
+/// Membership in a sorted run of trips of one size (`k` request ids each, one after the
+/// other: the trips of one size of an [`InfeasibleTrips`], or with `k = 1` a sorted list of
+/// requests), asked in increasing order.
 pub struct TripCursor<'a> {
     flat: &'a [RequestId],
     k: usize,
     at: usize,
 }
 
-impl TripCursor<'_> {
+impl<'a> TripCursor<'a> {
+    /// A cursor over `flat`, trips of `k` ids each in lexicographic order.
+    pub fn over(flat: &'a [RequestId], k: usize) -> Self {
+        debug_assert_eq!(flat.len() % k.max(1), 0);
+        TripCursor { flat, k, at: 0 }
+    }
+
     /// Whether `trip` is held. Each call must ask a trip greater than the last one asked.
     pub fn contains(&mut self, trip: &[RequestId]) -> bool {
         debug_assert_eq!(trip.len(), self.k);
@@ -243,11 +248,6 @@ impl FeasibilityCache {
     pub fn store_unshareable(&mut self, capacity: u8, pairs: HashMap<RequestId, Vec<RequestId>>) {
         self.pairs_capacity = capacity;
         self.pairs = pairs;
-    }
-
-    /// Number of infeasible trips held, over all vehicles.
-    pub fn trips_held(&self) -> usize {
-        self.trips.iter().map(InfeasibleTrips::len).sum()
     }
 
     /// Number of requests cached.

@@ -163,6 +163,13 @@ fn vehicle_trips(
         let mut cursor = known.map(|t| t.cursor(k));
         // Whether the planner's "none" for a trip of this size proves it infeasible.
         let proves = known.is_some() && planner.proves_infeasible(v, k);
+        // Whether an infeasibility found now holds at the next epoch too.
+        let lasts = |trip: &[PoolIdx]| {
+            times.is_fixed() || {
+                let latest = trip.iter().map(|&r| snap.request(r).dropoff_deadline).max();
+                cache::trip_infeasibility_survives(times, snap, latest.unwrap_or(Seconds::ZERO), vi)
+            }
+        };
         'outer: for i in 0..level.len() {
             for j in i + 1..level.len() {
                 let (a, b) = (&level[i], &level[j]);
@@ -217,15 +224,7 @@ fn vehicle_trips(
                         });
                         next.push(cand.clone());
                     }
-                    None if (skip || proves)
-                        && (times.is_fixed() || {
-                            let latest = cand.iter().map(|&r| snap.request(r).dropoff_deadline);
-                            let latest = latest.max().unwrap_or(Seconds::ZERO);
-                            cache::trip_infeasibility_survives(times, snap, latest, vi)
-                        }) =>
-                    {
-                        infeasible.push(&ids);
-                    }
+                    None if (skip || proves) && lasts(&cand) => infeasible.push(&ids),
                     None => {}
                 }
             }

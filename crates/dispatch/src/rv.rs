@@ -7,12 +7,12 @@
 //! soonest (ties: lower vehicle id) and, per vehicle, the `max_requests_per_vehicle` requests
 //! it reaches soonest; with caps the search is no longer exhaustive.
 
-use crate::cache::{self, FeasibilityCache};
+use crate::cache::{self, FeasibilityCache, TripCursor};
 use crate::config::{DispatchConfig, Partition};
 use crate::partition;
 use crate::planner::Planner;
 use crate::route::Route;
-use crate::snapshot::{PoolIdx, Snapshot, VehicleId, VehicleState};
+use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use rayon::prelude::*;
 use ridepool_demand::RequestId;
 use ridepool_network::{NodeId, Seconds, Times};
@@ -59,18 +59,18 @@ impl RvGraph {
     }
 }
 
-/// Each pool request's origin with the time left from `at` to its pickup deadline, in pool
+/// Each of `requests`' origins with the time left from `at` to its pickup deadline, in their
 /// order: the targets of one bounded scan ([`TravelTimeOracle::tt_from_within`]) from a node
 /// left at `at`.
 ///
 /// [`TravelTimeOracle::tt_from_within`]: ridepool_network::TravelTimeOracle::tt_from_within
-fn origin_limits(snap: &Snapshot, at: Seconds, to: &mut Vec<(NodeId, Seconds)>) {
+fn origin_limits<'r>(
+    requests: impl Iterator<Item = &'r PoolRequest>,
+    at: Seconds,
+    to: &mut Vec<(NodeId, Seconds)>,
+) {
     to.clear();
-    to.extend(
-        snap.requests
-            .iter()
-            .map(|r| (r.origin, r.pickup_deadline - at)),
-    );
+    to.extend(requests.map(|r| (r.origin, r.pickup_deadline - at)));
 }
 
 /// Candidate vehicles for every request: reach the origin by the pickup deadline.
@@ -117,11 +117,7 @@ fn scan(snap: &Snapshot, times: &Times<'_>, targets: &[PoolIdx]) -> Vec<Vec<(Sec
                     return Vec::new();
                 }
                 // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
-                to.clear();
-                to.extend(targets.iter().map(|&r| {
-                    let r = snap.request(r);
-                    (r.origin, r.pickup_deadline - v.time)
-                }));
+                origin_limits(targets.iter().map(|&r| snap.request(r)), v.time, to);
                 oracle.tt_from_within(v.node, to, out);
                 out.iter()
                     .enumerate()
@@ -206,7 +202,7 @@ fn reach(planner: &Planner<'_>, snap: &Snapshot, live: &[bool]) -> Vec<Vec<u64>>
     let words = snap.requests.len().div_ceil(64);
     // Every virtual vehicle leaves now: one target list for all of them.
     let mut to = Vec::new();
-    origin_limits(snap, snap.now, &mut to);
+    origin_limits(snap.requests.iter(), snap.now, &mut to);
     snap.requests
         .par_iter()
         .enumerate()
@@ -245,7 +241,21 @@ fn rr_row(
     let ra = &snap.requests[a];
     let times = planner.times();
     let reaches = |x: usize, y: usize| reach[x][y / 64] >> (y % 64) & 1 == 1;
-    let mut known_at = 0;
+    let virt = |at| VehicleState {
+        id: crate::snapshot::VehicleId(u32::MAX),
+        node: at,
+        time: snap.now,
+        capacity: cap,
+        onboard: Vec::new(),
+        assigned: Vec::new(),
+        rebalancing: false,
+        rebalance_target: None,
+        heading: None,
+    };
+    // Ids ascend with b, as the list does: one merge walk.
+    let mut cursor = known.map(|k| TripCursor::over(k, 1));
+    // Whether the planner's "none" for an empty vehicle and two requests proves it.
+    let proves = known.is_some() && planner.proves_infeasible(&virt(ra.origin), 2);
     let mut out = Vec::new();
     for (b, rb) in snap.requests.iter().enumerate().skip(a + 1) {
         if !live[b] {
@@ -256,44 +266,22 @@ fn rr_row(
         if !ab && !ba {
             continue;
         }
-        if let Some(known) = known {
-            // Ids ascend with b, as the list does: one merge walk.
-            while known_at < known.len() && known[known_at] < rb.id {
-                known_at += 1;
-            }
-            let lasts = || {
-                times.is_fixed()
-                    || times
-                        .constant_between(snap.now, ra.dropoff_deadline.max(rb.dropoff_deadline))
-            };
-            if known.get(known_at) == Some(&rb.id) {
-                *skipped += 1;
-                if lasts() {
-                    found.push(rb.id);
-                }
-                continue;
-            }
-        }
-        let virt = |at| VehicleState {
-            id: crate::snapshot::VehicleId(u32::MAX),
-            node: at,
-            time: snap.now,
-            capacity: cap,
-            onboard: Vec::new(),
-            assigned: Vec::new(),
-            rebalancing: false,
-            rebalance_target: None,
-            heading: None,
+        let lasts = || {
+            times.is_fixed()
+                || times.constant_between(snap.now, ra.dropoff_deadline.max(rb.dropoff_deadline))
         };
+        if cursor.as_mut().is_some_and(|c| c.contains(&[rb.id])) {
+            *skipped += 1;
+            if lasts() {
+                found.push(rb.id);
+            }
+            continue;
+        }
         let ok = (ab && planner.plan(&virt(ra.origin), &[ra, rb], nodes).is_some())
             || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
         if ok {
             out.push(PoolIdx(b as u32));
-        } else if known.is_some()
-            && planner.proves_infeasible(&virt(ra.origin), 2)
-            && (times.is_fixed()
-                || times.constant_between(snap.now, ra.dropoff_deadline.max(rb.dropoff_deadline)))
-        {
+        } else if proves && lasts() {
             found.push(rb.id);
         }
     }
@@ -444,24 +432,31 @@ pub fn build(
     if let Some(c) = cache.as_deref_mut() {
         c.begin_epoch(snap);
     }
-    let cands = match cache.as_deref() {
+    let (cands, check): (Vec<Vec<VehicleId>>, Vec<Vec<VehicleId>>) = match cache.as_deref() {
         // With hourly times the cache's update below also needs every candidate it does not
-        // hold (their infeasibility may not last), and a cap ranks all of them.
+        // hold (their infeasibility may not last), and a cap ranks all of them. Otherwise a
+        // known request's candidates are found among its cached vehicles only, which is
+        // already what it is checked against.
         Some(c) if times.is_fixed() && cfg.tuning.max_vehicles_per_request == 0 => {
             let known: Vec<Option<&[VehicleId]>> =
                 snap.requests.iter().map(|r| c.cached(r.id)).collect();
-            candidates_among(snap, times, &known)
+            let cands = candidates_among(snap, times, &known);
+            (cands.clone(), cands)
         }
-        _ => candidates(snap, times, cfg),
-    };
-    let check: Vec<Vec<VehicleId>> = match cache.as_deref() {
-        Some(c) => snap
-            .requests
-            .iter()
-            .zip(&cands)
-            .map(|(r, cv)| c.filter(r.id, cv))
-            .collect(),
-        None => cands.clone(),
+        Some(c) => {
+            let cands = candidates(snap, times, cfg);
+            let check = snap
+                .requests
+                .iter()
+                .zip(&cands)
+                .map(|(r, cv)| c.filter(r.id, cv))
+                .collect();
+            (cands, check)
+        }
+        None => {
+            let cands = candidates(snap, times, cfg);
+            (cands.clone(), cands)
+        }
     };
     let mut stats = RvStats {
         candidates: cands.iter().map(Vec::len).sum(),
