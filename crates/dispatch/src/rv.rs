@@ -277,8 +277,8 @@ fn rr_row(
             }
             continue;
         }
-        let ok = (ab && planner.plan(&virt(ra.origin), &[ra, rb], nodes).is_some())
-            || (ba && planner.plan(&virt(rb.origin), &[ra, rb], nodes).is_some());
+        let ok = (ab && planner.feasible(&virt(ra.origin), &[ra, rb], nodes))
+            || (ba && planner.feasible(&virt(rb.origin), &[ra, rb], nodes));
         if ok {
             out.push(PoolIdx(b as u32));
         } else if proves && lasts() {

@@ -132,6 +132,9 @@ fn planner_agrees_with_brute_force(
         let mut nodes = 0;
         let got = p.plan(v, &refs, &mut nodes);
         prop_assert_eq!(got.as_ref().map(|r| r.cost), want, "{:?}", pruning);
+        let mut n_feasible = 0;
+        prop_assert_eq!(p.feasible(v, &refs, &mut n_feasible), got.is_some());
+        prop_assert_eq!(n_feasible, nodes);
         if let Some(r) = &got {
             prop_assert!(
                 valid(o, v, &refs, r).is_ok(),
@@ -151,7 +154,9 @@ fn planner_agrees_with_brute_force(
         Pruning::AtArrival,
     );
     let mut nodes = 0;
-    if let Some(r) = ins.plan(v, &refs, &mut nodes) {
+    let ins_route = ins.plan(v, &refs, &mut nodes);
+    prop_assert_eq!(ins.feasible(v, &refs, &mut nodes), ins_route.is_some());
+    if let Some(r) = ins_route {
         prop_assert!(valid(o, v, &refs, &r).is_ok());
         prop_assert!(want.is_some_and(|w| r.cost >= w));
     }

@@ -232,4 +232,19 @@ impl<'a> Planner<'a> {
             Some(materialise(self.times, v, &specs, &order))
         }
     }
+
+    /// Whether [`Planner::plan`] would find a route, without building it.
+    pub fn feasible(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> bool {
+        let Some(specs) = specs(self.times, v, reqs) else {
+            return false;
+        };
+        if v.load() > u32::from(v.capacity) {
+            return false;
+        }
+        if specs.len() <= self.cfg.exhaustive_max_stops {
+            exhaustive::search(self.times, v, &specs, self.pruning, nodes).is_some()
+        } else {
+            insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes).is_some()
+        }
+    }
 }
