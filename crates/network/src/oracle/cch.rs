@@ -39,6 +39,7 @@
 //! sequence whose time equals the query.
 
 use super::bound::ChordBound;
+use super::landmarks::Landmarks;
 use super::TravelTimeOracle;
 use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
@@ -193,6 +194,8 @@ type SharedShard = (HashMap<u32, Arc<Label>>, usize);
 pub struct CchOracle {
     net: Arc<RoadNetwork>,
     bound: ChordBound,
+    /// Landmark bounds, for the canonical paths' search and bounded queries.
+    landmarks: Landmarks,
     cch: Cch,
     metric: Metric,
     /// Depth of each rank in the elimination tree (roots at 0).
@@ -273,6 +276,7 @@ impl CchOracle {
         let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
         let oracle = CchOracle {
             bound: ChordBound::new(&net),
+            landmarks: Landmarks::new(&net),
             net,
             cch,
             metric,
@@ -318,6 +322,13 @@ impl CchOracle {
         for (r, label) in labels {
             self.share(r, label);
         }
+    }
+
+    /// The better of the chord and the landmark lower bounds from `a` to `b`, ms.
+    #[inline]
+    fn lower_ms(&self, a: NodeId, b: NodeId) -> i64 {
+        let chord = self.bound.lower(a, b).millis();
+        chord.max(self.landmarks.lower_ms(a, b))
     }
 
     /// Depth of the elimination tree (longest ancestor chain), for reports.
@@ -596,7 +607,7 @@ impl CchOracle {
     /// equal-time paths break as with the table and a run gives the same bytes with either.
     ///
     /// The hierarchy's own path guides the walk: an out-edge ahead of the guide's next node in
-    /// CSR order is tested (after the chord bound) with labels this thread already holds and,
+    /// CSR order is tested (after the lower bounds) with labels this thread already holds and,
     /// if it also starts a shortest path, taken, with a new guide from there. When a test would
     /// need a label not at hand (computing one costs ~1 ms on a 250,000-node grid), the path
     /// comes from [`CchOracle::canonical_by_search`] instead; both give the same path.
@@ -617,7 +628,7 @@ impl CchOracle {
                     break;
                 }
                 let rest = left - e.time;
-                if rest < Seconds::ZERO || self.bound.lower(e.to, b) > rest {
+                if rest < Seconds::ZERO || self.lower_ms(e.to, b) > rest.millis() {
                     continue;
                 }
                 match self.tt_if_cached(e.to, b) {
@@ -660,12 +671,16 @@ impl CchOracle {
     }
 
     /// The canonical path from `a` to `b` (`total` = `tt(a, b)`) by a search backwards from
-    /// `b` on the network itself, pruned with the chord bound towards `a`: a node `x` is
-    /// expanded only if `g(x) + lower(a, x) ≤ total + 3 ms`. Every node on a shortest `a → b`
-    /// path passes (the chord bound is consistent up to its 2 ms of rounding), so their
-    /// distances to `b` are exact, and a node the search missed or overestimated cannot pass
-    /// the walk's equality test. The walk then takes, from each node, the first out-edge
-    /// `(u, v)` with `w + g(v) = g(u)`. Costs one goal-directed search, no labels.
+    /// `b` on the network itself, pruned with a lower bound towards `a` (the better of the
+    /// chord and the landmarks, [`CchOracle::lower_ms`]): a node `x` is expanded only if
+    /// `g(x) + lower(a, x) ≤ total + 3 ms`. Every node on a shortest `a → b` path passes (its
+    /// distance from `a` plus its distance to `b` is `total`, and neither bound exceeds the
+    /// true distance), so their distances to `b` are exact, and a node the search missed or
+    /// overestimated cannot pass the walk's equality test. The walk then takes, from each
+    /// node, the first out-edge `(u, v)` with `w + g(v) = g(u)`. Costs one goal-directed
+    /// search, no labels. With the chord alone this search was about half of a 250,000-node
+    /// grid run; the landmarks keep it to little more than the shortest paths
+    /// ([`super::landmarks`]).
     fn canonical_by_search(&self, a: NodeId, b: NodeId, total: Seconds) -> Vec<NodeId> {
         let mut guard = self.balls.get_or_default().borrow_mut();
         let ball = &mut *guard;
@@ -686,8 +701,7 @@ impl CchOracle {
             }
             for i in first_in[x as usize] as usize..first_in[x as usize + 1] as usize {
                 let (y, gy) = (tail[i] as usize, g + in_ms[i]);
-                if gy >= ball.dist[y]
-                    || i64::from(gy) + self.bound.lower(a, NodeId(y as u32)).millis() > limit
+                if gy >= ball.dist[y] || i64::from(gy) + self.lower_ms(a, NodeId(y as u32)) > limit
                 {
                     continue;
                 }
@@ -818,7 +832,13 @@ impl TravelTimeOracle for CchOracle {
     }
 
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        self.bound.tt_within(a, b, limit, || self.tt(a, b))
+        self.bound.tt_within(a, b, limit, || {
+            if self.landmarks.lower(a, b) > limit {
+                Seconds::INFINITY
+            } else {
+                self.tt(a, b)
+            }
+        })
     }
 
     fn memory_bytes(&self) -> u64 {
@@ -829,7 +849,8 @@ impl TravelTimeOracle for CchOracle {
         let own = 4
             * (self.depth.len() + self.node_of.len() + self.arc_tail.len() + self.head_depth.len())
             + 8 * (self.up_mid.len() + self.down_mid.len());
+        let runs = 4 * self.run_first.len() + 8 * self.runs.len();
         let labels = self.shared_bytes.load(Ordering::Relaxed);
-        (structure + metric + own + labels) as u64
+        (structure + metric + own + runs + self.landmarks.bytes() + labels) as u64
     }
 }
