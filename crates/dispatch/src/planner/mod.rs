@@ -219,32 +219,37 @@ impl<'a> Planner<'a> {
     /// The cheapest feasible route for `v` serving its passengers and `reqs`, or `None`.
     /// `nodes` is increased by the number of search nodes (stops tried) spent.
     pub fn plan(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> Option<Route> {
-        let specs = specs(self.times, v, reqs)?;
-        if v.load() > u32::from(v.capacity) {
-            return None;
-        }
-        if specs.len() <= self.cfg.exhaustive_max_stops {
-            let order = exhaustive::search(self.times, v, &specs, self.pruning, nodes)?;
-            Some(materialise(self.times, v, &specs, &order[..specs.len()]))
-        } else {
-            let order =
-                insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
-            Some(materialise(self.times, v, &specs, &order))
-        }
+        let (specs, order) = self.order(v, reqs, nodes)?;
+        Some(materialise(self.times, v, &specs, &order[..specs.len()]))
     }
 
     /// Whether [`Planner::plan`] would find a route, without building it.
     pub fn feasible(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> bool {
-        let Some(specs) = specs(self.times, v, reqs) else {
-            return false;
-        };
+        self.order(v, reqs, nodes).is_some()
+    }
+
+    /// The stops of `v` and `reqs` and the best feasible order of them found (indices into
+    /// the stops, the first `stops.len()` entries): exhaustive up to
+    /// `exhaustive_max_stops` stops, the insertion heuristic's beyond.
+    fn order(
+        &self,
+        v: &VehicleState,
+        reqs: &[&PoolRequest],
+        nodes: &mut u64,
+    ) -> Option<(Vec<Spec>, [u8; MAX_STOPS])> {
+        let specs = specs(self.times, v, reqs)?;
         if v.load() > u32::from(v.capacity) {
-            return false;
+            return None;
         }
-        if specs.len() <= self.cfg.exhaustive_max_stops {
-            exhaustive::search(self.times, v, &specs, self.pruning, nodes).is_some()
+        let order = if specs.len() <= self.cfg.exhaustive_max_stops {
+            exhaustive::search(self.times, v, &specs, self.pruning, nodes)?
         } else {
-            insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes).is_some()
-        }
+            let found =
+                insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
+            let mut order = [0; MAX_STOPS];
+            order[..found.len()].copy_from_slice(&found);
+            order
+        };
+        Some((specs, order))
     }
 }

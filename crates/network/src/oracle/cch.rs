@@ -324,11 +324,11 @@ impl CchOracle {
         }
     }
 
-    /// The better of the chord and the landmark lower bounds from `a` to `b`, ms.
+    /// Whether a lower bound proves every path from `a` to `b` longer than `limit_ms`: the
+    /// chord bound first (a few multiplications), the landmarks only when it does not.
     #[inline]
-    fn lower_ms(&self, a: NodeId, b: NodeId) -> i64 {
-        let chord = self.bound.lower(a, b).millis();
-        chord.max(self.landmarks.lower_ms(a, b))
+    fn exceeds(&self, a: NodeId, b: NodeId, limit_ms: i64) -> bool {
+        self.bound.lower(a, b).millis() > limit_ms || self.landmarks.lower_ms(a, b) > limit_ms
     }
 
     /// Depth of the elimination tree (longest ancestor chain), for reports.
@@ -628,7 +628,7 @@ impl CchOracle {
                     break;
                 }
                 let rest = left - e.time;
-                if rest < Seconds::ZERO || self.lower_ms(e.to, b) > rest.millis() {
+                if rest < Seconds::ZERO || self.exceeds(e.to, b, rest.millis()) {
                     continue;
                 }
                 match self.tt_if_cached(e.to, b) {
@@ -671,8 +671,8 @@ impl CchOracle {
     }
 
     /// The canonical path from `a` to `b` (`total` = `tt(a, b)`) by a search backwards from
-    /// `b` on the network itself, pruned with a lower bound towards `a` (the better of the
-    /// chord and the landmarks, [`CchOracle::lower_ms`]): a node `x` is expanded only if
+    /// `b` on the network itself, pruned with a lower bound towards `a` (the chord or the
+    /// landmarks, [`CchOracle::exceeds`]): a node `x` is expanded only if
     /// `g(x) + lower(a, x) ≤ total + 3 ms`. Every node on a shortest `a → b` path passes (its
     /// distance from `a` plus its distance to `b` is `total`, and neither bound exceeds the
     /// true distance), so their distances to `b` are exact, and a node the search missed or
@@ -701,8 +701,7 @@ impl CchOracle {
             }
             for i in first_in[x as usize] as usize..first_in[x as usize + 1] as usize {
                 let (y, gy) = (tail[i] as usize, g + in_ms[i]);
-                if gy >= ball.dist[y] || i64::from(gy) + self.lower_ms(a, NodeId(y as u32)) > limit
-                {
+                if gy >= ball.dist[y] || self.exceeds(a, NodeId(y as u32), limit - i64::from(gy)) {
                     continue;
                 }
                 if ball.dist[y] == u32::MAX {
@@ -832,13 +831,11 @@ impl TravelTimeOracle for CchOracle {
     }
 
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        self.bound.tt_within(a, b, limit, || {
-            if self.landmarks.lower(a, b) > limit {
-                Seconds::INFINITY
-            } else {
-                self.tt(a, b)
-            }
-        })
+        if self.exceeds(a, b, limit.millis()) {
+            return None;
+        }
+        let t = self.tt(a, b);
+        (t <= limit).then_some(t)
     }
 
     fn memory_bytes(&self) -> u64 {

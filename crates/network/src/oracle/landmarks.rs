@@ -20,7 +20,7 @@
 
 use super::dijkstra::{Search, UNREACHED};
 use crate::graph::RoadNetwork;
-use crate::types::{NodeId, Seconds};
+use crate::types::NodeId;
 use rayon::prelude::*;
 
 /// Number of landmarks.
@@ -84,12 +84,6 @@ impl Landmarks {
             }
         }
         best
-    }
-
-    /// [`Landmarks::lower_ms`] as [`Seconds`].
-    #[inline]
-    pub fn lower(&self, a: NodeId, b: NodeId) -> Seconds {
-        Seconds::from_millis(self.lower_ms(a, b))
     }
 
     /// Bytes held.

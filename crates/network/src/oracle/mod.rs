@@ -13,7 +13,7 @@ pub mod bound;
 mod cch;
 mod ch;
 pub mod dijkstra;
-pub mod landmarks;
+mod landmarks;
 mod matrix;
 pub mod timed;
 
