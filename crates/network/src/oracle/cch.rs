@@ -678,8 +678,8 @@ impl CchOracle {
     /// true distance), so their distances to `b` are exact, and a node the search missed or
     /// overestimated cannot pass the walk's equality test. The walk then takes, from each
     /// node, the first out-edge `(u, v)` with `w + g(v) = g(u)`. Costs one goal-directed
-    /// search, no labels. With the chord alone this search was about half of a 250,000-node
-    /// grid run; the landmarks keep it to little more than the shortest paths
+    /// search, no labels. With the chord alone the path code and its heap were 44 % of a
+    /// 250,000-node grid run's samples; the landmarks narrow the search
     /// ([`super::landmarks`]).
     fn canonical_by_search(&self, a: NodeId, b: NodeId, total: Seconds) -> Vec<NodeId> {
         let mut guard = self.balls.get_or_default().borrow_mut();

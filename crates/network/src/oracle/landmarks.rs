@@ -8,11 +8,11 @@
 //! Why: the CCH backend's canonical paths ([`super::CchOracle`]) come, when a tie test would
 //! need a label not at hand, from a search backwards from the target that keeps only nodes
 //! whose distance plus a lower bound to the source fits the path's time. With the chord bound
-//! alone that search dominated a 250,000-node grid run (`perf`: the path code, its heap and
-//! the bound together about half of all samples), because on a street grid the chord
-//! underestimates by up to √2 and so keeps a wide ellipse. Landmarks on the network's
-//! outline bound grid-like distances almost exactly, so the search keeps little more than
-//! the shortest paths themselves.
+//! alone, the path code and its heap were 44 % of the samples of a 250,000-node grid run
+//! (`perf`): on a street grid the chord underestimates by up to √2 and so keeps a wide
+//! ellipse. Landmarks on the network's outline bound grid-like distances far more closely:
+//! `cch_probe`'s paths on that grid took 1.6 ms each with them against 7.1 ms without, and
+//! the run's epoch loop about half as long (docs/results.md).
 //!
 //! The landmarks are the nodes furthest out in [`LANDMARKS`] compass directions (by projected
 //! coordinates, ties to the lower id), so the choice is deterministic; each needs one search
