@@ -59,6 +59,81 @@ fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId)
     );
 }
 
+/// A CCH whose labels are computed on demand (a budget that holds them all but is too small
+/// to precompute them), so that bounded queries leave *pruned* labels in its caches and
+/// later queries meet them: bounded queries first (below, at and above the true time, so
+/// labels pruned at several bounds), then every pair's time and path (exact from pruned
+/// labels when within their bound, from full ones after an upgrade otherwise), then bounded
+/// queries again against the full labels; and one-to-many bounded queries on a fresh one.
+fn check_pruned_labels(
+    net: Arc<RoadNetwork>,
+    reference: &dyn TravelTimeOracle,
+    table: &dyn TravelTimeOracle,
+    pairs: &[(NodeId, NodeId)],
+    all_labels_bytes: usize,
+) {
+    let lazy = oracle::CchOracle::build_with_cache(net.clone(), all_labels_bytes);
+    let within = |o: &dyn TravelTimeOracle, a, b, limit, want: Seconds| {
+        assert_eq!(
+            o.tt_within(a, b, limit),
+            (want <= limit).then_some(want),
+            "lazy cch tt_within({a},{b},{limit})"
+        );
+    };
+    let limits = |want: Seconds| {
+        [
+            Seconds::from_millis(want.millis() / 3),
+            want - Seconds::from_millis(1),
+            want,
+            want + Seconds::new(5),
+        ]
+    };
+    for &(a, b) in pairs {
+        let want = reference.tt(a, b);
+        for limit in limits(want) {
+            within(&lazy, a, b, limit, want);
+        }
+    }
+    for &(a, b) in pairs.iter().rev() {
+        assert_eq!(lazy.path(a, b), table.path(a, b), "lazy cch path({a},{b})");
+        assert_eq!(lazy.tt(a, b), reference.tt(a, b), "lazy cch tt({a},{b})");
+    }
+    for &(a, b) in pairs {
+        let want = reference.tt(a, b);
+        for limit in limits(want) {
+            within(&lazy, a, b, limit, want);
+        }
+    }
+    let fresh = oracle::CchOracle::build_with_cache(net, all_labels_bytes);
+    for (i, &(a, _)) in pairs.iter().enumerate().step_by(7) {
+        let to: Vec<(NodeId, Seconds)> = pairs
+            .iter()
+            .skip(i % 3)
+            .step_by(3)
+            .map(|&(_, b)| {
+                let t = reference.tt(a, b);
+                (b, limits(t)[i % 4])
+            })
+            .collect();
+        let want: Vec<Option<Seconds>> = to
+            .iter()
+            .map(|&(b, limit)| {
+                let t = reference.tt(a, b);
+                (t <= limit).then_some(t)
+            })
+            .collect();
+        let mut got = Vec::new();
+        fresh.tt_from_within(a, &to, &mut got);
+        assert_eq!(got, want, "lazy cch tt_from_within({a})");
+        let (b, _) = pairs[(i * 13) % pairs.len()];
+        assert_eq!(
+            fresh.path(a, b),
+            table.path(a, b),
+            "fresh cch path({a},{b})"
+        );
+    }
+}
+
 fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     let reference = oracle::DijkstraOracle::new(net.clone());
     let bound = oracle::bound::ChordBound::new(&net);
@@ -78,6 +153,13 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
                     "searched path({a},{b})"
                 );
             }
+            check_pruned_labels(
+                net.clone(),
+                &reference,
+                &*table,
+                pairs,
+                uncached.all_labels_bytes(),
+            );
         }
         assert_eq!(o.backend(), backend.to_string());
         for &(a, b) in pairs {

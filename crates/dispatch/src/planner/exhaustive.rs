@@ -45,6 +45,9 @@ struct Dfs<'a> {
     bounds: Vec<i64>,
     cap: u32,
     look_ahead: bool,
+    /// Whether the look-ahead first checks a drop-off through its unvisited pickup (always,
+    /// except in the test that shows it changes nothing).
+    through_pickups: bool,
     best: i64,
     best_order: [u8; MAX_STOPS],
     cur: [u8; MAX_STOPS],
@@ -148,7 +151,25 @@ impl Dfs<'_> {
         }
     }
 
+    /// Whether the bound from origin `from` to stop `to` has been asked in this search.
+    #[inline(always)]
+    fn knows_bound(&self, from: usize, to: usize) -> bool {
+        let k = from * self.specs.len() + to;
+        if self.fixed {
+            self.legs[k] != UNKNOWN
+        } else {
+            self.bounds[k] != UNKNOWN
+        }
+    }
+
     /// Every unvisited stop checked against a lower bound of its arrival time.
+    ///
+    /// A drop-off whose pickup is unvisited is first checked through that pickup: the bounds
+    /// are shortest times of one metric, so `bound(at, j) ≤ bound(at, p) + bound(p, j)`, and
+    /// when that sum already makes the deadline the drop-off passes without its own bound
+    /// being asked. The answer is the same; what it saves is asking the vehicle's far legs
+    /// (from the vehicle to a new request's destination), which for a backend of costly
+    /// queries means a full label where the pickup's leg needs only a pruned one.
     #[inline(always)]
     fn lookahead(&mut self, at: usize, t: Seconds, visited: u32) -> bool {
         for j in 0..self.specs.len() {
@@ -156,6 +177,17 @@ impl Dfs<'_> {
                 continue;
             }
             let s = self.specs[j];
+            if self.through_pickups
+                && visited & s.requires != s.requires
+                && !self.knows_bound(at, j)
+            {
+                // The pickup comes before its drop-off in `specs`, so it was checked above.
+                let p = s.requires.trailing_zeros() as usize;
+                let through = t + self.bound(at, p, t) + self.bound(p, j, t);
+                if through <= s.deadline {
+                    continue;
+                }
+            }
             let arrive = t + self.bound(at, j, t);
             if arrive > s.deadline {
                 return false;
@@ -182,10 +214,18 @@ pub(crate) fn search(
         Ok(mut legs) => {
             legs.clear();
             legs.resize(size, UNKNOWN);
-            search_with(times, v, specs, pruning, nodes, &mut legs)
+            search_with(times, v, specs, pruning, nodes, &mut legs, true)
         }
         // A search inside a search on this thread (none today): a table of its own.
-        Err(_) => search_with(times, v, specs, pruning, nodes, &mut vec![UNKNOWN; size]),
+        Err(_) => search_with(
+            times,
+            v,
+            specs,
+            pruning,
+            nodes,
+            &mut vec![UNKNOWN; size],
+            true,
+        ),
     })
 }
 
@@ -196,6 +236,7 @@ fn search_with(
     pruning: Pruning,
     nodes: &mut u64,
     legs: &mut [i64],
+    through_pickups: bool,
 ) -> Option<[u8; MAX_STOPS]> {
     let n = specs.len();
     let mut d = Dfs {
@@ -216,6 +257,7 @@ fn search_with(
         },
         cap: u32::from(v.capacity),
         look_ahead: pruning == Pruning::LookAhead,
+        through_pickups,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -229,4 +271,129 @@ fn search_with(
     }
     *nodes += d.nodes;
     d.found.then_some(d.best_order)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::snapshot::{Passenger, PoolRequest, VehicleId};
+    use ridepool_demand::RequestId;
+    use ridepool_network::oracle::{self, Backend};
+    use ridepool_network::{import, NodeId};
+    use std::sync::Arc;
+
+    struct Lcg(u64);
+    impl Lcg {
+        fn below(&mut self, n: u64) -> u64 {
+            self.0 = self
+                .0
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (self.0 >> 33) % n.max(1)
+        }
+    }
+
+    /// The look-ahead's check of a drop-off through its unvisited pickup returns what the
+    /// drop-off's own bound would: on 20,000 random instances (vehicles with 0–2 passengers,
+    /// 1–3 requests, tight to loose limits, `direct` exact or below) the search finds the same order with the same
+    /// number of search nodes with and without it, and without it asks more legs.
+    #[test]
+    fn checking_drop_offs_through_their_pickups_changes_nothing() {
+        let (net, _) = import::load(
+            "grid:7x7,block=120,speed=6,oneway=alternating,seed=4",
+            &Default::default(),
+        )
+        .expect("grid");
+        let o = oracle::build(Arc::new(net), Backend::Matrix);
+        let times = Times::fixed(o.as_ref());
+        let n = o.network().num_nodes() as u64;
+        let mut rng = Lcg(17);
+        let now = Seconds::new(10_000);
+        let (mut asked_with, mut asked_without, mut feasible) = (0usize, 0usize, 0usize);
+        for i in 0..20_000 {
+            let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][i % 3];
+            let node = NodeId(rng.below(n) as u32);
+            let time = now + Seconds::new(rng.below(20) as i64);
+            let onboard = (0..rng.below(3))
+                .map(|j| {
+                    let d = NodeId(rng.below(n) as u32);
+                    let direct = o.tt(node, d);
+                    Passenger {
+                        request: RequestId(100 + j as u32),
+                        destination: d,
+                        deadline: time + direct + Seconds::new(rng.below(400) as i64),
+                        ideal_dropoff: time + direct - Seconds::new(rng.below(60) as i64),
+                        seats: 1,
+                    }
+                })
+                .collect();
+            let v = VehicleState {
+                id: VehicleId(0),
+                node,
+                time,
+                capacity: 1 + rng.below(4) as u8,
+                onboard,
+                assigned: Vec::new(),
+                rebalancing: false,
+                rebalance_target: None,
+                heading: None,
+            };
+            let reqs: Vec<PoolRequest> = (0..1 + rng.below(3))
+                .map(|k| {
+                    let origin = NodeId(rng.below(n) as u32);
+                    let destination = NodeId(rng.below(n) as u32);
+                    let t = now - Seconds::new(rng.below(omega / 2) as i64);
+                    // Half the instances with `direct` below the shortest time (still a lower
+                    // bound of the ride, as the look-ahead needs), so that the check through the
+                    // pickup sometimes fails and the drop-off's own bound decides.
+                    let tt = o.tt(origin, destination);
+                    let direct = if i % 2 == 0 {
+                        tt
+                    } else {
+                        tt - Seconds::new(rng.below(tt.millis() as u64 / 1000 + 1) as i64)
+                    };
+                    PoolRequest {
+                        id: RequestId(k as u32),
+                        origin,
+                        destination,
+                        time: t,
+                        direct,
+                        pickup_deadline: t + Seconds::new(omega as i64),
+                        dropoff_deadline: t + direct + Seconds::new(delta as i64),
+                        seats: 1,
+                        assigned_to: None,
+                    }
+                })
+                .collect();
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            let Some(specs) = super::super::specs(&times, &v, &refs) else {
+                continue;
+            };
+            let size = (specs.len() + 1) * specs.len();
+            let run = |through: bool| {
+                let (mut legs, mut nodes) = (vec![UNKNOWN; size], 0);
+                let order = search_with(
+                    &times,
+                    &v,
+                    &specs,
+                    Pruning::LookAhead,
+                    &mut nodes,
+                    &mut legs,
+                    through,
+                );
+                let asked = legs.iter().filter(|&&l| l != UNKNOWN).count();
+                (order.map(|o| o[..specs.len()].to_vec()), nodes, asked)
+            };
+            let (with, without) = (run(true), run(false));
+            assert_eq!((&with.0, with.1), (&without.0, without.1), "instance {i}");
+            asked_with += with.2;
+            asked_without += without.2;
+            feasible += usize::from(with.0.is_some());
+        }
+        assert!(feasible > 2_000 && feasible < 18_000, "{feasible} feasible");
+        assert!(
+            asked_with < asked_without,
+            "legs asked: {asked_with} vs {asked_without}"
+        );
+    }
 }

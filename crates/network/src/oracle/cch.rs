@@ -30,6 +30,20 @@
 //! thousand nodes — vehicles' positions and stops, the pool's origins and destinations — so
 //! its cost follows its work, not `n²`.
 //!
+//! **Pruned labels for bounded queries.** Most of an epoch's labels are asked for by the
+//! candidate scan: is vehicle `v` within its pickup limit (≤ Ω) of a new request's origin?
+//! A label *pruned* at a bound `B` relaxes only from ancestors within `B` of its node and
+//! still answers exactly every query whose time is at most `B` ([`Label`]), at a fraction of
+//! the work: on the 250,000-node grid a full label relaxes 601,794 arcs, one pruned at
+//! 300 s about 47× fewer (`cch_probe`). So `tt_within` and `tt_from_within` ask labels valid
+//! only to their limit (rounded up to a minute, so a vehicle standing still keeps its label),
+//! and `tt` and `path` use whatever labels are at hand when their sum is within the smaller
+//! bound (exact), upgrading them to full ones otherwise. Together with the planner's
+//! look-ahead, which no longer asks a vehicle's leg to a new request's destination when the
+//! leg through its pickup already decides (the dispatch crate's exhaustive planner), a vehicle
+//! that is idle or on its way to a pickup needs only a pruned label. Every answer is the
+//! same; only which labels are computed changes.
+//!
 //! **Paths** come from the labels: the up-down chain of hierarchy arcs is recovered step by
 //! step (the arc into each chain node from a lower chain node that explains its distance),
 //! and each arc is unpacked into the original edge of equal weight or the lower triangle whose
@@ -71,13 +85,47 @@ const ORIGINAL: [u32; 2] = [NO_ARC - 1; 2];
 /// `LabelCache::slot` of a rank without a cached label.
 const NOT_CACHED: u32 = u32::MAX;
 
+/// [`Label::valid`] of a full label: it answers every query.
+const FULL: u32 = INF_WEIGHT;
+
+/// Step a pruned label's bound is rounded up to (ms), so that a vehicle standing still for
+/// a few epochs, whose bounded queries ask slightly different limits, keeps one label.
+const BOUND_STEP_MS: u32 = 60_000;
+
 /// One node's elimination-tree label: three arrays of its chain's length, indexed by depth
 /// (root at 0, the node itself last), stored back to back in `data`:
 /// * `anc`: the ancestor (CCH rank) at each depth;
 /// * `fwd`: upward distance from the node to that ancestor, ms ([`INF_WEIGHT`] if none);
 /// * `bwd`: upward distance in the reverse graph, i.e. from the ancestor down to the node.
+///
+/// A label may be *pruned* at a bound `valid` (ms): its sweep relaxes only from ancestors
+/// within `valid` of the node (that way), so its finite entries are lengths of real paths
+/// but not all shortest. It still answers exactly every query whose true time is at most
+/// the smaller `valid` of the two labels: the up-down shortest path's upward half climbs
+/// through ancestors no further than the whole path, all of which were relaxed. So a sum
+/// `d` within that bound is exact, and one above it proves the true time above it too
+/// ([`exact`]). A full label has `valid` = [`FULL`].
 struct Label {
     data: Vec<u32>,
+    valid: u32,
+}
+
+/// Whether `d`, the least sum of two labels whose smaller bound is `valid`, is the exact
+/// time (else the true time is known only to exceed `valid`).
+#[inline]
+fn exact(d: u32, valid: u32) -> bool {
+    d <= valid || valid >= FULL
+}
+
+/// The bound a pruned label is computed at for queries of at most `need_ms`: rounded up to
+/// [`BOUND_STEP_MS`]; a full label when that reaches [`FULL`].
+fn bound_for(need_ms: u32) -> u32 {
+    let rounded = u64::from(need_ms).div_ceil(u64::from(BOUND_STEP_MS)) * u64::from(BOUND_STEP_MS);
+    if rounded >= u64::from(FULL) {
+        FULL
+    } else {
+        rounded as u32
+    }
 }
 
 impl Label {
@@ -122,6 +170,13 @@ pub struct LabelWork {
     pub pruned_arcs: usize,
     /// Ancestors within the bound either way.
     pub pruned_entries: usize,
+}
+
+/// A bounded query's limit in ms when below [`FULL`] (and at least 0), which pruned labels
+/// can answer; `None` for a limit so large that only full labels can.
+fn bounded_need(limit: Seconds) -> Option<u32> {
+    let ms = limit.millis().max(0);
+    (ms < i64::from(FULL)).then_some(ms as u32)
 }
 
 /// A label distance as [`Seconds`].
@@ -317,7 +372,7 @@ impl CchOracle {
         }
         let labels: Vec<(u32, Arc<Label>)> = (0..n as u32)
             .into_par_iter()
-            .map(|r| (r, Arc::new(self.label(r))))
+            .map(|r| (r, Arc::new(self.label(r, FULL))))
             .collect();
         for (r, label) in labels {
             self.share(r, label);
@@ -343,12 +398,12 @@ impl CchOracle {
 
     /// The work of `v`'s label, for reports (`cch_probe`): the arcs its sweep relaxes and its
     /// chain's length, and the same for a label *pruned* at `bound_ms` — one that relaxes only
-    /// from ancestors within `bound_ms` of `v` either way, which would still answer every
-    /// query whose time is within the bound exactly (no such label is used yet).
+    /// from ancestors within `bound_ms` of `v` either way, which still answers every query
+    /// whose time is within the bound exactly (the module docs, "Pruned labels").
     pub fn label_work(&self, v: NodeId, bound_ms: u32) -> LabelWork {
         let view = self.cch.view();
         let anc = self.chain(self.rank(v));
-        let (fwd, bwd) = self.sweep(&anc);
+        let (fwd, bwd) = self.sweep(&anc, FULL);
         let degree =
             |x: u32| (view.up_first_out[x as usize + 1] - view.up_first_out[x as usize]) as usize;
         let mut work = LabelWork {
@@ -386,8 +441,9 @@ impl CchOracle {
     /// (the label's `fwd`) and `backward` ones (`bwd`), in one pass over the chain's arcs,
     /// bottom up. Each run of arcs whose heads are at consecutive depths updates a contiguous
     /// slice of the label (`runs`). Every entry is the least over the same sums as one arc at
-    /// a time would take, so the label is the same.
-    fn sweep(&self, anc: &[u32]) -> (Vec<u32>, Vec<u32>) {
+    /// a time would take, so the label is the same. Only entries within `bound` ms are
+    /// relaxed from ([`FULL`]: all finite ones), which prunes the label ([`Label`]).
+    fn sweep(&self, anc: &[u32], bound: u32) -> (Vec<u32>, Vec<u32>) {
         let view = self.cch.view();
         let (fw, bw) = (&self.metric.forward, &self.metric.backward);
         let mut fwd = vec![INF_WEIGHT; anc.len()];
@@ -396,8 +452,13 @@ impl CchOracle {
             return (fwd, bwd);
         };
         (fwd[bottom], bwd[bottom]) = (0, 0);
+        // A distance is relaxed from when below this (INF_WEIGHT itself never is).
+        let open = bound.min(INF_WEIGHT - 1);
         for k in (0..anc.len()).rev() {
             let (df, db) = (fwd[k], bwd[k]);
+            if df > open && db > open {
+                continue;
+            }
             let x = anc[k] as usize;
             let mut arc = view.up_first_out[x] as usize;
             let runs = &self.runs[self.run_first[x] as usize..self.run_first[x + 1] as usize];
@@ -408,13 +469,13 @@ impl CchOracle {
                 arc += len;
                 // Below INF_WEIGHT = 2³¹ − 1 plus a weight of at most INF_WEIGHT: no overflow,
                 // and a sum of INF_WEIGHT or more never lowers an entry below INF_WEIGHT.
-                if df < INF_WEIGHT {
+                if df <= open {
                     let label = fwd[slots.clone()].iter_mut().rev();
                     for (slot, &w) in label.zip(&fw[arcs.clone()]) {
                         *slot = (*slot).min(df + w);
                     }
                 }
-                if db < INF_WEIGHT {
+                if db <= open {
                     let label = bwd[slots].iter_mut().rev();
                     for (slot, &w) in label.zip(&bw[arcs]) {
                         *slot = (*slot).min(db + w);
@@ -442,58 +503,71 @@ impl CchOracle {
             .expect("every finite label entry above the bottom has a predecessor")
     }
 
-    fn label(&self, r: u32) -> Label {
+    /// Rank `r`'s label pruned at `bound` ms ([`FULL`]: a full label).
+    fn label(&self, r: u32, bound: u32) -> Label {
         let mut data = self.chain(r);
-        let (fwd, bwd) = self.sweep(&data);
+        let (fwd, bwd) = self.sweep(&data, bound);
         data.extend_from_slice(&fwd);
         data.extend_from_slice(&bwd);
-        Label { data }
+        Label { data, valid: bound }
     }
 
-    /// Index of rank `r`'s label in this thread's `cache`: from it, else from the shared
-    /// cache, else computed (and shared).
-    fn ensure(&self, cache: &mut LabelCache, r: u32) -> usize {
+    /// Index in this thread's `cache` of a label of rank `r` valid for queries of at most
+    /// `need` ms: the cached one if it is, else one from the shared cache if that is, else
+    /// one computed at bound `make` (≥ `need`) and shared.
+    fn ensure(&self, cache: &mut LabelCache, r: u32, need: u32, make: u32) -> usize {
         if cache.slot.is_empty() {
             cache.slot = vec![NOT_CACHED; self.depth.len()];
         }
         let i = cache.slot[r as usize];
-        if i != NOT_CACHED {
+        if i != NOT_CACHED && cache.labels[i as usize].valid >= need {
             return i as usize;
         }
-        let label = self.shared_label(r);
+        let label = self.shared_label(r, need, make);
         cache.bytes += label.bytes();
+        if i != NOT_CACHED {
+            let old = std::mem::replace(&mut cache.labels[i as usize], label);
+            cache.bytes -= old.bytes();
+            return i as usize;
+        }
         cache.slot[r as usize] = cache.labels.len() as u32;
         cache.ranks.push(r);
         cache.labels.push(label);
         cache.labels.len() - 1
     }
 
-    /// Rank `r`'s label from the shared cache, or computed and put there (a full shard is
-    /// emptied first). No lock is held while computing.
-    fn shared_label(&self, r: u32) -> Arc<Label> {
+    /// A label of rank `r` valid to `need` ms from the shared cache, or computed at bound
+    /// `make` and put there (a full shard is emptied first). No lock is held while computing.
+    fn shared_label(&self, r: u32, need: u32, make: u32) -> Arc<Label> {
         let shard = &self.shared[r as usize % SHARDS];
-        if let Some(l) = shard.read().ok().and_then(|s| s.0.get(&r).cloned()) {
+        let cached = shard.read().ok().and_then(|s| s.0.get(&r).cloned());
+        if let Some(l) = cached.filter(|l| l.valid >= need) {
             return l;
         }
-        let label = Arc::new(self.label(r));
+        let label = Arc::new(self.label(r, make.max(need)));
         self.share(r, label.clone());
         label
     }
 
-    /// Puts rank `r`'s label in its shard of the shared cache, emptying a shard that would
-    /// overflow its part of the budget first.
+    /// Puts rank `r`'s label in its shard of the shared cache, unless one there is valid at
+    /// least as far; a shard that would overflow its part of the budget is emptied first.
     fn share(&self, r: u32, label: Arc<Label>) {
         if let Ok(mut guard) = self.shared[r as usize % SHARDS].write() {
             let (map, held) = &mut *guard;
+            if map.get(&r).is_some_and(|l| l.valid >= label.valid) {
+                return;
+            }
             if *held + label.bytes() > self.cache_budget / SHARDS {
                 map.clear();
                 self.shared_bytes.fetch_sub(*held, Ordering::Relaxed);
                 *held = 0;
             }
             let bytes = label.bytes();
-            if map.insert(r, label).is_none() {
-                *held += bytes;
-                self.shared_bytes.fetch_add(bytes, Ordering::Relaxed);
+            *held += bytes;
+            self.shared_bytes.fetch_add(bytes, Ordering::Relaxed);
+            if let Some(old) = map.insert(r, label) {
+                *held -= old.bytes();
+                self.shared_bytes.fetch_sub(old.bytes(), Ordering::Relaxed);
             }
         }
     }
@@ -526,12 +600,23 @@ impl CchOracle {
         lo
     }
 
-    /// Runs `f` on the labels of ranks `rs` and `rt`, from this thread's cache (trimmed first,
-    /// so that these two stay put) or fetched into it.
+    /// Runs `f` on labels of ranks `rs` and `rt` that answer their query exactly, from this
+    /// thread's cache (trimmed first, so that these two stay put) or fetched into it: the
+    /// labels at hand (a missing one computed full) when their sum is exact ([`exact`]),
+    /// else full ones.
     fn with_labels<R>(&self, rs: u32, rt: u32, f: impl FnOnce(&Label, &Label) -> R) -> R {
         let mut cache = self.local.get_or_default().borrow_mut();
         self.trim(&mut cache);
-        let (i, j) = (self.ensure(&mut cache, rs), self.ensure(&mut cache, rt));
+        let (mut i, mut j) = (
+            self.ensure(&mut cache, rs, 0, FULL),
+            self.ensure(&mut cache, rt, 0, FULL),
+        );
+        let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
+        let valid = ls.valid.min(lt.valid);
+        if valid < FULL && !exact(ls.distance_to(lt), valid) {
+            i = self.ensure(&mut cache, rs, FULL, FULL);
+            j = self.ensure(&mut cache, rt, FULL, FULL);
+        }
         f(&cache.labels[i], &cache.labels[j])
     }
 
@@ -631,12 +716,12 @@ impl CchOracle {
                 if rest < Seconds::ZERO || self.exceeds(e.to, b, rest.millis()) {
                     continue;
                 }
-                match self.tt_if_cached(e.to, b) {
-                    Some(t) if t == rest => {
+                match self.ties_if_cached(e.to, b, rest) {
+                    Some(true) => {
                         next = Some((e, true));
                         break;
                     }
-                    Some(_) => {}
+                    Some(false) => {}
                     None => return self.canonical_by_search(a, b, total),
                 }
             }
@@ -656,18 +741,23 @@ impl CchOracle {
         out
     }
 
-    /// `tt(v, b)` if this thread holds both labels.
-    fn tt_if_cached(&self, v: NodeId, b: NodeId) -> Option<Seconds> {
+    /// Whether `tt(v, b) == rest`, if the labels this thread holds decide it: their sum when
+    /// exact, else (the true time exceeding their bound) "no" when `rest` is within it.
+    fn ties_if_cached(&self, v: NodeId, b: NodeId, rest: Seconds) -> Option<bool> {
         if v == b {
-            return Some(Seconds::ZERO);
+            return Some(rest == Seconds::ZERO);
         }
         let cache = self.local.get_or_default().borrow();
         let slot = |x: NodeId| match cache.slot.get(self.rank(x) as usize) {
             Some(&i) if i != NOT_CACHED => Some(i as usize),
             _ => None,
         };
-        let (i, j) = (slot(v)?, slot(b)?);
-        Some(seconds(cache.labels[i].distance_to(&cache.labels[j])))
+        let (lv, lb) = (&cache.labels[slot(v)?], &cache.labels[slot(b)?]);
+        let (d, valid) = (lv.distance_to(lb), lv.valid.min(lb.valid));
+        if exact(d, valid) {
+            return Some(seconds(d) == rest);
+        }
+        (rest.millis() <= i64::from(valid)).then_some(false)
     }
 
     /// The canonical path from `a` to `b` (`total` = `tt(a, b)`) by a search backwards from
@@ -830,12 +920,63 @@ impl TravelTimeOracle for CchOracle {
         "cch"
     }
 
+    /// The lower bounds first (chord, then landmarks), then labels valid to `limit`: pruned
+    /// ones suffice (the module docs, "Pruned labels"), so a vehicle asked only about nearby
+    /// origins costs a small fraction of a full label.
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
         if self.exceeds(a, b, limit.millis()) {
             return None;
         }
-        let t = self.tt(a, b);
-        (t <= limit).then_some(t)
+        let Some(need) = bounded_need(limit) else {
+            let t = self.tt(a, b);
+            return (t <= limit).then_some(t);
+        };
+        if a == b {
+            return Some(Seconds::ZERO);
+        }
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.trim(&mut cache);
+        let make = bound_for(need);
+        let i = self.ensure(&mut cache, self.rank(a), need, make);
+        let j = self.ensure(&mut cache, self.rank(b), need, make);
+        let d = cache.labels[i].distance_to(&cache.labels[j]);
+        (d <= need).then(|| seconds(d))
+    }
+
+    /// [`Self::tt_within`] with `a`'s label fetched once, valid to the largest limit among the
+    /// targets the lower bounds leave (each target's label valid to its own limit).
+    fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
+        out.clear();
+        // Placeholders: Some for a target the bounds leave open, None for one they rule out.
+        let mut need = 0;
+        for &(b, limit) in to {
+            let open = !self.exceeds(a, b, limit.millis());
+            if open && a != b {
+                let Some(n) = bounded_need(limit) else {
+                    out.clear();
+                    out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
+                    return;
+                };
+                need = need.max(n);
+            }
+            out.push(open.then_some(Seconds::ZERO));
+        }
+        if out.iter().zip(to).all(|(o, &(b, _))| o.is_none() || b == a) {
+            return;
+        }
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.trim(&mut cache);
+        let i = self.ensure(&mut cache, self.rank(a), need, bound_for(need));
+        let from = cache.labels[i].clone();
+        for (slot, &(b, limit)) in out.iter_mut().zip(to) {
+            if slot.is_none() || b == a {
+                continue;
+            }
+            let need = bounded_need(limit).unwrap_or(FULL);
+            let j = self.ensure(&mut cache, self.rank(b), need, bound_for(need));
+            let d = from.distance_to(&cache.labels[j]);
+            *slot = (d <= need).then(|| seconds(d));
+        }
     }
 
     fn memory_bytes(&self) -> u64 {
