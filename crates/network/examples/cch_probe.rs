@@ -1,5 +1,6 @@
 //! Costs of the CCH backend's parts on one network: build, tree depth and arcs, label
-//! computation (and what a label pruned at 300, 900 and 1,800 s would cost), cached queries
+//! computation (and what a label pruned at 300, 900 and 1,800 s costs, in work and, at 300 s,
+//! in time), cached queries
 //! and paths, from 2,000 fixed pseudo-random nodes (`CCH_PROBE_WORK_ONLY=1`: stop after the
 //! label work).
 //!
@@ -55,6 +56,20 @@ fn main() {
     if std::env::var_os("CCH_PROBE_WORK_ONLY").is_some() {
         return;
     }
+    // Labels pruned at 300 s: bounded queries between 1,000 fresh nodes and their next node
+    // (a grid neighbour), so that neither lower bound rules them out.
+    let near: Vec<NodeId> = (0..1000).map(|_| next()).collect();
+    let limit = ridepool_network::Seconds::new(300);
+    let t0 = Instant::now();
+    let mut found = 0;
+    for &a in &near {
+        let b = NodeId((a.0 + 1) % n as u32);
+        found += usize::from(o.tt_within(a, b, limit).is_some());
+    }
+    println!(
+        "1000 bounded queries to a neighbour at 300 s (2000 pruned labels, {found} within): {:.1} us each label",
+        t0.elapsed().as_secs_f64() * 1e6 / 2000.0
+    );
     let t0 = Instant::now();
     let mut s = 0i64;
     for w in nodes.chunks(2) {

@@ -290,7 +290,9 @@ pub fn dispatch_epoch(
 }
 
 /// `t*_r` of every request: the direct time of the hour it is made in (asked hour by hour, so
-/// that hourly times hold one hour's oracle at a time beyond the budget).
+/// that hourly times hold one hour's oracle at a time beyond the budget; each hour's requests
+/// in parallel, which matters where a query is not a lookup: on the 250,000-node grid each
+/// request's two CCH labels took ~0.8 ms, 3 s single-threaded for its 3,864 requests).
 fn direct_times(times: &TravelTimes, requests: &[Request]) -> Vec<Seconds> {
     let mut out = vec![Seconds::ZERO; requests.len()];
     let mut by_hour: Vec<Vec<usize>> = vec![Vec::new(); 24];
@@ -302,8 +304,12 @@ fn direct_times(times: &TravelTimes, requests: &[Request]) -> Vec<Seconds> {
             continue;
         }
         let o = times.oracle_for_hour(h as u8);
-        for &i in ids {
-            out[i] = o.tt(requests[i].origin, requests[i].destination);
+        let direct: Vec<Seconds> = ids
+            .par_iter()
+            .map(|&i| o.tt(requests[i].origin, requests[i].destination))
+            .collect();
+        for (&i, t) in ids.iter().zip(direct) {
+            out[i] = t;
         }
     }
     out
