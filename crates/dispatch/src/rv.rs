@@ -59,27 +59,22 @@ impl RvGraph {
     }
 }
 
-/// Each of `requests`' origins with the time left from `at` to its pickup deadline, in their
-/// order: the targets of one bounded scan ([`TravelTimeOracle::tt_from_within`]) from a node
-/// left at `at`.
+/// Each of `requests`' origins with its pickup deadline, in their order: the targets of one
+/// bulk bounded scan ([`TravelTimeOracle::tt_many_within`]).
 ///
-/// [`TravelTimeOracle::tt_from_within`]: ridepool_network::TravelTimeOracle::tt_from_within
-fn origin_limits<'r>(
-    requests: impl Iterator<Item = &'r PoolRequest>,
-    at: Seconds,
-    to: &mut Vec<(NodeId, Seconds)>,
-) {
-    to.clear();
-    to.extend(requests.map(|r| (r.origin, r.pickup_deadline - at)));
+/// [`TravelTimeOracle::tt_many_within`]: ridepool_network::TravelTimeOracle::tt_many_within
+fn origin_deadlines<'r>(requests: impl Iterator<Item = &'r PoolRequest>) -> Vec<(NodeId, Seconds)> {
+    requests.map(|r| (r.origin, r.pickup_deadline)).collect()
 }
 
 /// Candidate vehicles for every request: reach the origin by the pickup deadline.
 ///
-/// Asked vehicle by vehicle (each vehicle's reachable requests in one
-/// [`tt_from_within`](ridepool_network::TravelTimeOracle::tt_from_within) call, so the table
-/// reads one row per vehicle), then turned into per-request lists in vehicle order: the same
-/// lists as asking request by request. On the full-day run's peak the request-by-request scan
-/// read 3,000 × 1,000 table entries column-wise per epoch.
+/// Asked of the whole fleet in one
+/// [`tt_many_within`](ridepool_network::TravelTimeOracle::tt_many_within) call (vehicle by
+/// vehicle, so the table reads one row per vehicle; the CCH skips far requests by cells),
+/// then turned into per-request lists in vehicle order: the same lists as asking request by
+/// request. On the full-day run's peak the request-by-request scan read 3,000 × 1,000 table
+/// entries column-wise per epoch.
 pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> Vec<Vec<VehicleId>> {
     let all: Vec<PoolIdx> = snap.pool_indices().collect();
     let per_request = scan(snap, times, &all);
@@ -103,33 +98,21 @@ pub fn candidates(snap: &Snapshot, times: &Times<'_>, cfg: &DispatchConfig) -> V
 }
 
 /// For each request of `targets` (in that order), the vehicles that reach its origin by its
-/// pickup deadline, with their arrival there, in vehicle order: asked vehicle by vehicle,
-/// each vehicle's targets in one bounded call.
+/// pickup deadline, with their arrival there, in vehicle order: every vehicle with seats,
+/// leaving its next node when it gets there, in one bulk bounded call (`v.time + tt ≤
+/// deadline`, exact either way).
 fn scan(snap: &Snapshot, times: &Times<'_>, targets: &[PoolIdx]) -> Vec<Vec<(Seconds, VehicleId)>> {
-    let oracle = times.lower();
-    let per_vehicle: Vec<Vec<(usize, Seconds)>> = snap
-        .vehicles
-        .par_iter()
-        .map_init(
-            || (Vec::new(), Vec::new()),
-            |(to, out), v| {
-                if v.capacity == 0 || targets.is_empty() {
-                    return Vec::new();
-                }
-                // v.time + tt ≤ deadline, asked as a bounded query (exact either way).
-                origin_limits(targets.iter().map(|&r| snap.request(r)), v.time, to);
-                oracle.tt_from_within(v.node, to, out);
-                out.iter()
-                    .enumerate()
-                    .filter_map(|(k, tt)| tt.map(|tt| (k, v.time + tt)))
-                    .collect()
-            },
-        )
-        .collect();
     let mut per_target: Vec<Vec<(Seconds, VehicleId)>> = vec![Vec::new(); targets.len()];
-    for (v, reachable) in snap.vehicles.iter().zip(per_vehicle) {
-        for (k, arrival) in reachable {
-            per_target[k].push((arrival, v.id));
+    if targets.is_empty() {
+        return per_target;
+    }
+    let fleet: Vec<&VehicleState> = snap.vehicles.iter().filter(|v| v.capacity > 0).collect();
+    let from: Vec<(NodeId, Seconds)> = fleet.iter().map(|v| (v.node, v.time)).collect();
+    let to = origin_deadlines(targets.iter().map(|&r| snap.request(r)));
+    let reached = times.lower().tt_many_within(&from, &to);
+    for (v, reachable) in fleet.iter().zip(reached) {
+        for (k, tt) in reachable {
+            per_target[k as usize].push((v.time + tt, v.id));
         }
     }
     per_target
@@ -194,32 +177,27 @@ pub fn request_edges(
 }
 
 /// Per request `a`, the requests `b` whose origin an empty vehicle starting from `a`'s origin
-/// now reaches by `b`'s pickup deadline (one bit each), asked one origin at a time so that the
-/// table reads one row per request: the request–request scan needs both directions of every
-/// pair, and asking the second one pair by pair read the table column-wise.
+/// now reaches by `b`'s pickup deadline (one bit each), in one bulk call asked origin by origin
+/// (so that the table reads one row per request; the CCH skips far origins by cells): the
+/// request–request scan needs both directions of every pair, and asking the second one pair
+/// by pair read the table column-wise.
 fn reach(planner: &Planner<'_>, snap: &Snapshot, live: &[bool]) -> Vec<Vec<u64>> {
-    let oracle = planner.times().lower();
     let words = snap.requests.len().div_ceil(64);
-    // Every virtual vehicle leaves now: one target list for all of them.
-    let mut to = Vec::new();
-    origin_limits(snap.requests.iter(), snap.now, &mut to);
-    snap.requests
-        .par_iter()
-        .enumerate()
-        .map_init(Vec::new, |out, (a, ra)| {
-            let mut bits = vec![0u64; words];
-            if !live[a] {
-                return bits;
-            }
-            oracle.tt_from_within(ra.origin, &to, out);
-            for (b, t) in out.iter().enumerate() {
-                if t.is_some() {
-                    bits[b / 64] |= 1 << (b % 64);
-                }
-            }
-            bits
-        })
-        .collect()
+    let mut bits = vec![vec![0u64; words]; snap.requests.len()];
+    // Every virtual vehicle leaves now, from a live request's origin.
+    let sources: Vec<usize> = (0..snap.requests.len()).filter(|&a| live[a]).collect();
+    let from: Vec<(NodeId, Seconds)> = sources
+        .iter()
+        .map(|&a| (snap.requests[a].origin, snap.now))
+        .collect();
+    let to = origin_deadlines(snap.requests.iter());
+    let reached = planner.times().lower().tt_many_within(&from, &to);
+    for (&a, reachable) in sources.iter().zip(reached) {
+        for (b, _) in reachable {
+            bits[a][b as usize / 64] |= 1 << (b % 64);
+        }
+    }
+    bits
 }
 
 /// RR edges of request `a` with every later request. With `known` (the cache's unshareable

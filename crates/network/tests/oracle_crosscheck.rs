@@ -237,6 +237,52 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
             assert_eq!(got, want, "{} tt_from_within({a})", o.backend());
         }
     }
+    // Many origins to many targets with start times and deadlines, every backend.
+    let from: Vec<(NodeId, Seconds)> = origins
+        .iter()
+        .take(20)
+        .enumerate()
+        .map(|(i, &a)| (a, Seconds::new(i as i64 % 4)))
+        .collect();
+    let to: Vec<(NodeId, Seconds)> = pairs
+        .iter()
+        .take(60)
+        .enumerate()
+        .map(|(j, &(_, b))| (b, Seconds::from_millis(j as i64 * 2_500)))
+        .collect();
+    let want = many_within(table.as_ref(), &from, &to);
+    for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
+        let o = oracle::build(net.clone(), backend);
+        assert_eq!(
+            o.tt_many_within(&from, &to),
+            want,
+            "{backend} tt_many_within"
+        );
+    }
+    assert_eq!(
+        reference.tt_many_within(&from, &to),
+        want,
+        "dijkstra tt_many_within"
+    );
+}
+
+/// [`TravelTimeOracle::tt_many_within`] written out pair by pair from `o.tt`.
+fn many_within(
+    o: &dyn TravelTimeOracle,
+    from: &[(NodeId, Seconds)],
+    to: &[(NodeId, Seconds)],
+) -> Vec<Vec<(u32, Seconds)>> {
+    from.iter()
+        .map(|&(a, start)| {
+            to.iter()
+                .enumerate()
+                .filter_map(|(k, &(b, deadline))| {
+                    let t = o.tt(a, b);
+                    (start + t <= deadline).then_some((k as u32, t))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 proptest! {
@@ -312,4 +358,45 @@ fn cch_equals_dijkstra_on_a_large_grid() {
         assert_eq!(o.tt_within(a, b, want), Some(want));
         assert_eq!(o.tt_within(a, b, want - Seconds::from_millis(1)), None);
     }
+    // The bulk bounded scan skips far targets by cells of the plane: 400 origins against 500
+    // targets, limits of 4–16 minutes (radii of 12–50 blocks on a 150-block grid), against
+    // one-to-all searches; both reached and missed pairs must be plenty.
+    let nodes = sample_pairs(&net, 7, 500);
+    let from: Vec<(NodeId, Seconds)> = nodes
+        .iter()
+        .take(400)
+        .enumerate()
+        .map(|(i, &(a, _))| (a, Seconds::new(i as i64 % 60)))
+        .collect();
+    let to: Vec<(NodeId, Seconds)> = nodes
+        .iter()
+        .enumerate()
+        .map(|(j, &(_, b))| (b, Seconds::new(300 + (j as i64 * 37) % 720)))
+        .collect();
+    let mut search = oracle::dijkstra::Search::new(net.num_nodes());
+    let mut dist = vec![0u32; net.num_nodes()];
+    let want: Vec<Vec<(u32, Seconds)>> = from
+        .iter()
+        .map(|&(a, start)| {
+            search.one_to_all(net.csr(), a.0, &mut dist);
+            to.iter()
+                .enumerate()
+                .filter_map(|(k, &(b, deadline))| {
+                    let t = Seconds::from_millis(i64::from(dist[b.idx()]));
+                    (start + t <= deadline).then_some((k as u32, t))
+                })
+                .collect()
+        })
+        .collect();
+    let reached: usize = want.iter().map(Vec::len).sum();
+    assert!(
+        reached > 2_000 && reached < 150_000,
+        "{reached} of 200,000 pairs reached"
+    );
+    assert_eq!(o.tt_many_within(&from, &to), want, "cch tt_many_within");
+    assert_eq!(
+        lazy.tt_many_within(&from, &to),
+        want,
+        "lazy cch tt_many_within"
+    );
 }

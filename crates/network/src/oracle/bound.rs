@@ -64,6 +64,23 @@ impl ChordBound {
         (t <= limit).then_some(t)
     }
 
+    /// The node's point in chord space (metres from the sphere's centre).
+    #[inline]
+    pub(crate) fn point(&self, v: NodeId) -> [f64; 3] {
+        self.xyz[v.idx()]
+    }
+
+    /// A chord length beyond which [`ChordBound::lower`] exceeds `limit_ms` (infinite when the
+    /// network has no moving edge to bound by): `lower` rounds `chord × ms_per_m × (1 − 1e-9)`
+    /// down and takes a millisecond off, so a chord of `(limit + 2) / (ms_per_m × (1 − 1e-9))`
+    /// or more gives at least `limit + 1`; one metre more covers floating-point error.
+    pub(crate) fn radius_m(&self, limit_ms: i64) -> f64 {
+        if self.ms_per_m <= 0.0 {
+            return f64::INFINITY;
+        }
+        (limit_ms.max(0) as f64 + 2.0) / (self.ms_per_m * (1.0 - 1e-9)) + 1.0
+    }
+
     /// A lower bound on the shortest travel time from `a` to `b`.
     #[inline]
     pub fn lower(&self, a: NodeId, b: NodeId) -> Seconds {

@@ -53,6 +53,7 @@
 //! sequence whose time equals the query.
 
 use super::bound::ChordBound;
+use super::cells::Cells;
 use super::landmarks::Landmarks;
 use super::TravelTimeOracle;
 use crate::graph::RoadNetwork;
@@ -426,15 +427,19 @@ impl CchOracle {
 
     /// The ancestor chain of rank `r`, root first.
     fn chain(&self, r: u32) -> Vec<u32> {
+        let mut anc = vec![0u32; self.depth[r as usize] as usize + 1];
+        self.chain_into(r, &mut anc);
+        anc
+    }
+
+    /// [`CchOracle::chain`] into `anc` (of the chain's length).
+    fn chain_into(&self, r: u32, anc: &mut [u32]) {
         let view = self.cch.view();
-        let len = self.depth[r as usize] as usize + 1;
-        let mut anc = vec![0u32; len];
         let mut x = r;
-        for k in (0..len).rev() {
-            anc[k] = x;
+        for slot in anc.iter_mut().rev() {
+            *slot = x;
             x = view.elimination_tree_parent[x as usize];
         }
-        anc
     }
 
     /// Upward distances from the bottom of `anc` to every ancestor, along `forward` weights
@@ -444,12 +449,18 @@ impl CchOracle {
     /// a time would take, so the label is the same. Only entries within `bound` ms are
     /// relaxed from ([`FULL`]: all finite ones), which prunes the label ([`Label`]).
     fn sweep(&self, anc: &[u32], bound: u32) -> (Vec<u32>, Vec<u32>) {
-        let view = self.cch.view();
-        let (fw, bw) = (&self.metric.forward, &self.metric.backward);
         let mut fwd = vec![INF_WEIGHT; anc.len()];
         let mut bwd = vec![INF_WEIGHT; anc.len()];
+        self.sweep_into(anc, bound, &mut fwd, &mut bwd);
+        (fwd, bwd)
+    }
+
+    /// [`CchOracle::sweep`] into `fwd` and `bwd` (of `anc`'s length, all [`INF_WEIGHT`]).
+    fn sweep_into(&self, anc: &[u32], bound: u32, fwd: &mut [u32], bwd: &mut [u32]) {
+        let view = self.cch.view();
+        let (fw, bw) = (&self.metric.forward, &self.metric.backward);
         let Some(bottom) = anc.len().checked_sub(1) else {
-            return (fwd, bwd);
+            return;
         };
         (fwd[bottom], bwd[bottom]) = (0, 0);
         // A distance is relaxed from when below this (INF_WEIGHT itself never is).
@@ -483,7 +494,6 @@ impl CchOracle {
                 }
             }
         }
-        (fwd, bwd)
     }
 
     /// The step below depth `k` on a shortest upward chain of a label's `dist` (`fwd` with
@@ -504,11 +514,14 @@ impl CchOracle {
     }
 
     /// Rank `r`'s label pruned at `bound` ms ([`FULL`]: a full label).
+    /// One allocation: the three arrays are written in place.
     fn label(&self, r: u32, bound: u32) -> Label {
-        let mut data = self.chain(r);
-        let (fwd, bwd) = self.sweep(&data, bound);
-        data.extend_from_slice(&fwd);
-        data.extend_from_slice(&bwd);
+        let len = self.depth[r as usize] as usize + 1;
+        let mut data = vec![INF_WEIGHT; 3 * len];
+        let (anc, dist) = data.split_at_mut(len);
+        let (fwd, bwd) = dist.split_at_mut(len);
+        self.chain_into(r, anc);
+        self.sweep_into(anc, bound, fwd, bwd);
         Label { data, valid: bound }
     }
 
@@ -977,6 +990,42 @@ impl TravelTimeOracle for CchOracle {
             let d = from.distance_to(&cache.labels[j]);
             *slot = (d <= need).then(|| seconds(d));
         }
+    }
+
+    /// [`TravelTimeOracle::tt_many_within`] visiting, per origin, only the targets whose cell
+    /// of the plane is within the chord radius of its largest limit ([`super::cells`]); the
+    /// others are ones the chord bound would rule out pair by pair. Same answers.
+    fn tt_many_within(
+        &self,
+        from: &[(NodeId, Seconds)],
+        to: &[(NodeId, Seconds)],
+    ) -> Vec<Vec<(u32, Seconds)>> {
+        let (Some(latest), Some(earliest)) = (
+            to.iter().map(|&(_, d)| d).max(),
+            from.iter().map(|&(_, s)| s).min(),
+        ) else {
+            return vec![Vec::new(); from.len()];
+        };
+        // Cells as wide as the widest origin's radius: each origin visits at most 3 × 3.
+        let targets: Vec<NodeId> = to.iter().map(|&(b, _)| b).collect();
+        let side = self.bound.radius_m((latest - earliest).millis());
+        let cells = Cells::new(&self.bound, &targets, side);
+        from.par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new(), Vec::new()),
+                |(near, limits, out), &(a, start)| {
+                    let radius = self.bound.radius_m((latest - start).millis());
+                    cells.near(&self.bound, a, radius, near);
+                    limits.clear();
+                    limits.extend(near.iter().map(|&k| {
+                        let (b, deadline) = to[k as usize];
+                        (b, deadline - start)
+                    }));
+                    self.tt_from_within(a, limits, out);
+                    super::reached(near.iter().copied().zip(out.iter().copied()))
+                },
+            )
+            .collect()
     }
 
     fn memory_bytes(&self) -> u64 {

@@ -11,6 +11,7 @@
 
 pub mod bound;
 mod cch;
+mod cells;
 mod ch;
 pub mod dijkstra;
 mod landmarks;
@@ -26,6 +27,7 @@ pub use timed::{hour_of, Times, TimesStats, TravelTimes};
 use crate::error::NetworkError;
 use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
@@ -64,6 +66,34 @@ pub trait TravelTimeOracle: Send + Sync {
         out.clear();
         out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
     }
+    /// Every pair of `from` (origins, each leaving at its start time) and `to` (targets, each
+    /// with a deadline) asked as [`Self::tt_within`] with limit `deadline − start`: per origin,
+    /// in `from`'s order, the targets it reaches by their deadline with the time, ascending by
+    /// target index. Exact like it; origins in parallel (rayon). The candidate scan asks every
+    /// vehicle about every new request's origin in one call, so that a backend whose queries
+    /// are not lookups can skip far pairs in bulk (the CCH does, by cells of the plane).
+    fn tt_many_within(
+        &self,
+        from: &[(NodeId, Seconds)],
+        to: &[(NodeId, Seconds)],
+    ) -> Vec<Vec<(u32, Seconds)>> {
+        from.par_iter()
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(limits, out), &(a, start)| {
+                    limits.clear();
+                    limits.extend(to.iter().map(|&(b, deadline)| (b, deadline - start)));
+                    self.tt_from_within(a, limits, out);
+                    reached(out.iter().enumerate().map(|(k, t)| (k as u32, *t)))
+                },
+            )
+            .collect()
+    }
+}
+
+/// The reached targets of one origin's answers, `(target index, time)`.
+fn reached(answers: impl Iterator<Item = (u32, Option<Seconds>)>) -> Vec<(u32, Seconds)> {
+    answers.filter_map(|(k, t)| t.map(|t| (k, t))).collect()
 }
 
 /// Default memory budget of an oracle, bytes (4 GB): the table is chosen by `auto` only when
