@@ -67,6 +67,12 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, RwLock};
 use thread_local::ThreadLocal;
 
+thread_local! {
+    /// Each thread's scratch for computing a pruned label before its kept depths are copied
+    /// out (reused, so that computing one touches no fresh memory but its result).
+    static SCRATCH: RefCell<Vec<u32>> = const { RefCell::new(Vec::new()) };
+}
+
 /// `elimination_tree_parent` of a root.
 const NO_PARENT: u32 = u32::MAX;
 
@@ -106,8 +112,14 @@ const BOUND_STEP_MS: u32 = 60_000;
 /// through ancestors no further than the whole path, all of which were relaxed. So a sum
 /// `d` within that bound is exact, and one above it proves the true time above it too
 /// ([`exact`]). A full label has `valid` = [`FULL`].
+///
+/// A pruned label keeps only its depths from `first` on, the first whose entry is within the
+/// bound either way (every entry the exactness argument needs is such an entry; the ones
+/// above are dropped): at 300 s on the 250,000-node grid about 370 of a chain's 1,460 depths.
+/// A full label keeps them all (`first` = 0).
 struct Label {
     data: Vec<u32>,
+    first: u32,
     valid: u32,
 }
 
@@ -130,8 +142,17 @@ fn bound_for(need_ms: u32) -> u32 {
 }
 
 impl Label {
+    /// Depths stored.
     fn len(&self) -> usize {
         self.data.len() / 3
+    }
+    /// The first depth stored.
+    fn first(&self) -> usize {
+        self.first as usize
+    }
+    /// One past the last depth (the chain's length).
+    fn end(&self) -> usize {
+        self.first() + self.len()
     }
     fn anc(&self) -> &[u32] {
         &self.data[..self.len()]
@@ -146,14 +167,28 @@ impl Label {
         4 * self.data.len()
     }
 
+    /// The depths both labels store whose ancestor they share, as `(offset into self's
+    /// arrays, offset into to's, count)`. Shared ancestors are a prefix of both chains, so
+    /// within the depths both store they are a prefix too.
+    fn shared(&self, to: &Label) -> (usize, usize, usize) {
+        let lo = self.first().max(to.first());
+        let hi = self.end().min(to.end());
+        if lo >= hi {
+            return (0, 0, 0);
+        }
+        let (i, j) = (lo - self.first(), lo - to.first());
+        let m = CchOracle::common_depths(&self.anc()[i..], &to.anc()[j..hi - to.first()]);
+        (i, j, m)
+    }
+
     /// Shortest time from this label's node to `to`'s, ms ([`INF_WEIGHT`] or more if
     /// unreachable): the least `fwd + bwd` over the depths whose ancestor both chains share.
     fn distance_to(&self, to: &Label) -> u32 {
-        let m = CchOracle::common_depths(self.anc(), to.anc());
+        let (i, j, m) = self.shared(to);
         // INF_WEIGHT = 2³¹ − 1, so two of them still fit in a u32.
-        self.fwd()[..m]
+        self.fwd()[i..i + m]
             .iter()
-            .zip(&to.bwd()[..m])
+            .zip(&to.bwd()[j..j + m])
             .map(|(a, b)| a + b)
             .min()
             .unwrap_or(u32::MAX)
@@ -499,30 +534,73 @@ impl CchOracle {
     /// The step below depth `k` on a shortest upward chain of a label's `dist` (`fwd` with
     /// `forward`, `bwd` with `backward`): the depth of the lower chain node and the arc,
     /// found among the arcs into the chain node at `k` from lower chain nodes.
-    fn pred(&self, anc: &[u32], dist: &[u32], k: usize, weights: &[u32]) -> (usize, usize) {
+    ///
+    /// `anc` and `dist` are a label's stored arrays, from depth `first` on (a pruned label's
+    /// entries within its bound, the only ones a path it answers passes, were relaxed from
+    /// stored entries, so a predecessor is always among them).
+    fn pred(
+        &self,
+        (anc, dist, first): (&[u32], &[u32], usize),
+        k: usize,
+        weights: &[u32],
+    ) -> (usize, usize) {
         let view = self.cch.view();
-        let x = anc[k] as usize;
+        let x = anc[k - first] as usize;
         (view.down_first_out[x] as usize..view.down_first_out[x + 1] as usize)
             .find_map(|d| {
                 let m = view.down_head[d];
                 let a = view.down_to_up[d] as usize;
                 let j = self.depth[m as usize] as usize;
-                let on_chain = j < anc.len() && anc[j] == m && dist[j] < INF_WEIGHT;
-                (on_chain && dist[j].saturating_add(weights[a]) == dist[k]).then_some((j, a))
+                let stored = j >= first && j - first < anc.len();
+                let on_chain = stored && anc[j - first] == m && dist[j - first] < INF_WEIGHT;
+                let explains =
+                    on_chain && dist[j - first].saturating_add(weights[a]) == dist[k - first];
+                explains.then_some((j, a))
             })
             .expect("every finite label entry above the bottom has a predecessor")
     }
 
-    /// Rank `r`'s label pruned at `bound` ms ([`FULL`]: a full label).
-    /// One allocation: the three arrays are written in place.
+    /// Rank `r`'s label pruned at `bound` ms ([`FULL`]: a full label). A full label is
+    /// written in place in one allocation; a pruned one in this thread's scratch, then only
+    /// its depths from the first within the bound are kept ([`Label`]).
     fn label(&self, r: u32, bound: u32) -> Label {
         let len = self.depth[r as usize] as usize + 1;
-        let mut data = vec![INF_WEIGHT; 3 * len];
-        let (anc, dist) = data.split_at_mut(len);
-        let (fwd, bwd) = dist.split_at_mut(len);
-        self.chain_into(r, anc);
-        self.sweep_into(anc, bound, fwd, bwd);
-        Label { data, valid: bound }
+        let fill = |data: &mut [u32]| {
+            data.fill(INF_WEIGHT);
+            let (anc, dist) = data.split_at_mut(len);
+            let (fwd, bwd) = dist.split_at_mut(len);
+            self.chain_into(r, anc);
+            self.sweep_into(anc, bound, fwd, bwd);
+        };
+        if bound >= FULL {
+            let mut data = vec![INF_WEIGHT; 3 * len];
+            fill(&mut data);
+            return Label {
+                data,
+                first: 0,
+                valid: FULL,
+            };
+        }
+        SCRATCH.with(|cell| {
+            let mut scratch = cell.borrow_mut();
+            scratch.resize(3 * len, INF_WEIGHT);
+            fill(&mut scratch[..3 * len]);
+            let (anc, dist) = scratch[..3 * len].split_at(len);
+            let (fwd, bwd) = dist.split_at(len);
+            // The bottom entry is 0 both ways, so some depth is within the bound.
+            let first = (0..len)
+                .find(|&k| fwd[k] <= bound || bwd[k] <= bound)
+                .unwrap_or(len - 1);
+            let mut data = Vec::with_capacity(3 * (len - first));
+            for part in [anc, fwd, bwd] {
+                data.extend_from_slice(&part[first..]);
+            }
+            Label {
+                data,
+                first: first as u32,
+                valid: bound,
+            }
+        })
     }
 
     /// Index in this thread's `cache` of a label of rank `r` valid for queries of at most
@@ -667,10 +745,15 @@ impl CchOracle {
             return (vec![a], Seconds::ZERO);
         }
         self.with_labels(self.rank(a), self.rank(b), |ls, lt| {
-            let m = Self::common_depths(ls.anc(), lt.anc());
+            let (i, j, m) = ls.shared(lt);
             // The top of the up-down path: the first depth of least total.
             let Some((top, best)) = (0..m)
-                .map(|k| (k, ls.fwd()[k].saturating_add(lt.bwd()[k])))
+                .map(|k| {
+                    (
+                        ls.first() + i + k,
+                        ls.fwd()[i + k].saturating_add(lt.bwd()[j + k]),
+                    )
+                })
                 .min_by_key(|&(_, d)| d)
                 .filter(|&(_, d)| d < INF_WEIGHT)
             else {
@@ -681,8 +764,8 @@ impl CchOracle {
             // top down to the target.
             let mut up = Vec::new();
             let mut k = top;
-            while k + 1 < ls.len() {
-                let (j, arc) = self.pred(ls.anc(), ls.fwd(), k, f);
+            while k + 1 < ls.end() {
+                let (j, arc) = self.pred((ls.anc(), ls.fwd(), ls.first()), k, f);
                 up.push(arc);
                 k = j;
             }
@@ -691,8 +774,8 @@ impl CchOracle {
                 self.unpack(arc, Dir::Up, &mut out);
             }
             let mut k = top;
-            while k + 1 < lt.len() {
-                let (j, arc) = self.pred(lt.anc(), lt.bwd(), k, bw);
+            while k + 1 < lt.end() {
+                let (j, arc) = self.pred((lt.anc(), lt.bwd(), lt.first()), k, bw);
                 self.unpack(arc, Dir::Down, &mut out);
                 k = j;
             }
