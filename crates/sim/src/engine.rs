@@ -980,6 +980,12 @@ impl<'a> EpochLoop<'a> {
             state: &self.state,
             delta: self.p.limits.max_delay,
         };
+        // Pending legs reached by `until` get their paths first, in parallel (fixed times
+        // only have pending legs, and any view of them is the same oracle).
+        let times = self.inp.times.view(self.t, until);
+        self.fleet
+            .par_iter_mut()
+            .for_each(|v| v.expand_through(&times, until));
         for v in &mut self.fleet {
             v.advance(until, &table, &mut self.events);
         }

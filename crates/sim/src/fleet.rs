@@ -8,6 +8,14 @@
 //! when its leg started. A new route whose first stop is where the current path ends keeps
 //! that path (the leg in progress keeps its times), as the planner assumed
 //! ([`VehicleState::heading`]).
+//!
+//! With fixed times, a route's legs after its first stop are kept *pending* (one waypoint at
+//! the stop, timed with the leg's travel time) until the vehicle is about to start them
+//! ([`Vehicle::expand_through`]): routes change often before then (a vehicle on its way to a
+//! pickup is re-planned every epoch), and on a large network the path of a long leg is what
+//! committing a plan cost most. A leg's path depends only on its ends (and, with hourly
+//! times, on the hour it departs in, which is why those are expanded at once), so the
+//! waypoints, events and outputs are the same.
 
 use crate::events::{Event, Purpose};
 use ridepool_demand::RequestId;
@@ -30,6 +38,54 @@ pub struct Waypoint {
     pub stop: Option<Stop>,
     /// When the leg this step belongs to started (its times are that hour's).
     pub leg_start: Seconds,
+    /// A whole leg not yet expanded into its path (from the previous waypoint's node to
+    /// `node`, leaving at `depart` = `leg_start`, arriving at `arrive`; it carries its stop).
+    pub pending: bool,
+}
+
+/// The waypoints of a leg from `from`, leaving at `t`, to `to`: the shortest path of the hour
+/// it departs in, with that hour's edge times, the last waypoint carrying `stop` (one
+/// waypoint with no movement when `from` is `to`).
+fn leg_waypoints(
+    times: &Times<'_>,
+    from: NodeId,
+    mut t: Seconds,
+    to: NodeId,
+    stop: Option<Stop>,
+) -> Vec<Waypoint> {
+    let leg_start = t;
+    let oracle = times.at(leg_start);
+    let net = oracle.network();
+    let path = oracle.path(from, to);
+    if path.len() <= 1 {
+        return vec![Waypoint {
+            node: to,
+            depart: t,
+            arrive: t,
+            stop,
+            leg_start,
+            pending: false,
+        }];
+    }
+    let last = path.len() - 1;
+    path.windows(2)
+        .enumerate()
+        .map(|(i, w)| {
+            let dt = net
+                .edge_time(w[0], w[1])
+                .unwrap_or_else(|| oracle.tt(w[0], w[1]));
+            let depart = t;
+            t += dt;
+            Waypoint {
+                node: w[1],
+                depart,
+                arrive: t,
+                stop: if i + 1 == last { stop } else { None },
+                leg_start,
+                pending: false,
+            }
+        })
+        .collect()
 }
 
 /// What a request looks like to the vehicle that picks it up.
@@ -136,41 +192,62 @@ impl Vehicle {
         self.plan.extend(keep);
     }
 
+    /// Where and when a leg appended now would start: the plan's end, else the vehicle.
+    fn plan_end(&self, now: Seconds) -> (NodeId, Seconds) {
+        match self.plan.back() {
+            Some(w) => (w.node, w.arrive),
+            None => (self.pos, now.max(self.pos_time)),
+        }
+    }
+
     /// Appends a leg from the plan's end to `to`: the shortest path of the hour it departs in,
     /// with that hour's edge times, the last waypoint carrying `stop`.
     fn extend_path(&mut self, times: &Times<'_>, to: NodeId, stop: Option<Stop>, now: Seconds) {
-        let (from, mut t) = match self.plan.back() {
-            Some(w) => (w.node, w.arrive),
-            None => (self.pos, now.max(self.pos_time)),
-        };
-        let leg_start = t;
-        let oracle = times.at(leg_start);
-        let net = oracle.network();
-        let path = oracle.path(from, to);
-        if path.len() <= 1 {
-            self.plan.push_back(Waypoint {
-                node: to,
-                depart: t,
-                arrive: t,
-                stop,
-                leg_start,
-            });
-            return;
-        }
-        let last = path.len() - 1;
-        for (i, w) in path.windows(2).enumerate() {
-            let dt = net
-                .edge_time(w[0], w[1])
-                .unwrap_or_else(|| oracle.tt(w[0], w[1]));
-            let depart = t;
-            t += dt;
-            self.plan.push_back(Waypoint {
-                node: w[1],
-                depart,
-                arrive: t,
-                stop: if i + 1 == last { stop } else { None },
-                leg_start,
-            });
+        let (from, t) = self.plan_end(now);
+        let steps = leg_waypoints(times, from, t, to, stop);
+        self.plan.extend(steps);
+    }
+
+    /// Appends a leg from the plan's end to `to` as one pending waypoint ([`Waypoint::pending`]),
+    /// timed with the leg's travel time (which its path will take exactly).
+    fn extend_pending(&mut self, times: &Times<'_>, to: NodeId, stop: Stop, now: Seconds) {
+        let (from, t) = self.plan_end(now);
+        self.plan.push_back(Waypoint {
+            node: to,
+            depart: t,
+            arrive: t + times.at(t).tt(from, to),
+            stop: Some(stop),
+            leg_start: t,
+            pending: true,
+        });
+    }
+
+    /// Expands every pending leg that starts by `until` into its path (before the vehicle
+    /// drives to `until`, so that it never meets a pending leg it should be driving along).
+    pub fn expand_through(&mut self, times: &Times<'_>, until: Seconds) {
+        let mut i = 0;
+        while i < self.plan.len() {
+            let w = self.plan[i];
+            if w.depart > until {
+                break;
+            }
+            if w.pending {
+                let from = if i == 0 {
+                    self.pos
+                } else {
+                    self.plan[i - 1].node
+                };
+                let steps = leg_waypoints(times, from, w.leg_start, w.node, w.stop);
+                debug_assert_eq!(steps.last().map(|s| s.arrive), Some(w.arrive));
+                let n = steps.len();
+                self.plan.remove(i);
+                for (k, step) in steps.into_iter().enumerate() {
+                    self.plan.insert(i + k, step);
+                }
+                i += n;
+            } else {
+                i += 1;
+            }
         }
     }
 
@@ -201,8 +278,15 @@ impl Vehicle {
             _ => self.truncate_to_next_node(),
         }
         self.rebalancing = false;
+        // Legs after the first stop wait, with fixed times, until the vehicle reaches them.
+        let mut past_a_stop = self.plan.iter().any(|w| w.stop.is_some());
         for s in stops {
-            self.extend_path(times, s.node, Some(*s), now);
+            if past_a_stop && times.is_fixed() {
+                self.extend_pending(times, s.node, *s, now);
+            } else {
+                self.extend_path(times, s.node, Some(*s), now);
+            }
+            past_a_stop = true;
         }
         self.assigned = requests.to_vec();
     }
@@ -298,6 +382,97 @@ impl Vehicle {
 mod tests {
     use super::*;
     use ridepool_network::{import, oracle, RoadNetwork, TravelTimes};
+
+    struct Riders;
+    impl PassengerInfo for Riders {
+        fn passenger(&self, r: RequestId) -> Passenger {
+            Passenger {
+                request: r,
+                destination: NodeId(0),
+                deadline: Seconds::INFINITY,
+                ideal_dropoff: Seconds::ZERO,
+                seats: 1,
+            }
+        }
+    }
+
+    /// With fixed times the legs after the first stop stay pending until the vehicle is about
+    /// to start them, and driving epoch by epoch (expanding before each drive) emits the same
+    /// events, stop for stop and edge for edge, as the same route with every leg expanded at
+    /// once (the waypoints `leg_waypoints` gives, leg after leg).
+    #[test]
+    fn pending_legs_drive_as_expanded_ones() {
+        let (net, _) = import::load(
+            "grid:6x5,block=120,speed=6,oneway=alternating,jitter=0.2,seed=3",
+            &Default::default(),
+        )
+        .expect("grid");
+        let o = oracle::build(std::sync::Arc::new(net), oracle::Backend::Matrix);
+        let times = Times::fixed(o.as_ref());
+        let start = Seconds::new(1_000);
+        let nodes = [17u32, 4, 29, 0, 22, 9];
+        let mut t = start;
+        let mut from = NodeId(3);
+        let stops: Vec<Stop> = nodes
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| {
+                t += o.tt(from, NodeId(n));
+                from = NodeId(n);
+                Stop {
+                    node: NodeId(n),
+                    kind: if i % 2 == 0 {
+                        StopKind::Pickup
+                    } else {
+                        StopKind::Dropoff
+                    },
+                    request: RequestId(i as u32 / 2),
+                    time: t,
+                }
+            })
+            .collect();
+        let route = Route {
+            stops: stops.clone(),
+            cost: Seconds::ZERO,
+        };
+        let requests = [RequestId(0), RequestId(1), RequestId(2)];
+        let mut lazy = Vehicle::new(VehicleId(0), 4, NodeId(3), start);
+        lazy.set_route(&times, &route, &requests, start);
+        assert_eq!(
+            lazy.plan.iter().filter(|w| w.pending).count(),
+            nodes.len() - 1
+        );
+        // Every leg expanded at once, written out leg by leg.
+        let mut eager = Vehicle::new(VehicleId(0), 4, NodeId(3), start);
+        let (mut at, mut t) = (NodeId(3), start);
+        for s in &stops {
+            let steps = leg_waypoints(&times, at, t, s.node, Some(*s));
+            t = steps.last().expect("a step").arrive;
+            at = s.node;
+            eager.plan.extend(steps);
+        }
+        eager.assigned = requests.to_vec();
+        assert_eq!(
+            lazy.plan.back().map(|w| w.arrive),
+            eager.plan.back().map(|w| w.arrive)
+        );
+        let (mut got, mut want) = (Vec::new(), Vec::new());
+        let mut until = start;
+        while !eager.plan.is_empty() {
+            until += Seconds::new(30);
+            lazy.expand_through(&times, until);
+            lazy.advance(until, &Riders, &mut got);
+            eager.advance(until, &Riders, &mut want);
+            assert!(
+                lazy.plan.front().is_none_or(|w| !w.pending),
+                "a pending leg at the front"
+            );
+            assert_eq!(lazy.snapshot(until).node, eager.snapshot(until).node);
+        }
+        assert!(lazy.plan.is_empty());
+        assert_eq!(format!("{got:?}"), format!("{want:?}"));
+        assert!(got.len() > 2 * nodes.len(), "{} events", got.len());
+    }
 
     /// A 3x3 two-way grid whose hour 8 is twice as slow as every other hour.
     fn rush_at_eight() -> (RoadNetwork, TravelTimes) {
