@@ -115,13 +115,7 @@ fn check_pruned_labels(
                 (b, limits(t)[i % 4])
             })
             .collect();
-        let want: Vec<Option<Seconds>> = to
-            .iter()
-            .map(|&(b, limit)| {
-                let t = reference.tt(a, b);
-                (t <= limit).then_some(t)
-            })
-            .collect();
+        let want = from_within(reference, a, &to);
         let mut got = Vec::new();
         fresh.tt_from_within(a, &to, &mut got);
         assert_eq!(got, want, "lazy cch tt_from_within({a})");
@@ -138,8 +132,29 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     let reference = oracle::DijkstraOracle::new(net.clone());
     let bound = oracle::bound::ChordBound::new(&net);
     let table = oracle::build(net.clone(), Backend::Matrix);
+    let mut origins: Vec<NodeId> = pairs.iter().map(|&(a, _)| a).collect();
+    origins.dedup();
+    // Many origins to many targets with start times and deadlines, asked of every backend.
+    let from: Vec<(NodeId, Seconds)> = origins
+        .iter()
+        .take(20)
+        .enumerate()
+        .map(|(i, &a)| (a, Seconds::new(i as i64 % 4)))
+        .collect();
+    let to: Vec<(NodeId, Seconds)> = pairs
+        .iter()
+        .take(60)
+        .enumerate()
+        .map(|(j, &(_, b))| (b, Seconds::from_millis(j as i64 * 2_500)))
+        .collect();
+    let many_want = many_within(table.as_ref(), &from, &to);
     for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
         let o = oracle::build(net.clone(), backend);
+        assert_eq!(
+            o.tt_many_within(&from, &to),
+            many_want,
+            "{backend} tt_many_within"
+        );
         if backend == Backend::Cch {
             // The canonical path (first shortest out-edge in CSR order), as the table's, both
             // from the guided walk and (no label cache: labels are never at hand) from the
@@ -206,8 +221,6 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
     }
     // One origin to many targets, with limits below, at and above the time, negative and
     // infinite, as one call.
-    let mut origins: Vec<NodeId> = pairs.iter().map(|&(a, _)| a).collect();
-    origins.dedup();
     for &a in origins.iter().take(20) {
         let to: Vec<(NodeId, Seconds)> = pairs
             .iter()
@@ -224,46 +237,32 @@ fn cross_check(net: Arc<RoadNetwork>, pairs: &[(NodeId, NodeId)]) {
                 (b, limit)
             })
             .collect();
-        let want: Vec<Option<Seconds>> = to
-            .iter()
-            .map(|&(b, limit)| {
-                let t = table.tt(a, b);
-                (t <= limit).then_some(t)
-            })
-            .collect();
+        let want = from_within(table.as_ref(), a, &to);
         for o in &all {
             let mut got = Vec::new();
             o.tt_from_within(a, &to, &mut got);
             assert_eq!(got, want, "{} tt_from_within({a})", o.backend());
         }
     }
-    // Many origins to many targets with start times and deadlines, every backend.
-    let from: Vec<(NodeId, Seconds)> = origins
-        .iter()
-        .take(20)
-        .enumerate()
-        .map(|(i, &a)| (a, Seconds::new(i as i64 % 4)))
-        .collect();
-    let to: Vec<(NodeId, Seconds)> = pairs
-        .iter()
-        .take(60)
-        .enumerate()
-        .map(|(j, &(_, b))| (b, Seconds::from_millis(j as i64 * 2_500)))
-        .collect();
-    let want = many_within(table.as_ref(), &from, &to);
-    for backend in [Backend::Matrix, Backend::Ch, Backend::Cch] {
-        let o = oracle::build(net.clone(), backend);
-        assert_eq!(
-            o.tt_many_within(&from, &to),
-            want,
-            "{backend} tt_many_within"
-        );
-    }
     assert_eq!(
         reference.tt_many_within(&from, &to),
-        want,
+        many_want,
         "dijkstra tt_many_within"
     );
+}
+
+/// [`TravelTimeOracle::tt_from_within`] written out target by target from `o.tt`.
+fn from_within(
+    o: &dyn TravelTimeOracle,
+    a: NodeId,
+    to: &[(NodeId, Seconds)],
+) -> Vec<Option<Seconds>> {
+    to.iter()
+        .map(|&(b, limit)| {
+            let t = o.tt(a, b);
+            (t <= limit).then_some(t)
+        })
+        .collect()
 }
 
 /// [`TravelTimeOracle::tt_many_within`] written out pair by pair from `o.tt`.

@@ -738,12 +738,12 @@ impl<'a> EpochLoop<'a> {
             occupancy,
         } = begun;
         self.in_flight = false;
-        self.apply_plan(&snap, horizon, &plan);
+        let t_next = self.t + self.p.epoch;
+        self.apply_plan(&snap, horizon, &plan, t_next);
         if let Some(r) = self.recorder.as_mut() {
             r.record_plans(self.t, &self.fleet);
         }
         let rebalancing_vehicles = self.fleet.iter().filter(|v| v.rebalancing).count();
-        let t_next = self.t + self.p.epoch;
         self.drive(t_next);
         self.account_events();
         if let Some(a) = self.auditor.as_mut() {
@@ -932,8 +932,15 @@ impl<'a> EpochLoop<'a> {
     }
 
     /// Step 5: routes, then rebalancing moves; everyone else stops after the current edge.
-    /// Requests assigned before and not now are waiting again.
-    fn apply_plan(&mut self, snap: &Snapshot, horizon: (Seconds, Seconds), plan: &EpochPlan) {
+    /// Requests assigned before and not now are waiting again. In the same parallel pass,
+    /// every vehicle's pending legs that start by `until` (the drive's end) get their paths.
+    fn apply_plan(
+        &mut self,
+        snap: &Snapshot,
+        horizon: (Seconds, Seconds),
+        plan: &EpochPlan,
+        until: Seconds,
+    ) {
         let t = self.t;
         let times = self.inp.times.view(horizon.0, horizon.1);
         // Which route (the last one given) and which move (the first applicable) each vehicle
@@ -962,14 +969,17 @@ impl<'a> EpochLoop<'a> {
         self.fleet
             .par_iter_mut()
             .zip(route_of.par_iter().zip(&move_of))
-            .for_each(|(v, (route, target))| match (route, target) {
-                (Some(i), _) => {
-                    let vp = &plan.plans[*i];
-                    v.set_route(&times, &vp.route, &vp.requests, t);
+            .for_each(|(v, (route, target))| {
+                match (route, target) {
+                    (Some(i), _) => {
+                        let vp = &plan.plans[*i];
+                        v.set_route(&times, &vp.route, &vp.requests, t);
+                    }
+                    (None, Some(target)) => v.set_rebalance(&times, *target, t),
+                    (None, None) if !v.rebalancing => v.stop_after_edge(),
+                    (None, None) => {}
                 }
-                (None, Some(target)) => v.set_rebalance(&times, *target, t),
-                (None, None) if !v.rebalancing => v.stop_after_edge(),
-                (None, None) => {}
+                v.expand_through(&times, until);
             });
     }
 
@@ -980,12 +990,6 @@ impl<'a> EpochLoop<'a> {
             state: &self.state,
             delta: self.p.limits.max_delay,
         };
-        // Pending legs reached by `until` get their paths first, in parallel (fixed times
-        // only have pending legs, and any view of them is the same oracle).
-        let times = self.inp.times.view(self.t, until);
-        self.fleet
-            .par_iter_mut()
-            .for_each(|v| v.expand_through(&times, until));
         for v in &mut self.fleet {
             v.advance(until, &table, &mut self.events);
         }

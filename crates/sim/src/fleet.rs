@@ -239,12 +239,11 @@ impl Vehicle {
                 };
                 let steps = leg_waypoints(times, from, w.leg_start, w.node, w.stop);
                 debug_assert_eq!(steps.last().map(|s| s.arrive), Some(w.arrive));
-                let n = steps.len();
-                self.plan.remove(i);
-                for (k, step) in steps.into_iter().enumerate() {
-                    self.plan.insert(i + k, step);
-                }
-                i += n;
+                let rest = self.plan.split_off(i + 1);
+                self.plan.pop_back();
+                i += steps.len();
+                self.plan.extend(steps);
+                self.plan.extend(rest);
             } else {
                 i += 1;
             }
@@ -268,25 +267,27 @@ impl Vehicle {
             return;
         }
         let mut stops = route.stops.iter();
-        match (self.heading_waypoint(), route.stops.first()) {
+        let kept_first = match (self.heading_waypoint(), route.stops.first()) {
             (Some(k), Some(first)) if self.plan[k].node == first.node => {
                 // Waypoints before `k` carry no stop (it is the first with one).
                 self.plan.truncate(k + 1);
                 self.plan[k].stop = Some(*first);
                 stops.next();
+                true
             }
-            _ => self.truncate_to_next_node(),
-        }
+            _ => {
+                self.truncate_to_next_node();
+                false
+            }
+        };
         self.rebalancing = false;
         // Legs after the first stop wait, with fixed times, until the vehicle reaches them.
-        let mut past_a_stop = self.plan.iter().any(|w| w.stop.is_some());
-        for s in stops {
-            if past_a_stop && times.is_fixed() {
+        for (k, s) in stops.enumerate() {
+            if (kept_first || k > 0) && times.is_fixed() {
                 self.extend_pending(times, s.node, *s, now);
             } else {
                 self.extend_path(times, s.node, Some(*s), now);
             }
-            past_a_stop = true;
         }
         self.assigned = requests.to_vec();
     }

@@ -25,7 +25,8 @@ fn point(lat: f64, lon: f64) -> [f64; 3] {
     [R * p.cos() * l.cos(), R * p.cos() * l.sin(), R * p.sin()]
 }
 
-fn chord(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+/// Straight-line distance between two chord points, metres.
+pub(super) fn chord(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
 }
 

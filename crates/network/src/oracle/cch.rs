@@ -691,6 +691,21 @@ impl CchOracle {
         lo
     }
 
+    /// The time from the node of the label at `cache.labels[i]` (valid to at least `need` ms)
+    /// to `b`, another node, when it is at most `need`: `b`'s label fetched valid to `need`
+    /// (fetching it never moves the label at `i`, which is not `b`'s).
+    fn within_from(
+        &self,
+        cache: &mut LabelCache,
+        i: usize,
+        b: NodeId,
+        need: u32,
+    ) -> Option<Seconds> {
+        let j = self.ensure(cache, self.rank(b), need, bound_for(need));
+        let d = cache.labels[i].distance_to(&cache.labels[j]);
+        (d <= need).then(|| seconds(d))
+    }
+
     /// Runs `f` on labels of ranks `rs` and `rt` that answer their query exactly, from this
     /// thread's cache (trimmed first, so that these two stay put) or fetched into it: the
     /// labels at hand (a missing one computed full) when their sum is exact ([`exact`]),
@@ -1032,11 +1047,8 @@ impl TravelTimeOracle for CchOracle {
         }
         let mut cache = self.local.get_or_default().borrow_mut();
         self.trim(&mut cache);
-        let make = bound_for(need);
-        let i = self.ensure(&mut cache, self.rank(a), need, make);
-        let j = self.ensure(&mut cache, self.rank(b), need, make);
-        let d = cache.labels[i].distance_to(&cache.labels[j]);
-        (d <= need).then(|| seconds(d))
+        let i = self.ensure(&mut cache, self.rank(a), need, bound_for(need));
+        self.within_from(&mut cache, i, b, need)
     }
 
     /// [`Self::tt_within`] with `a`'s label fetched once, valid to the largest limit among the
@@ -1063,15 +1075,13 @@ impl TravelTimeOracle for CchOracle {
         let mut cache = self.local.get_or_default().borrow_mut();
         self.trim(&mut cache);
         let i = self.ensure(&mut cache, self.rank(a), need, bound_for(need));
-        let from = cache.labels[i].clone();
         for (slot, &(b, limit)) in out.iter_mut().zip(to) {
             if slot.is_none() || b == a {
                 continue;
             }
+            // Every open target's limit is bounded (else the pair-by-pair answer above).
             let need = bounded_need(limit).unwrap_or(FULL);
-            let j = self.ensure(&mut cache, self.rank(b), need, bound_for(need));
-            let d = from.distance_to(&cache.labels[j]);
-            *slot = (d <= need).then(|| seconds(d));
+            *slot = self.within_from(&mut cache, i, b, need);
         }
     }
 
@@ -1098,7 +1108,7 @@ impl TravelTimeOracle for CchOracle {
                 || (Vec::new(), Vec::new(), Vec::new()),
                 |(near, limits, out), &(a, start)| {
                     let radius = self.bound.radius_m((latest - start).millis());
-                    cells.near(&self.bound, a, radius, near);
+                    cells.near(a, radius, near);
                     limits.clear();
                     limits.extend(near.iter().map(|&k| {
                         let (b, deadline) = to[k as usize];

@@ -79,7 +79,8 @@ impl Plane {
 }
 
 /// Target indices bucketed in square cells of the plane.
-pub(crate) struct Cells {
+pub(crate) struct Cells<'b> {
+    bound: &'b ChordBound,
     plane: Plane,
     x0: f64,
     y0: f64,
@@ -91,10 +92,10 @@ pub(crate) struct Cells {
     members: Vec<u32>,
 }
 
-impl Cells {
+impl<'b> Cells<'b> {
     /// `targets` bucketed in cells of about `side_m` metres (more where the grid would exceed
     /// [`MAX_SIDE`] cells a side).
-    pub(crate) fn new(bound: &ChordBound, targets: &[NodeId], side_m: f64) -> Self {
+    pub(crate) fn new(bound: &'b ChordBound, targets: &[NodeId], side_m: f64) -> Self {
         let pts: Vec<[f64; 3]> = targets.iter().map(|&t| bound.point(t)).collect();
         let plane = Plane::through(&pts);
         let xy: Vec<(f64, f64)> = pts.iter().map(|&p| plane.project(p)).collect();
@@ -130,6 +131,7 @@ impl Cells {
             fill[c] += 1;
         }
         Cells {
+            bound,
             plane,
             x0,
             y0,
@@ -143,13 +145,13 @@ impl Cells {
 
     /// Into `out` (cleared first, ascending): every target in a cell within `radius_m` of
     /// `at`'s projection (all targets when `radius_m` is infinite).
-    pub(crate) fn near(&self, bound: &ChordBound, at: NodeId, radius_m: f64, out: &mut Vec<u32>) {
+    pub(crate) fn near(&self, at: NodeId, radius_m: f64, out: &mut Vec<u32>) {
         out.clear();
         if !radius_m.is_finite() {
             out.extend(0..self.members.len() as u32);
             return;
         }
-        let (x, y) = self.plane.project(bound.point(at));
+        let (x, y) = self.plane.project(self.bound.point(at));
         let lo = |c: f64, c0: f64| ((c - radius_m - c0) / self.side).floor();
         let hi = |c: f64, c0: f64| ((c + radius_m - c0) / self.side).floor();
         let clamp = |v: f64, n: usize| v.clamp(0.0, (n - 1) as f64) as usize;
@@ -175,12 +177,9 @@ impl Cells {
 
 #[cfg(test)]
 mod tests {
+    use super::super::bound::chord;
     use super::*;
     use crate::import;
-
-    fn chord(a: [f64; 3], b: [f64; 3]) -> f64 {
-        dot(sub(a, b), sub(a, b)).sqrt()
-    }
 
     /// `near` returns every target whose chord distance is within the radius (it may return
     /// more, never fewer), in ascending order, for cells of several sizes and radii from
@@ -198,11 +197,11 @@ mod tests {
             let mut out = Vec::new();
             for (i, a) in (0..n).step_by(37).enumerate() {
                 let radius = [10.0, 160.0, 700.0, 2_500.0, 9_000.0][i % 5];
-                cells.near(&bound, NodeId(a), radius, &mut out);
+                cells.near(NodeId(a), radius, &mut out);
                 assert!(out.windows(2).all(|w| w[0] < w[1]), "ascending");
                 let pa = bound.point(NodeId(a));
                 for (k, &t) in targets.iter().enumerate() {
-                    if chord(pa, bound.point(t)) <= radius {
+                    if chord(&pa, &bound.point(t)) <= radius {
                         within += 1;
                         assert!(out.binary_search(&(k as u32)).is_ok(), "target {k} dropped");
                     }
