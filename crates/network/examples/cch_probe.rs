@@ -89,6 +89,33 @@ fn main() {
         "90000 cached queries: {:.1} ns each",
         t0.elapsed().as_secs_f64() * 1e9 / 90000.0
     );
+    // Nearby pairs on pruned labels, as the planner's legs are: 300 nodes of a 21 × 21 id
+    // window (a square of the grid), every pair asked within 300 s once to fill the
+    // labels, then timed.
+    let side = (n as f64).sqrt() as u32;
+    let centre = n as u32 / 2 + side / 2;
+    let local: Vec<NodeId> = (0..300)
+        .map(|_| {
+            let d = next().0;
+            let (dr, dc) = ((d % 21) as i64 - 10, ((d / 21) % 21) as i64 - 10);
+            NodeId((i64::from(centre) + dr * i64::from(side) + dc).rem_euclid(n as i64) as u32)
+        })
+        .collect();
+    let mut within = 0;
+    for round in 0..2 {
+        let t0 = Instant::now();
+        for &a in &local {
+            for &b in &local {
+                within += usize::from(o.tt_within(a, b, limit).is_some());
+            }
+        }
+        if round == 1 {
+            println!(
+                "90000 nearby bounded queries on cached pruned labels: {:.1} ns each ({within} within)",
+                t0.elapsed().as_secs_f64() * 1e9 / 90000.0
+            );
+        }
+    }
     let t0 = Instant::now();
     let mut len = 0;
     for w in nodes.chunks(2) {

@@ -44,6 +44,16 @@
 //! that is idle or on its way to a pickup needs only a pruned label. Every answer is the
 //! same; only which labels are computed changes.
 //!
+//! **Remembered times.** An epoch asks most pairs several times: the candidate scan asks a
+//! vehicle's time to a new request's origin, its RV check asks it again, and each of its trip
+//! searches asks its legs again. On the 250,000-node grid with arterials a temporary counter
+//! found 220,000 of the RV checks' label queries of an epoch to be 70,000 distinct pairs, and
+//! 147,000 of the trip searches' 30,000. So each thread remembers the exact times it has
+//! found (a hash map by ordered rank pair, at most [`PAIR_MEMO_ENTRIES`], forgotten all at
+//! once when full): a hit costs a hash lookup where a label sum scans a few hundred entries
+//! (~360 ns for nearby pairs on that grid, `cch_probe`). Only exact times are remembered (a
+//! pruned sum above its bound is not), so a hit is the answer the labels would give.
+//!
 //! **Paths** come from the labels: the up-down chain of hierarchy arcs is recovered step by
 //! step (the arc into each chain node from a lower chain node that explains its distance),
 //! and each arc is unpacked into the original edge of equal weight or the lower triangle whose
@@ -60,6 +70,7 @@ use crate::graph::RoadNetwork;
 use crate::types::{NodeId, Seconds};
 use cch::{Cch, Metric, INF_WEIGHT};
 use rayon::prelude::*;
+use rustc_hash::FxHashMap;
 use std::cell::RefCell;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
@@ -88,6 +99,10 @@ const NO_ARC: u32 = u32::MAX;
 
 /// `Middle` of an arc that is an original edge in that direction.
 const ORIGINAL: [u32; 2] = [NO_ARC - 1; 2];
+
+/// Most exact times one thread remembers ([`LabelCache::pairs`]) before it forgets them all:
+/// about 34 MB of hash table per thread when full.
+const PAIR_MEMO_ENTRIES: usize = 1 << 20;
 
 /// `LabelCache::slot` of a rank without a cached label.
 const NOT_CACHED: u32 = u32::MAX;
@@ -266,6 +281,34 @@ struct LabelCache {
     labels: Vec<Arc<Label>>,
     ranks: Vec<u32>,
     bytes: usize,
+    /// Exact times this thread has found, ms, by `(rank from, rank to)` ([`pair_key`]): an
+    /// epoch asks most pairs several times (the candidate scan, each RV check and each trip
+    /// search of a vehicle ask its first legs again), and a hit costs a hash lookup where a
+    /// label sum costs a scan of a few hundred entries. At most [`PAIR_MEMO_ENTRIES`].
+    pairs: FxHashMap<u64, u32>,
+}
+
+/// [`LabelCache::pairs`]' key of the ordered pair of ranks `(a, b)`.
+#[inline]
+fn pair_key(a: u32, b: u32) -> u64 {
+    (u64::from(a) << 32) | u64::from(b)
+}
+
+impl LabelCache {
+    /// The exact time from rank `a` to rank `b`, ms, if this thread has found it.
+    #[inline]
+    fn remembered(&self, a: u32, b: u32) -> Option<u32> {
+        self.pairs.get(&pair_key(a, b)).copied()
+    }
+
+    /// Remembers `d`, the exact time from rank `a` to rank `b` (forgetting every pair first
+    /// when the memo is full).
+    fn remember(&mut self, a: u32, b: u32, d: u32) {
+        if self.pairs.len() >= PAIR_MEMO_ENTRIES {
+            self.pairs.clear();
+        }
+        self.pairs.insert(pair_key(a, b), d);
+    }
 }
 
 /// One thread's scratch for [`CchOracle::canonical_by_search`]: distances to the target
@@ -693,7 +736,8 @@ impl CchOracle {
 
     /// The time from the node of the label at `cache.labels[i]` (valid to at least `need` ms)
     /// to `b`, another node, when it is at most `need`: `b`'s label fetched valid to `need`
-    /// (fetching it never moves the label at `i`, which is not `b`'s).
+    /// (fetching it never moves the label at `i`, which is not `b`'s), and the sum
+    /// remembered when it is exact.
     fn within_from(
         &self,
         cache: &mut LabelCache,
@@ -701,27 +745,36 @@ impl CchOracle {
         b: NodeId,
         need: u32,
     ) -> Option<Seconds> {
-        let j = self.ensure(cache, self.rank(b), need, bound_for(need));
+        let (ra, rb) = (cache.ranks[i], self.rank(b));
+        let j = self.ensure(cache, rb, need, bound_for(need));
         let d = cache.labels[i].distance_to(&cache.labels[j]);
+        if exact(d, cache.labels[i].valid.min(cache.labels[j].valid)) {
+            cache.remember(ra, rb, d);
+        }
         (d <= need).then(|| seconds(d))
     }
 
     /// Runs `f` on labels of ranks `rs` and `rt` that answer their query exactly, from this
-    /// thread's cache (trimmed first, so that these two stay put) or fetched into it: the
+    /// thread's `cache` (trimmed first, so that these two stay put) or fetched into it: the
     /// labels at hand (a missing one computed full) when their sum is exact ([`exact`]),
     /// else full ones.
-    fn with_labels<R>(&self, rs: u32, rt: u32, f: impl FnOnce(&Label, &Label) -> R) -> R {
-        let mut cache = self.local.get_or_default().borrow_mut();
-        self.trim(&mut cache);
+    fn with_labels<R>(
+        &self,
+        cache: &mut LabelCache,
+        rs: u32,
+        rt: u32,
+        f: impl FnOnce(&Label, &Label) -> R,
+    ) -> R {
+        self.trim(cache);
         let (mut i, mut j) = (
-            self.ensure(&mut cache, rs, 0, FULL),
-            self.ensure(&mut cache, rt, 0, FULL),
+            self.ensure(cache, rs, 0, FULL),
+            self.ensure(cache, rt, 0, FULL),
         );
         let (ls, lt) = (&cache.labels[i], &cache.labels[j]);
         let valid = ls.valid.min(lt.valid);
         if valid < FULL && !exact(ls.distance_to(lt), valid) {
-            i = self.ensure(&mut cache, rs, FULL, FULL);
-            j = self.ensure(&mut cache, rt, FULL, FULL);
+            i = self.ensure(cache, rs, FULL, FULL);
+            j = self.ensure(cache, rt, FULL, FULL);
         }
         f(&cache.labels[i], &cache.labels[j])
     }
@@ -759,7 +812,8 @@ impl CchOracle {
         if a == b {
             return (vec![a], Seconds::ZERO);
         }
-        self.with_labels(self.rank(a), self.rank(b), |ls, lt| {
+        let mut cache = self.local.get_or_default().borrow_mut();
+        self.with_labels(&mut cache, self.rank(a), self.rank(b), |ls, lt| {
             let (i, j, m) = ls.shared(lt);
             // The top of the up-down path: the first depth of least total.
             let Some((top, best)) = (0..m)
@@ -859,6 +913,9 @@ impl CchOracle {
             return Some(rest == Seconds::ZERO);
         }
         let cache = self.local.get_or_default().borrow();
+        if let Some(d) = cache.remembered(self.rank(v), self.rank(b)) {
+            return Some(seconds(d) == rest);
+        }
         let slot = |x: NodeId| match cache.slot.get(self.rank(x) as usize) {
             Some(&i) if i != NOT_CACHED => Some(i as usize),
             _ => None,
@@ -1016,7 +1073,14 @@ impl TravelTimeOracle for CchOracle {
         if a == b {
             return Seconds::ZERO;
         }
-        seconds(self.with_labels(self.rank(a), self.rank(b), Label::distance_to))
+        let (ra, rb) = (self.rank(a), self.rank(b));
+        let mut cache = self.local.get_or_default().borrow_mut();
+        if let Some(d) = cache.remembered(ra, rb) {
+            return seconds(d);
+        }
+        let d = self.with_labels(&mut cache, ra, rb, Label::distance_to);
+        cache.remember(ra, rb, d);
+        seconds(d)
     }
 
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
@@ -1031,11 +1095,11 @@ impl TravelTimeOracle for CchOracle {
         "cch"
     }
 
-    /// The lower bounds first (chord, then landmarks), then labels valid to `limit`: pruned
-    /// ones suffice (the module docs, "Pruned labels"), so a vehicle asked only about nearby
-    /// origins costs a small fraction of a full label.
+    /// The chord bound first, then a remembered time, then the landmarks, then labels valid
+    /// to `limit`: pruned ones suffice (the module docs, "Pruned labels"), so a vehicle asked
+    /// only about nearby origins costs a small fraction of a full label.
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        if self.exceeds(a, b, limit.millis()) {
+        if self.bound.lower(a, b) > limit {
             return None;
         }
         let Some(need) = bounded_need(limit) else {
@@ -1045,43 +1109,61 @@ impl TravelTimeOracle for CchOracle {
         if a == b {
             return Some(Seconds::ZERO);
         }
+        let (ra, rb) = (self.rank(a), self.rank(b));
         let mut cache = self.local.get_or_default().borrow_mut();
+        if let Some(d) = cache.remembered(ra, rb) {
+            return (d <= need).then(|| seconds(d));
+        }
+        if self.landmarks.lower_ms(a, b) > limit.millis() {
+            return None;
+        }
         self.trim(&mut cache);
-        let i = self.ensure(&mut cache, self.rank(a), need, bound_for(need));
+        let i = self.ensure(&mut cache, ra, need, bound_for(need));
         self.within_from(&mut cache, i, b, need)
     }
 
-    /// [`Self::tt_within`] with `a`'s label fetched once, valid to the largest limit among the
-    /// targets the lower bounds leave (each target's label valid to its own limit).
+    /// [`Self::tt_within`] for every target, with `a`'s label fetched once (only if some
+    /// target is left to labels), valid to the largest limit among those targets (each
+    /// target's label valid to its own limit).
     fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
         out.clear();
-        // Placeholders: Some for a target the bounds leave open, None for one they rule out.
-        let mut need = 0;
-        for &(b, limit) in to {
-            let open = !self.exceeds(a, b, limit.millis());
-            if open && a != b {
-                let Some(n) = bounded_need(limit) else {
-                    out.clear();
-                    out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
-                    return;
-                };
-                need = need.max(n);
-            }
-            out.push(open.then_some(Seconds::ZERO));
-        }
-        if out.iter().zip(to).all(|(o, &(b, _))| o.is_none() || b == a) {
+        if to.iter().any(|&(_, limit)| bounded_need(limit).is_none()) {
+            // Only full labels answer such a limit: target by target.
+            out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
             return;
         }
+        // What bounds and memo decide, in `tt_within`'s order; `PENDING` for the rest.
+        const PENDING: Option<Seconds> = Some(Seconds::INFINITY);
+        let ra = self.rank(a);
         let mut cache = self.local.get_or_default().borrow_mut();
+        let mut need = None;
+        for &(b, limit) in to {
+            let answer = if self.bound.lower(a, b) > limit {
+                None
+            } else if a == b {
+                Some(Seconds::ZERO)
+            } else if let Some(d) = cache.remembered(ra, self.rank(b)) {
+                (seconds(d) <= limit).then(|| seconds(d))
+            } else if self.landmarks.lower_ms(a, b) > limit.millis() {
+                None
+            } else {
+                let n = bounded_need(limit).unwrap_or(FULL);
+                need = Some(need.map_or(n, |m: u32| m.max(n)));
+                PENDING
+            };
+            out.push(answer);
+        }
+        let Some(need) = need else {
+            return;
+        };
         self.trim(&mut cache);
-        let i = self.ensure(&mut cache, self.rank(a), need, bound_for(need));
+        let i = self.ensure(&mut cache, ra, need, bound_for(need));
         for (slot, &(b, limit)) in out.iter_mut().zip(to) {
-            if slot.is_none() || b == a {
-                continue;
+            if *slot == PENDING {
+                // Every limit here is bounded (else the target-by-target answer above).
+                let need = bounded_need(limit).unwrap_or(FULL);
+                *slot = self.within_from(&mut cache, i, b, need);
             }
-            // Every open target's limit is bounded (else the pair-by-pair answer above).
-            let need = bounded_need(limit).unwrap_or(FULL);
-            *slot = self.within_from(&mut cache, i, b, need);
         }
     }
 
