@@ -65,6 +65,9 @@ fn check_path(net: &RoadNetwork, o: &dyn TravelTimeOracle, a: NodeId, b: NodeId)
 /// labels pruned at several bounds), then every pair's time and path (exact from pruned
 /// labels when within their bound, from full ones after an upgrade otherwise), then bounded
 /// queries again against the full labels; and one-to-many bounded queries on a fresh one.
+/// Both remember the times they find whatever the chains' length, so that the repeated
+/// queries meet remembered times (the oracle `cross_check` builds remembers only on long
+/// chains: not on the random graphs or Manhattan).
 fn check_pruned_labels(
     net: Arc<RoadNetwork>,
     reference: &dyn TravelTimeOracle,
@@ -72,7 +75,8 @@ fn check_pruned_labels(
     pairs: &[(NodeId, NodeId)],
     all_labels_bytes: usize,
 ) {
-    let lazy = oracle::CchOracle::build_with_cache(net.clone(), all_labels_bytes);
+    let lazy =
+        oracle::CchOracle::build_with_cache(net.clone(), all_labels_bytes).remembering_times(true);
     let within = |o: &dyn TravelTimeOracle, a, b, limit, want: Seconds| {
         assert_eq!(
             o.tt_within(a, b, limit),
@@ -104,7 +108,7 @@ fn check_pruned_labels(
             within(&lazy, a, b, limit, want);
         }
     }
-    let fresh = oracle::CchOracle::build_with_cache(net, all_labels_bytes);
+    let fresh = oracle::CchOracle::build_with_cache(net, all_labels_bytes).remembering_times(true);
     for (i, &(a, _)) in pairs.iter().enumerate().step_by(7) {
         let to: Vec<(NodeId, Seconds)> = pairs
             .iter()

@@ -52,7 +52,9 @@
 //! found (a hash map by ordered rank pair, at most [`PAIR_MEMO_ENTRIES`], forgotten all at
 //! once when full): a hit costs a hash lookup where a label sum scans a few hundred entries
 //! (~360 ns for nearby pairs on that grid, `cch_probe`). Only exact times are remembered (a
-//! pruned sum above its bound is not), so a hit is the answer the labels would give.
+//! pruned sum above its bound is not), so a hit is the answer the labels would give. Only
+//! where chains are long (a mean of [`REMEMBER_MIN_MEAN_CHAIN`] entries or more): on
+//! Manhattan's short chains a lookup cost more than the sum it saved.
 //!
 //! **Paths** come from the labels: the up-down chain of hierarchy arcs is recovered step by
 //! step (the arc into each chain node from a lower chain node that explains its distance),
@@ -103,6 +105,12 @@ const ORIGINAL: [u32; 2] = [NO_ARC - 1; 2];
 /// Most exact times one thread remembers ([`LabelCache::pairs`]) before it forgets them all:
 /// about 34 MB of hash table per thread when full.
 const PAIR_MEMO_ENTRIES: usize = 1 << 20;
+
+/// Mean chain length (label entries) from which threads remember times: a label sum costs
+/// about one nanosecond per shared entry, a memo lookup tens. Manhattan's chains (93 entries on
+/// average) ran 1.15–1.38× slower with the memo, the 19,881-node grid's (391) 0.91×
+/// (docs/results.md, "Remembered times").
+const REMEMBER_MIN_MEAN_CHAIN: usize = 256;
 
 /// `LabelCache::slot` of a rank without a cached label.
 const NOT_CACHED: u32 = u32::MAX;
@@ -358,6 +366,9 @@ pub struct CchOracle {
     cache_budget: usize,
     /// Bytes of labels in the shared cache.
     shared_bytes: AtomicUsize,
+    /// Whether threads remember the exact times they find ([`LabelCache::pairs`]): when the
+    /// mean chain is at least [`REMEMBER_MIN_MEAN_CHAIN`] long.
+    remember: bool,
 }
 
 /// Which way an upward hierarchy arc `(lo, hi)` is travelled.
@@ -408,7 +419,7 @@ impl CchOracle {
         let head_depth: Vec<u32> = view.up_head.iter().map(|&y| depth[y as usize]).collect();
         let (run_first, runs) = depth_runs(view.up_first_out, &head_depth);
         let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
-        let oracle = CchOracle {
+        let mut oracle = CchOracle {
             bound: ChordBound::new(&net),
             landmarks: Landmarks::new(&net),
             net,
@@ -429,9 +440,36 @@ impl CchOracle {
                 .collect(),
             cache_budget: cache_bytes,
             shared_bytes: AtomicUsize::new(0),
+            remember: false,
         };
+        oracle.remember = oracle.all_labels_bytes() >= 12 * REMEMBER_MIN_MEAN_CHAIN * n;
         oracle.precompute_labels_if_they_fit();
         oracle
+    }
+
+    /// This oracle with threads remembering the exact times they find (`on`) or not,
+    /// whatever its chains' length (for tests; the same answers either way).
+    pub fn remembering_times(mut self, on: bool) -> Self {
+        self.remember = on;
+        self
+    }
+
+    /// The exact time from rank `a` to rank `b`, ms, if this thread remembers it.
+    #[inline]
+    fn recall(&self, cache: &LabelCache, a: u32, b: u32) -> Option<u32> {
+        if self.remember {
+            cache.remembered(a, b)
+        } else {
+            None
+        }
+    }
+
+    /// Remembers `d`, the exact time from rank `a` to rank `b`, if this oracle remembers.
+    #[inline]
+    fn memorize(&self, cache: &mut LabelCache, a: u32, b: u32, d: u32) {
+        if self.remember {
+            cache.remember(a, b, d);
+        }
     }
 
     /// Bytes of every node's label together (`3 × 4 × (depth + 1)` each).
@@ -749,7 +787,7 @@ impl CchOracle {
         let j = self.ensure(cache, rb, need, bound_for(need));
         let d = cache.labels[i].distance_to(&cache.labels[j]);
         if exact(d, cache.labels[i].valid.min(cache.labels[j].valid)) {
-            cache.remember(ra, rb, d);
+            self.memorize(cache, ra, rb, d);
         }
         (d <= need).then(|| seconds(d))
     }
@@ -913,7 +951,7 @@ impl CchOracle {
             return Some(rest == Seconds::ZERO);
         }
         let cache = self.local.get_or_default().borrow();
-        if let Some(d) = cache.remembered(self.rank(v), self.rank(b)) {
+        if let Some(d) = self.recall(&cache, self.rank(v), self.rank(b)) {
             return Some(seconds(d) == rest);
         }
         let slot = |x: NodeId| match cache.slot.get(self.rank(x) as usize) {
@@ -1075,11 +1113,11 @@ impl TravelTimeOracle for CchOracle {
         }
         let (ra, rb) = (self.rank(a), self.rank(b));
         let mut cache = self.local.get_or_default().borrow_mut();
-        if let Some(d) = cache.remembered(ra, rb) {
+        if let Some(d) = self.recall(&cache, ra, rb) {
             return seconds(d);
         }
         let d = self.with_labels(&mut cache, ra, rb, Label::distance_to);
-        cache.remember(ra, rb, d);
+        self.memorize(&mut cache, ra, rb, d);
         seconds(d)
     }
 
@@ -1111,7 +1149,7 @@ impl TravelTimeOracle for CchOracle {
         }
         let (ra, rb) = (self.rank(a), self.rank(b));
         let mut cache = self.local.get_or_default().borrow_mut();
-        if let Some(d) = cache.remembered(ra, rb) {
+        if let Some(d) = self.recall(&cache, ra, rb) {
             return (d <= need).then(|| seconds(d));
         }
         if self.landmarks.lower_ms(a, b) > limit.millis() {
@@ -1142,7 +1180,7 @@ impl TravelTimeOracle for CchOracle {
                 None
             } else if a == b {
                 Some(Seconds::ZERO)
-            } else if let Some(d) = cache.remembered(ra, self.rank(b)) {
+            } else if let Some(d) = self.recall(&cache, ra, self.rank(b)) {
                 (seconds(d) <= limit).then(|| seconds(d))
             } else if self.landmarks.lower_ms(a, b) > limit.millis() {
                 None
