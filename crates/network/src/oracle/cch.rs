@@ -302,23 +302,6 @@ fn pair_key(a: u32, b: u32) -> u64 {
     (u64::from(a) << 32) | u64::from(b)
 }
 
-impl LabelCache {
-    /// The exact time from rank `a` to rank `b`, ms, if this thread has found it.
-    #[inline]
-    fn remembered(&self, a: u32, b: u32) -> Option<u32> {
-        self.pairs.get(&pair_key(a, b)).copied()
-    }
-
-    /// Remembers `d`, the exact time from rank `a` to rank `b` (forgetting every pair first
-    /// when the memo is full).
-    fn remember(&mut self, a: u32, b: u32, d: u32) {
-        if self.pairs.len() >= PAIR_MEMO_ENTRIES {
-            self.pairs.clear();
-        }
-        self.pairs.insert(pair_key(a, b), d);
-    }
-}
-
 /// One thread's scratch for [`CchOracle::canonical_by_search`]: distances to the target
 /// (dense, reset through `touched`) and the heap.
 #[derive(Default)]
@@ -457,19 +440,45 @@ impl CchOracle {
     /// The exact time from rank `a` to rank `b`, ms, if this thread remembers it.
     #[inline]
     fn recall(&self, cache: &LabelCache, a: u32, b: u32) -> Option<u32> {
-        if self.remember {
-            cache.remembered(a, b)
-        } else {
-            None
+        if !self.remember {
+            return None;
         }
+        cache.pairs.get(&pair_key(a, b)).copied()
     }
 
-    /// Remembers `d`, the exact time from rank `a` to rank `b`, if this oracle remembers.
-    #[inline]
+    /// Remembers `d`, the exact time from rank `a` to rank `b`, if this oracle remembers
+    /// (forgetting every pair first when the memo is full).
     fn memorize(&self, cache: &mut LabelCache, a: u32, b: u32, d: u32) {
-        if self.remember {
-            cache.remember(a, b, d);
+        if !self.remember {
+            return;
         }
+        if cache.pairs.len() >= PAIR_MEMO_ENTRIES {
+            cache.pairs.clear();
+        }
+        cache.pairs.insert(pair_key(a, b), d);
+    }
+
+    /// What `tt_within(a, b, limit)` is when no label is needed, in the order of their cost:
+    /// ruled out by the chord bound, zero for `a == b`, a remembered time, ruled out by the
+    /// landmarks; `None` when labels must decide (`ra`, `rb`: the ranks of `a` and `b`).
+    #[inline]
+    fn settled(
+        &self,
+        cache: &LabelCache,
+        (a, ra): (NodeId, u32),
+        (b, rb): (NodeId, u32),
+        limit: Seconds,
+    ) -> Option<Option<Seconds>> {
+        if self.bound.lower(a, b) > limit {
+            return Some(None);
+        }
+        if a == b {
+            return Some(Some(Seconds::ZERO));
+        }
+        if let Some(d) = self.recall(cache, ra, rb) {
+            return Some((seconds(d) <= limit).then(|| seconds(d)));
+        }
+        (self.landmarks.lower_ms(a, b) > limit.millis()).then_some(None)
     }
 
     /// Bytes of every node's label together (`3 × 4 × (depth + 1)` each).
@@ -773,17 +782,11 @@ impl CchOracle {
     }
 
     /// The time from the node of the label at `cache.labels[i]` (valid to at least `need` ms)
-    /// to `b`, another node, when it is at most `need`: `b`'s label fetched valid to `need`
-    /// (fetching it never moves the label at `i`, which is not `b`'s), and the sum
+    /// to rank `rb`, another node's, when it is at most `need`: `rb`'s label fetched valid to
+    /// `need` (fetching it never moves the label at `i`, which is not `rb`'s), and the sum
     /// remembered when it is exact.
-    fn within_from(
-        &self,
-        cache: &mut LabelCache,
-        i: usize,
-        b: NodeId,
-        need: u32,
-    ) -> Option<Seconds> {
-        let (ra, rb) = (cache.ranks[i], self.rank(b));
+    fn within_from(&self, cache: &mut LabelCache, i: usize, rb: u32, need: u32) -> Option<Seconds> {
+        let ra = cache.ranks[i];
         let j = self.ensure(cache, rb, need, bound_for(need));
         let d = cache.labels[i].distance_to(&cache.labels[j]);
         if exact(d, cache.labels[i].valid.min(cache.labels[j].valid)) {
@@ -951,14 +954,15 @@ impl CchOracle {
             return Some(rest == Seconds::ZERO);
         }
         let cache = self.local.get_or_default().borrow();
-        if let Some(d) = self.recall(&cache, self.rank(v), self.rank(b)) {
+        let (rv, rb) = (self.rank(v), self.rank(b));
+        if let Some(d) = self.recall(&cache, rv, rb) {
             return Some(seconds(d) == rest);
         }
-        let slot = |x: NodeId| match cache.slot.get(self.rank(x) as usize) {
+        let slot = |r: u32| match cache.slot.get(r as usize) {
             Some(&i) if i != NOT_CACHED => Some(i as usize),
             _ => None,
         };
-        let (lv, lb) = (&cache.labels[slot(v)?], &cache.labels[slot(b)?]);
+        let (lv, lb) = (&cache.labels[slot(rv)?], &cache.labels[slot(rb)?]);
         let (d, valid) = (lv.distance_to(lb), lv.valid.min(lb.valid));
         if exact(d, valid) {
             return Some(seconds(d) == rest);
@@ -1133,31 +1137,23 @@ impl TravelTimeOracle for CchOracle {
         "cch"
     }
 
-    /// The chord bound first, then a remembered time, then the landmarks, then labels valid
-    /// to `limit`: pruned ones suffice (the module docs, "Pruned labels"), so a vehicle asked
-    /// only about nearby origins costs a small fraction of a full label.
+    /// What the bounds and the memo settle ([`Self::settled`]: the chord bound, a remembered
+    /// time, the landmarks), else labels valid to `limit`: pruned ones suffice (the module
+    /// docs, "Pruned labels"), so a vehicle asked only about nearby origins costs a small
+    /// fraction of a full label.
     fn tt_within(&self, a: NodeId, b: NodeId, limit: Seconds) -> Option<Seconds> {
-        if self.bound.lower(a, b) > limit {
-            return None;
-        }
         let Some(need) = bounded_need(limit) else {
             let t = self.tt(a, b);
             return (t <= limit).then_some(t);
         };
-        if a == b {
-            return Some(Seconds::ZERO);
-        }
         let (ra, rb) = (self.rank(a), self.rank(b));
         let mut cache = self.local.get_or_default().borrow_mut();
-        if let Some(d) = self.recall(&cache, ra, rb) {
-            return (d <= need).then(|| seconds(d));
-        }
-        if self.landmarks.lower_ms(a, b) > limit.millis() {
-            return None;
+        if let Some(answer) = self.settled(&cache, (a, ra), (b, rb), limit) {
+            return answer;
         }
         self.trim(&mut cache);
         let i = self.ensure(&mut cache, ra, need, bound_for(need));
-        self.within_from(&mut cache, i, b, need)
+        self.within_from(&mut cache, i, rb, need)
     }
 
     /// [`Self::tt_within`] for every target, with `a`'s label fetched once (only if some
@@ -1170,25 +1166,18 @@ impl TravelTimeOracle for CchOracle {
             out.extend(to.iter().map(|&(b, limit)| self.tt_within(a, b, limit)));
             return;
         }
-        // What bounds and memo decide, in `tt_within`'s order; `PENDING` for the rest.
+        // What bounds and memo settle; `PENDING` for the rest.
         const PENDING: Option<Seconds> = Some(Seconds::INFINITY);
         let ra = self.rank(a);
         let mut cache = self.local.get_or_default().borrow_mut();
         let mut need = None;
         for &(b, limit) in to {
-            let answer = if self.bound.lower(a, b) > limit {
-                None
-            } else if a == b {
-                Some(Seconds::ZERO)
-            } else if let Some(d) = self.recall(&cache, ra, self.rank(b)) {
-                (seconds(d) <= limit).then(|| seconds(d))
-            } else if self.landmarks.lower_ms(a, b) > limit.millis() {
-                None
-            } else {
-                let n = bounded_need(limit).unwrap_or(FULL);
-                need = Some(need.map_or(n, |m: u32| m.max(n)));
-                PENDING
-            };
+            let answer = self
+                .settled(&cache, (a, ra), (b, self.rank(b)), limit)
+                .unwrap_or_else(|| {
+                    need = need.max(bounded_need(limit));
+                    PENDING
+                });
             out.push(answer);
         }
         let Some(need) = need else {
@@ -1200,7 +1189,7 @@ impl TravelTimeOracle for CchOracle {
             if *slot == PENDING {
                 // Every limit here is bounded (else the target-by-target answer above).
                 let need = bounded_need(limit).unwrap_or(FULL);
-                *slot = self.within_from(&mut cache, i, b, need);
+                *slot = self.within_from(&mut cache, i, self.rank(b), need);
             }
         }
     }
