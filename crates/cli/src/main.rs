@@ -14,6 +14,8 @@ use std::process::ExitCode;
 /// mimalloc instead of the system allocator: the dispatch allocates many small short-lived
 /// vectors per epoch (candidate trips, routes), and glibc's malloc/free were about a tenth of
 /// the samples in a profile of the full day's peak (docs/results.md, "A full NYC day").
+/// The crate's `override` feature (Cargo.toml) makes it `malloc` and `free` for the C++ of
+/// HiGHS too, whose LP runs allocate and zero buffers of the model's size each time.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

@@ -114,24 +114,37 @@ fn best_single(
 }
 
 /// The component of `cols` (global column indices, ascending) with local indices.
+///
+/// Local numbers come from two tables indexed by the whole problem's vehicle and request
+/// (vehicles numbered in the order they first appear in `cols`), so renumbering a column is
+/// two loads per index.
 fn part(p: &AssignmentProblem, cols: Vec<usize>, requests: &[u32], warm: &[bool]) -> Part {
-    let mut vehicle_local = std::collections::BTreeMap::new();
+    let mut vehicle_local = vec![u32::MAX; p.n_vehicles];
+    let mut n_vehicles = 0u32;
     for &ci in &cols {
-        let n = vehicle_local.len() as u32;
-        vehicle_local.entry(p.columns[ci].vehicle).or_insert(n);
+        let local = &mut vehicle_local[p.columns[ci].vehicle as usize];
+        if *local == u32::MAX {
+            *local = n_vehicles;
+            n_vehicles += 1;
+        }
     }
-    let request_local = |r: u32| -> u32 {
-        // `requests` is ascending and holds every request of the component.
-        requests.binary_search(&r).map_or(u32::MAX, |i| i as u32)
-    };
+    // `requests` holds every request of the component.
+    let mut request_local = vec![u32::MAX; p.n_requests];
+    for (i, &r) in requests.iter().enumerate() {
+        request_local[r as usize] = i as u32;
+    }
     let columns: Vec<Column> = cols
         .iter()
         .map(|&ci| {
             let c = &p.columns[ci];
             Column {
-                vehicle: vehicle_local[&c.vehicle],
+                vehicle: vehicle_local[c.vehicle as usize],
                 trip: c.trip,
-                requests: c.requests.iter().map(|&r| request_local(r)).collect(),
+                requests: c
+                    .requests
+                    .iter()
+                    .map(|&r| request_local[r as usize])
+                    .collect(),
                 cost: c.cost,
             }
         })
@@ -146,7 +159,7 @@ fn part(p: &AssignmentProblem, cols: Vec<usize>, requests: &[u32], warm: &[bool]
     };
     Part {
         problem: AssignmentProblem {
-            n_vehicles: vehicle_local.len(),
+            n_vehicles: n_vehicles as usize,
             n_requests: requests.len(),
             columns,
             slack: requests.iter().map(|&r| p.slack[r as usize]).collect(),

@@ -43,20 +43,37 @@ fn fill_where(
     Selection { columns: sel }
 }
 
-/// Greedy preference: larger trips first, then cheaper, then column order.
-fn by_size_then_cost(p: &AssignmentProblem, a: usize, b: usize) -> std::cmp::Ordering {
-    let (x, y) = (&p.columns[a], &p.columns[b]);
-    y.requests
-        .len()
-        .cmp(&x.requests.len())
-        .then(x.cost.total_cmp(&y.cost))
-        .then(a.cmp(&b))
+/// `x` as an integer in the order of `f64::total_cmp` (the same bit trick as the standard
+/// library's), so that sorting by it sorts by `total_cmp`.
+fn total_order_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
+}
+
+/// Greedy preference as a sort key: larger trips first, then cheaper, then column order.
+/// Keys are distinct (the column breaks ties), so an unstable sort by them is the stable
+/// order; the key is computed once per column instead of twice per comparison, and the sort
+/// reads no column while comparing (the order of a 50,000-column problem was 2 % of a peak
+/// run's instructions when the comparisons read the columns).
+fn size_then_cost_key(p: &AssignmentProblem, c: usize) -> (std::cmp::Reverse<usize>, i64, usize) {
+    let col = &p.columns[c];
+    (
+        std::cmp::Reverse(col.requests.len()),
+        total_order_key(col.cost),
+        c,
+    )
+}
+
+/// `columns` in greedy preference order ([`size_then_cost_key`]).
+fn by_size_then_cost(p: &AssignmentProblem, columns: impl Iterator<Item = usize>) -> Vec<usize> {
+    let mut keyed: Vec<_> = columns.map(|c| size_then_cost_key(p, c)).collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, _, c)| c).collect()
 }
 
 /// The greedy selection; `keep[c]` marks columns that repeat a vehicle's earlier assignment.
 pub fn solve(p: &AssignmentProblem, keep: &[bool]) -> Selection {
-    let mut order: Vec<usize> = (0..p.columns.len()).collect();
-    order.sort_by(|&a, &b| by_size_then_cost(p, a, b));
+    let order = by_size_then_cost(p, 0..p.columns.len());
     let plain = fill(p, &order, Vec::new());
     let plain_obj = p.evaluate(&plain);
     let kept: Vec<usize> = (0..p.columns.len())
@@ -76,20 +93,22 @@ pub fn solve(p: &AssignmentProblem, keep: &[bool]) -> Selection {
 /// Greedy guided by LP values: columns by LP value (highest first), then larger trips, then
 /// cheaper. A good incumbent when the LP relaxation is fractional.
 pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
-    let mut order: Vec<usize> = (0..p.columns.len())
+    let mut keyed: Vec<_> = (0..p.columns.len())
         .filter(|&c| values.get(c).is_some_and(|&x| x > 1e-9))
+        .map(|c| {
+            (
+                std::cmp::Reverse(total_order_key(values[c])),
+                size_then_cost_key(p, c),
+            )
+        })
         .collect();
-    order.sort_by(|&a, &b| {
-        values[b]
-            .total_cmp(&values[a])
-            .then(by_size_then_cost(p, a, b))
-    });
+    keyed.sort_unstable();
+    let mut order: Vec<usize> = keyed.into_iter().map(|(_, (_, _, c))| c).collect();
     // Then every other column, as the plain greedy orders them, to fill what is left.
-    let mut rest: Vec<usize> = (0..p.columns.len())
-        .filter(|&c| values.get(c).is_none_or(|&x| x <= 1e-9))
-        .collect();
-    rest.sort_by(|&a, &b| by_size_then_cost(p, a, b));
-    order.extend(rest);
+    order.extend(by_size_then_cost(
+        p,
+        (0..p.columns.len()).filter(|&c| values.get(c).is_none_or(|&x| x <= 1e-9)),
+    ));
     // Requests that must stay covered go first: each gets its best compatible column in that
     // order, then everything else is filled in.
     let first = fill_where(p, &order, Vec::new(), |col, rused| {
@@ -98,4 +117,49 @@ pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
             .any(|&r| p.slack[r as usize].is_none() && !rused[r as usize])
     });
     fill(p, &order, first.columns)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assign::Column;
+    use proptest::prelude::*;
+
+    /// The comparison the keys replace: larger trips first, then `f64::total_cmp` of the
+    /// costs, then column order.
+    fn by_comparison(p: &AssignmentProblem) -> Vec<usize> {
+        let mut order: Vec<usize> = (0..p.columns.len()).collect();
+        order.sort_by(|&a, &b| {
+            let (x, y) = (&p.columns[a], &p.columns[b]);
+            y.requests
+                .len()
+                .cmp(&x.requests.len())
+                .then(x.cost.total_cmp(&y.cost))
+                .then(a.cmp(&b))
+        });
+        order
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 256, rng_seed: proptest::test_runner::RngSeed::Fixed(7), ..ProptestConfig::default() })]
+        /// Sorting by the keys gives the comparison's order, whatever the costs: ties,
+        /// negative and signed zeros, infinities and NaNs included.
+        #[test]
+        fn keys_sort_as_the_comparison(cols in proptest::collection::vec((0usize..4, prop_oneof![
+            (-3i32..3).prop_map(f64::from),
+            Just(-0.0), Just(0.0), Just(f64::INFINITY), Just(f64::NEG_INFINITY), Just(f64::NAN),
+            Just(-f64::NAN), any::<f64>(),
+        ]), 0..60)) {
+            let p = AssignmentProblem {
+                n_vehicles: 1,
+                n_requests: 4,
+                columns: cols
+                    .iter()
+                    .map(|&(k, cost)| Column { vehicle: 0, trip: 0, requests: (0..k as u32).collect(), cost })
+                    .collect(),
+                slack: vec![Some(1.0); 4],
+            };
+            prop_assert_eq!(by_size_then_cost(&p, 0..p.columns.len()), by_comparison(&p));
+        }
+    }
 }
