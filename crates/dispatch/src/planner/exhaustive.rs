@@ -115,9 +115,12 @@ impl Dfs<'_> {
             }
             return;
         }
+        // The stops through their own reference (not `self`'s), so that a stop is read in
+        // place while `self` is borrowed mutably, instead of copied whole.
+        let specs = self.specs;
         for i in 0..n {
             let bit = 1u32 << i;
-            let s = self.specs[i];
+            let s = &specs[i];
             if visited & bit != 0 || visited & s.requires != s.requires {
                 continue;
             }
@@ -172,11 +175,11 @@ impl Dfs<'_> {
     /// queries means a full label where the pickup's leg needs only a pruned one.
     #[inline(always)]
     fn lookahead(&mut self, at: usize, t: Seconds, visited: u32) -> bool {
-        for j in 0..self.specs.len() {
+        let specs = self.specs;
+        for (j, s) in specs.iter().enumerate() {
             if visited & (1 << j) != 0 {
                 continue;
             }
-            let s = self.specs[j];
             if self.through_pickups
                 && visited & s.requires != s.requires
                 && !self.knows_bound(at, j)
