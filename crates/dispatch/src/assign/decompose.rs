@@ -113,26 +113,36 @@ fn best_single(
     }
 }
 
-/// The component of `cols` (global column indices, ascending) with local indices.
-///
-/// Local numbers come from two tables indexed by the whole problem's vehicle and request
-/// (vehicles numbered in the order they first appear in `cols`), so renumbering a column is
-/// two loads per index.
-fn part(p: &AssignmentProblem, cols: Vec<usize>, requests: &[u32], warm: &[bool]) -> Part {
-    let mut vehicle_local = vec![u32::MAX; p.n_vehicles];
+/// Local numbers of the whole problem's vehicles and requests, indexed by their global ones.
+/// One table serves every part: a vehicle or request belongs to one component only, so each
+/// part writes and reads its own entries, and renumbering a column is one load per index.
+struct LocalNumbers {
+    vehicle: Vec<u32>,
+    request: Vec<u32>,
+}
+
+/// The component of `cols` (global column indices, ascending) with local indices: vehicles
+/// numbered in the order they first appear in `cols`, requests in the order of `requests`
+/// (every request of the component).
+fn part(
+    p: &AssignmentProblem,
+    cols: Vec<usize>,
+    requests: &[u32],
+    warm: &[bool],
+    local: &mut LocalNumbers,
+) -> Part {
     let mut n_vehicles = 0u32;
     for &ci in &cols {
-        let local = &mut vehicle_local[p.columns[ci].vehicle as usize];
-        if *local == u32::MAX {
-            *local = n_vehicles;
+        let v = p.columns[ci].vehicle as usize;
+        if local.vehicle[v] == u32::MAX {
+            local.vehicle[v] = n_vehicles;
             n_vehicles += 1;
         }
     }
-    // `requests` holds every request of the component.
-    let mut request_local = vec![u32::MAX; p.n_requests];
     for (i, &r) in requests.iter().enumerate() {
-        request_local[r as usize] = i as u32;
+        local.request[r as usize] = i as u32;
     }
+    let (vehicle_local, request_local) = (&local.vehicle, &local.request);
     let columns: Vec<Column> = cols
         .iter()
         .map(|&ci| {
@@ -262,11 +272,15 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             requests.sort_unstable();
             part_cols = vec![(cols.concat(), requests)];
         }
+        let mut local = LocalNumbers {
+            vehicle: vec![u32::MAX; nv],
+            request: vec![u32::MAX; p.n_requests],
+        };
         let parts: Vec<Part> = part_cols
             .into_iter()
             .map(|(mut cols, requests)| {
                 cols.sort_unstable();
-                part(p, cols, &requests, &in_warm)
+                part(p, cols, &requests, &in_warm, &mut local)
             })
             .collect();
         let answers: Vec<Result<SolverOutput, SolverError>> = parts

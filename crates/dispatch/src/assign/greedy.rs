@@ -53,8 +53,8 @@ fn total_order_key(x: f64) -> i64 {
 /// Greedy preference as a sort key: larger trips first, then cheaper, then column order.
 /// Keys are distinct (the column breaks ties), so an unstable sort by them is the stable
 /// order; the key is computed once per column instead of twice per comparison, and the sort
-/// reads no column while comparing (the order of a 50,000-column problem was 2 % of a peak
-/// run's instructions when the comparisons read the columns).
+/// reads no column while comparing (comparisons that read the columns were 2.3 % of the
+/// instructions of 17:00–17:10 of the full day, callgrind, docs/results.md).
 fn size_then_cost_key(p: &AssignmentProblem, c: usize) -> (std::cmp::Reverse<usize>, i64, usize) {
     let col = &p.columns[c];
     (

@@ -118,9 +118,8 @@ impl Dfs<'_> {
         // The stops through their own reference (not `self`'s), so that a stop is read in
         // place while `self` is borrowed mutably, instead of copied whole.
         let specs = self.specs;
-        for i in 0..n {
+        for (i, s) in specs.iter().enumerate() {
             let bit = 1u32 << i;
-            let s = &specs[i];
             if visited & bit != 0 || visited & s.requires != s.requires {
                 continue;
             }

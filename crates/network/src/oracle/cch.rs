@@ -402,7 +402,10 @@ impl CchOracle {
         let head_depth: Vec<u32> = view.up_head.iter().map(|&y| depth[y as usize]).collect();
         let (run_first, runs) = depth_runs(view.up_first_out, &head_depth);
         let (up_mid, down_mid) = middles(&net, &cch, &metric, &node_of);
-        let mut oracle = CchOracle {
+        // A node's chain holds `depth + 1` label entries.
+        let chain_entries: usize = depth.iter().map(|&d| d as usize + 1).sum();
+        let remember = chain_entries >= REMEMBER_MIN_MEAN_CHAIN * n;
+        let oracle = CchOracle {
             bound: ChordBound::new(&net),
             landmarks: Landmarks::new(&net),
             net,
@@ -423,9 +426,8 @@ impl CchOracle {
                 .collect(),
             cache_budget: cache_bytes,
             shared_bytes: AtomicUsize::new(0),
-            remember: false,
+            remember,
         };
-        oracle.remember = oracle.all_labels_bytes() >= 12 * REMEMBER_MIN_MEAN_CHAIN * n;
         oracle.precompute_labels_if_they_fit();
         oracle
     }
