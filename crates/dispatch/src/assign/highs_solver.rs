@@ -55,10 +55,14 @@
 //! problems): 24.45 s against 18.26 s (0.75); starting from 1 or 8 columns per row instead
 //! of 3 gave 0.75 and 0.74. On the 121 problems whose components' LPs all ended integral
 //! 19.29 s against 13.26 s (0.69); the MIP stages, which pricing does not touch, are the
-//! rest. Objectives equal in all 128 problems where no limit bound.
+//! rest. Objectives equal in all 128 problems where no limit bound. The priced columns of a
+//! round go to HiGHS in one call (`highs_batch.rs`); one call per column had cost 1.14 G
+//! of the 37.91 G instructions of 17:00–17:10 of the full day (callgrind), and the ILP's
+//! instructions fell 12.02 → 10.96 G with the batch, `requests.csv` byte-identical.
 
 use super::cuts;
 use super::fixing::{self, Prices};
+use super::highs_batch::ColumnBatch;
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
@@ -494,6 +498,23 @@ impl Rows {
                 .map(|&r| (self.request[r as usize], 1.0)),
         )
     }
+
+    /// [`Rows::of`] as HiGHS row indices: the vehicle rows come first, in order, then the
+    /// request rows ([`highs_model`] adds them so).
+    fn indices_of<'a>(
+        &'a self,
+        p: &'a AssignmentProblem,
+        c: usize,
+    ) -> impl Iterator<Item = (usize, f64)> + 'a {
+        let col = &p.columns[c];
+        let n_vrows = self.vehicle_rows.len();
+        let vehicle = self.vehicle[col.vehicle as usize].map(|i| (i, 1.0));
+        vehicle.into_iter().chain(
+            col.requests
+                .iter()
+                .map(move |&r| (n_vrows + r as usize, 1.0)),
+        )
+    }
 }
 
 /// The HiGHS model with the rows of `sub` (see [`Rows`]), the columns `columns` (a part of
@@ -660,6 +681,9 @@ struct LpModel {
     /// A handle per model column (the highs crate numbers handles in the order columns are
     /// added).
     handles: Vec<highs::Col>,
+    /// Mints the handles of columns added in batches: its own columns mirror the model's, so
+    /// its next handle is the next model column's.
+    numbering: highs::RowProblem,
     /// Per problem column: its model column, if it is in the model.
     position: Vec<Option<usize>>,
     /// The cuts and their rows, in the order added.
@@ -695,6 +719,7 @@ impl LpModel {
             rows,
             columns,
             handles,
+            numbering,
             position,
             cuts: Vec::new(),
             pricing,
@@ -717,25 +742,32 @@ impl LpModel {
         Ok(())
     }
 
-    /// Adds problem column `c`, with its coefficients in the cut rows.
-    fn add_column(
+    /// Adds problem columns `priced`, with their coefficients in the cut rows, in one batch
+    /// (`highs_batch.rs`).
+    fn add_columns(
         &mut self,
         model: &mut highs::Model,
         p: &AssignmentProblem,
-        c: usize,
+        priced: &[usize],
     ) -> Result<(), SolverError> {
-        let in_cuts = self.cuts.iter().filter_map(|(t, row)| {
-            let a = t.coefficient(c as u32);
-            (a > 0).then_some((*row, f64::from(a)))
-        });
-        let entries: Vec<_> = self.rows.of(p, c).chain(in_cuts).collect();
-        let handle = model
-            .try_add_column(p.columns[c].cost, 0.0.., entries)
-            .map_err(|e| SolverError(format!("adding a priced column: {e:?}")))?;
-        self.position[c] = Some(self.columns.len());
-        self.columns.push(ModelColumn::Trip(c));
-        self.handles.push(handle);
-        Ok(())
+        let first_cut = self.rows.vehicle_rows.len() + p.n_requests;
+        let mut batch = ColumnBatch::default();
+        for &c in priced {
+            let in_cuts = self.cuts.iter().enumerate().filter_map(|(k, (t, _))| {
+                let a = t.coefficient(c as u32);
+                (a > 0).then_some((first_cut + k, f64::from(a)))
+            });
+            batch.push(
+                p.columns[c].cost,
+                0.0,
+                f64::INFINITY,
+                self.rows.indices_of(p, c).chain(in_cuts),
+            )?;
+            self.position[c] = Some(self.columns.len());
+            self.columns.push(ModelColumn::Trip(c));
+            self.handles.push(self.numbering.add_column(0.0, 0.0..=1.0));
+        }
+        batch.add_to(model)
     }
 
     /// Solves `model` (this layout, with its cut rows).
@@ -775,9 +807,7 @@ impl LpModel {
                 s => return Err(SolverError(format!("LP status {s:?}"))),
             };
             model = highs::Model::from(solved);
-            for c in priced {
-                self.add_column(&mut model, p, c)?;
-            }
+            self.add_columns(&mut model, p, &priced)?;
         }
     }
 

@@ -14,6 +14,7 @@ pub mod cuts;
 pub mod decompose;
 pub mod fixing;
 pub mod greedy;
+mod highs_batch;
 pub mod highs_solver;
 
 use serde::{Deserialize, Serialize};
