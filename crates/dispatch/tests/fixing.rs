@@ -15,7 +15,9 @@ use common::{valid_selections, Lcg};
 use ridepool_dispatch::assign::cuts::{OddSet, RowIndex};
 use ridepool_dispatch::assign::fixing::{fix, Prices};
 use ridepool_dispatch::assign::highs_solver::{
-    lp_relaxation, HighsSolver, HighsWith, Pricing, Steps,
+    lp_relaxation, HighsSolver, HighsWith, Pricing,
+    Resolve::{Dual, DualBounded},
+    Steps,
 };
 use ridepool_dispatch::assign::Selection;
 use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
@@ -401,9 +403,10 @@ fn dense_problem(rng: &mut Lcg) -> AssignmentProblem {
     problem(nv, nr, columns, slack)
 }
 
-/// Pricing from 0, 1 and 3 columns per row (and from no warm start, so that a must-cover
-/// request can make the first restricted LP infeasible) gives the objective of the LP over
-/// all columns, with and without cuts, and the whole solver with it the brute-force optimum.
+/// Pricing from 0, 1 and 3 columns per row, re-solved in each way of `Resolve` (and from
+/// no warm start, so that a must-cover request can make the first restricted LP infeasible)
+/// gives the objective of the LP over all columns, with and without cuts, and the whole
+/// solver with it the brute-force optimum.
 /// Not vacuous: most cases leave columns out of the last LP, and most price columns in.
 #[test]
 fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
@@ -437,10 +440,21 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
         let plain = fulls[0].objective;
         for (steps, full) in steps_tried.into_iter().zip(&fulls) {
             assert_eq!(full.model_columns, p.columns.len());
-            for start_per_row in [0, 1, 3] {
+            let starts = [
+                (0, Dual),
+                (1, Dual),
+                (3, Dual),
+                (0, DualBounded),
+                (1, DualBounded),
+                (3, DualBounded),
+            ];
+            for (start_per_row, resolve) in starts {
                 for warm in [&greedy_warm, &no_warm] {
                     let priced = Steps {
-                        pricing: Some(Pricing { start_per_row }),
+                        pricing: Some(Pricing {
+                            start_per_row,
+                            resolve,
+                        }),
                         ..steps
                     };
                     let lp = lp_relaxation(&p, warm, &cfg, priced).expect("priced LP");

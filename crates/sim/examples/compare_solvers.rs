@@ -8,7 +8,7 @@
 use ridepool_dispatch::assign::compare::Compare;
 use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::{
-    HighsSolver, HighsStockSolver, HighsWith, Pricing, Steps,
+    HighsSolver, HighsStockSolver, HighsWith, Pricing, Resolve, Steps,
 };
 use ridepool_dispatch::assign::AssignmentSolver;
 use ridepool_dispatch::Dispatcher;
@@ -33,15 +33,29 @@ fn main() -> anyhow::Result<()> {
     // candidate.
     // COMPARE_PRICING=k: the current solver without pricing (every LP over all columns) as
     // the reference, the current one with pricing from k columns per row as the candidate.
+    // COMPARE_RESOLVE=1: the current solver with priced columns unbounded above
+    // (`Resolve::Dual`) as the reference, the current one as the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
+    let resolve = std::env::var("COMPARE_RESOLVE").is_ok();
     let pricing = match std::env::var("COMPARE_PRICING") {
         Ok(k) => Some(Pricing {
             start_per_row: k.parse()?,
+            resolve: Resolve::DualBounded,
         }),
         Err(_) => None,
     };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
+            _ if resolve => (
+                Arc::new(Decomposing::new(HighsWith(Steps {
+                    pricing: Some(Pricing {
+                        start_per_row: 3,
+                        resolve: Resolve::Dual,
+                    }),
+                    ..Steps::CURRENT
+                }))),
+                Arc::new(Decomposing::new(HighsSolver)),
+            ),
             (Some(pricing), _, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
                 Arc::new(Decomposing::new(HighsWith(Steps {

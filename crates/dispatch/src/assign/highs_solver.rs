@@ -58,7 +58,9 @@
 //! rest. Objectives equal in all 128 problems where no limit bound. The priced columns of a
 //! round go to HiGHS in one call (`highs_batch.rs`); one call per column had cost 1.14 G
 //! of the 37.91 G instructions of 17:00–17:10 of the full day (callgrind), and the ILP's
-//! instructions fell 12.02 → 10.96 G with the batch, `requests.csv` byte-identical.
+//! instructions fell 12.02 → 10.96 G with the batch, `requests.csv` byte-identical. The
+//! priced columns enter with the bound `x ≤ 1`, which the rows imply, so that the dual simplex
+//! re-solves without its phase 1 ([`Resolve`]): 0.91 of the ILP's time paired as above.
 
 use super::cuts;
 use super::fixing::{self, Prices};
@@ -134,6 +136,34 @@ pub struct Steps {
 pub struct Pricing {
     /// Columns per row in the start (0: the warm start's columns and the slacks alone).
     pub start_per_row: usize,
+    /// How an LP is solved again after columns were priced in.
+    pub resolve: Resolve,
+}
+
+/// How an LP is solved again after columns were priced in. The basis it has stays primal
+/// feasible but is dual infeasible in every new column (their reduced costs are negative),
+/// and HiGHS's dual simplex cannot start from a dual infeasible basis without help.
+///
+/// Measured paired in one process over 17:30–18:30 of the full-day scenario
+/// (`compare_solvers` with `COMPARE_RESOLVE=1`, 129 problems, three runs): [`Resolve::Dual`]
+/// 26.12 / 27.03 / 24.83 s, [`Resolve::DualBounded`] 23.81 / 24.21 / 22.31 s (0.91 / 0.90 /
+/// 0.90; median problem 0.91), objectives equal in every problem no limit stopped. Under
+/// callgrind over 17:00–17:10 (the same 130 component problems for both): 11.14 G against
+/// 10.67 G instructions (0.96). Letting HiGHS choose the primal simplex for these re-solves
+/// (`simplex_strategy` 0) was slower, 1.09 in the same pairing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Resolve {
+    /// Priced columns enter unbounded above; the dual simplex then runs its phase 1, which
+    /// over 17:00–17:10 of the full day (callgrind) took 30 M instructions per re-solve
+    /// against 13 M for a phase 2.
+    Dual,
+    /// Priced columns enter with the bound `x ≤ 1`, implied by the rows anyway (each column
+    /// has a row with right-hand side 1), so the LP's optimum is the same; the dual simplex
+    /// flips a column of negative reduced cost to that bound instead of running phase 1.
+    /// A column may then end at its bound with a negative reduced cost; pricing never looks
+    /// at columns in the model, and fixing's bound `L + N` counts such a cost once
+    /// ([`super::fixing`]), which is what the bound `x ≤ 1` allows.
+    DualBounded,
 }
 
 impl Steps {
@@ -142,7 +172,10 @@ impl Steps {
         mip: MipStages::LEAN,
         cut_rounds: 8,
         odd_sets: true,
-        pricing: Some(Pricing { start_per_row: 3 }),
+        pricing: Some(Pricing {
+            start_per_row: 3,
+            resolve: Resolve::DualBounded,
+        }),
     };
     /// [`Steps::CURRENT`] without pricing: the solver before it (every LP over all columns).
     pub const UNPRICED: Steps = Steps {
@@ -543,7 +576,8 @@ fn highs_model(
         request,
     };
     // Upper bounds x ≤ 1 are implied by the rows (every column has a row with right-hand side
-    // 1), so the LP leaves them out: then every reduced cost is ≥ 0 at its optimum.
+    // 1), so the LP leaves them out of its first columns: every reduced cost is ≥ 0 at the
+    // first LP's optimum. Priced columns may get them ([`Resolve`]).
     let upper = if integer.is_some() {
         1.0
     } else {
@@ -631,7 +665,7 @@ fn solve_lp(
         sub.columns.clone()
     };
     let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
-    let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing.is_some());
+    let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing);
     let (mut solved, mut lp) = lp_model.solve(p, sub, model)?;
     if lp.integral || steps.cut_rounds == 0 {
         return Ok(lp);
@@ -688,8 +722,8 @@ struct LpModel {
     position: Vec<Option<usize>>,
     /// The cuts and their rows, in the order added.
     cuts: Vec<(cuts::OddSet, highs::Row)>,
-    /// Whether columns of `sub` outside the model are priced in ([`LpModel::solve`]).
-    pricing: bool,
+    /// How columns of `sub` outside the model are priced in ([`LpModel::solve`]), if they are.
+    pricing: Option<Pricing>,
 }
 
 impl LpModel {
@@ -699,7 +733,7 @@ impl LpModel {
         sub: &Subset,
         start: &[usize],
         rows: Rows,
-        pricing: bool,
+        pricing: Option<Pricing>,
     ) -> Self {
         let columns: Vec<ModelColumn> = start
             .iter()
@@ -752,6 +786,14 @@ impl LpModel {
     ) -> Result<(), SolverError> {
         let first_cut = self.rows.vehicle_rows.len() + p.n_requests;
         let mut batch = ColumnBatch::default();
+        let upper = if self
+            .pricing
+            .is_some_and(|k| k.resolve == Resolve::DualBounded)
+        {
+            1.0
+        } else {
+            f64::INFINITY
+        };
         for &c in priced {
             let in_cuts = self.cuts.iter().enumerate().filter_map(|(k, (t, _))| {
                 let a = t.coefficient(c as u32);
@@ -760,7 +802,7 @@ impl LpModel {
             batch.push(
                 p.columns[c].cost,
                 0.0,
-                f64::INFINITY,
+                upper,
                 self.rows.indices_of(p, c).chain(in_cuts),
             )?;
             self.position[c] = Some(self.columns.len());
@@ -800,7 +842,7 @@ impl LpModel {
                     priced
                 }
                 HighsModelStatus::Infeasible | HighsModelStatus::ModelEmpty
-                    if self.pricing && self.outside(sub).next().is_some() =>
+                    if self.pricing.is_some() && self.outside(sub).next().is_some() =>
                 {
                     self.outside(sub).collect()
                 }
@@ -814,7 +856,7 @@ impl LpModel {
     /// With pricing, the columns of `sub` outside the model whose reduced cost under
     /// `prices` is below `-PRICING_TOLERANCE`; none without.
     fn priced_in(&self, p: &AssignmentProblem, sub: &Subset, prices: &Prices) -> Vec<usize> {
-        if !self.pricing {
+        if self.pricing.is_none() {
             return Vec::new();
         }
         let d = fixing::reduced_costs(p, prices);
