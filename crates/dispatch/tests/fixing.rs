@@ -16,7 +16,7 @@ use ridepool_dispatch::assign::cuts::{OddSet, RowIndex};
 use ridepool_dispatch::assign::fixing::{fix, Prices};
 use ridepool_dispatch::assign::highs_solver::{
     lp_relaxation, HighsSolver, HighsWith, Pricing,
-    Resolve::{Dual, DualBounded},
+    Resolve::{Dual, DualAtUpper, DualBounded},
     Steps,
 };
 use ridepool_dispatch::assign::Selection;
@@ -447,6 +447,9 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
                 (0, DualBounded),
                 (1, DualBounded),
                 (3, DualBounded),
+                (0, DualAtUpper),
+                (1, DualAtUpper),
+                (3, DualAtUpper),
             ];
             for (start_per_row, resolve) in starts {
                 for warm in [&greedy_warm, &no_warm] {

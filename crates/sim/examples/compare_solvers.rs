@@ -33,10 +33,11 @@ fn main() -> anyhow::Result<()> {
     // candidate.
     // COMPARE_PRICING=k: the current solver without pricing (every LP over all columns) as
     // the reference, the current one with pricing from k columns per row as the candidate.
-    // COMPARE_RESOLVE=1: the current solver with priced columns unbounded above
-    // (`Resolve::Dual`) as the reference, the current one as the candidate.
+    // COMPARE_RESOLVE=a,b (each of dual, bounded, upper: `Resolve::Dual`, `DualBounded`,
+    // `DualAtUpper`): the current solver re-solving after pricing the way a as the reference
+    // and b as the candidate; COMPARE_RESOLVE=1 is dual against the current solver.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
-    let resolve = std::env::var("COMPARE_RESOLVE").is_ok();
+    let resolve = std::env::var("COMPARE_RESOLVE").ok();
     let pricing = match std::env::var("COMPARE_PRICING") {
         Ok(k) => Some(Pricing {
             start_per_row: k.parse()?,
@@ -46,16 +47,27 @@ fn main() -> anyhow::Result<()> {
     };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
-            _ if resolve => (
-                Arc::new(Decomposing::new(HighsWith(Steps {
-                    pricing: Some(Pricing {
-                        start_per_row: 3,
-                        resolve: Resolve::Dual,
-                    }),
-                    ..Steps::CURRENT
-                }))),
-                Arc::new(Decomposing::new(HighsSolver)),
-            ),
+            _ if resolve.is_some() => {
+                let v = resolve.unwrap_or_default();
+                let (a, b) = if v == "1" {
+                    (Resolve::Dual, current_resolve())
+                } else {
+                    let (a, b) = v
+                        .split_once(',')
+                        .ok_or_else(|| anyhow::anyhow!("COMPARE_RESOLVE=a,b or 1"))?;
+                    (resolve_named(a)?, resolve_named(b)?)
+                };
+                let with = |resolve| -> Arc<dyn AssignmentSolver> {
+                    Arc::new(Decomposing::new(HighsWith(Steps {
+                        pricing: Some(Pricing {
+                            start_per_row: 3,
+                            resolve,
+                        }),
+                        ..Steps::CURRENT
+                    })))
+                };
+                (with(a), with(b))
+            }
             (Some(pricing), _, _) => (
                 Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
                 Arc::new(Decomposing::new(HighsWith(Steps {
@@ -144,4 +156,23 @@ fn main() -> anyhow::Result<()> {
         tc / tr.max(1e-12)
     );
     Ok(())
+}
+
+/// The re-solve [`Steps::CURRENT`] uses.
+fn current_resolve() -> Resolve {
+    Steps::CURRENT
+        .pricing
+        .map_or(Resolve::Dual, |pricing| pricing.resolve)
+}
+
+/// `dual`, `bounded` or `upper` as a [`Resolve`].
+fn resolve_named(name: &str) -> anyhow::Result<Resolve> {
+    match name {
+        "dual" => Ok(Resolve::Dual),
+        "bounded" => Ok(Resolve::DualBounded),
+        "upper" => Ok(Resolve::DualAtUpper),
+        other => {
+            anyhow::bail!("COMPARE_RESOLVE: unknown re-solve {other:?} (dual, bounded, upper)")
+        }
+    }
 }

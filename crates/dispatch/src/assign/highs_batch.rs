@@ -57,14 +57,73 @@ impl ColumnBatch {
         self.costs.len()
     }
 
-    /// Adds every column to `model`, after its existing ones, in the order pushed.
+    /// Adds every column to `model`, after its existing ones, in the order pushed; a column
+    /// that is not basic starts at its lower bound when that is nearer to zero, as HiGHS
+    /// places new columns.
     pub(super) fn add_to(&self, model: &mut highs::Model) -> Result<(), SolverError> {
+        self.add_with_bounds(model, &self.lower)
+    }
+
+    /// Adds every column like [`ColumnBatch::add_to`], each nonbasic at its upper bound
+    /// (which must be finite and above the lower bound): HiGHS places a new column with
+    /// bounds of equal size at its upper bound, and changing them to the real ones keeps that
+    /// status. A column of negative reduced cost at its upper bound is dual feasible, so the
+    /// dual simplex re-solves without a phase 1.
+    pub(super) fn add_at_upper_to(&self, model: &mut highs::Model) -> Result<(), SolverError> {
         if self.costs.is_empty() {
             return Ok(());
         }
+        if let Some(k) = (0..self.len()).find(|&k| {
+            !(self.upper[k].is_finite() && self.upper[k] > self.lower[k] && self.upper[k] > 0.0)
+        }) {
+            return Err(SolverError(format!(
+                "priced column {k} has bounds [{}, {}]: none to start at",
+                self.lower[k], self.upper[k]
+            )));
+        }
+        let mirrored: Vec<f64> = self.upper.iter().map(|&u| -u).collect();
+        // SAFETY: the model pointer is live and borrowed mutably for the call; HiGHS reads
+        // nothing through it but its own instance.
+        let first = unsafe { highs_sys::Highs_getNumCol(model.as_mut_ptr()) };
+        self.add_with_bounds(model, &mirrored)?;
+        let last = first + count(self.len())? - 1;
+        // SAFETY: as above; `lower` and `upper` hold one value per added column, which is
+        // the number of columns from `first` to `last` inclusive that HiGHS reads.
+        let status = unsafe {
+            highs_sys::Highs_changeColsBoundsByRange(
+                model.as_mut_ptr(),
+                first,
+                last,
+                self.lower.as_ptr(),
+                self.upper.as_ptr(),
+            )
+        };
+        if status == highs_sys::kHighsStatusOk {
+            Ok(())
+        } else {
+            Err(SolverError(format!(
+                "bounding {} priced columns: HiGHS status {status}",
+                self.len()
+            )))
+        }
+    }
+
+    /// Adds every column to `model` with lower bounds `lower` (one per column).
+    fn add_with_bounds(&self, model: &mut highs::Model, lower: &[f64]) -> Result<(), SolverError> {
+        if self.costs.is_empty() {
+            return Ok(());
+        }
+        if lower.len() != self.costs.len() {
+            return Err(SolverError(format!(
+                "{} lower bounds for {} columns",
+                lower.len(),
+                self.costs.len()
+            )));
+        }
         let (n, nnz) = (count(self.costs.len())?, count(self.indices.len())?);
         // SAFETY: `model.as_mut_ptr()` is a live Highs instance owned by `model`, borrowed
-        // mutably for the call. `costs`, `lower`, `upper` and `starts` each hold `n` values and
+        // mutably for the call. `costs`, `lower` (checked above), `upper` and `starts` each hold
+        // `n` values and
         // `indices` and `values` each hold `nnz` (`push` appends to them together), so every
         // pointer is valid for the length HiGHS reads; HiGHS copies the data and keeps no
         // pointer. Row indices out of range are rejected by HiGHS with an error status.
@@ -73,7 +132,7 @@ impl ColumnBatch {
                 model.as_mut_ptr(),
                 n,
                 self.costs.as_ptr(),
-                self.lower.as_ptr(),
+                lower.as_ptr(),
                 self.upper.as_ptr(),
                 nnz,
                 self.starts.as_ptr(),
@@ -128,6 +187,69 @@ mod tests {
         assert_eq!(solved.status(), HighsModelStatus::Optimal);
         assert_eq!(solved.get_solution().columns(), &[0.0, 1.0, 0.0]);
         assert!((solved.objective_value() - 2.0).abs() < 1e-9);
+    }
+
+    /// HiGHS's status of every column of `model` (0 at lower, 1 basic, 2 at upper).
+    fn column_statuses(model: &mut highs::Model) -> Vec<HighsInt> {
+        // SAFETY: the pointer is live; the arrays hold one value per column and per row, the
+        // lengths HiGHS writes.
+        unsafe {
+            let ptr = model.as_mut_ptr();
+            let (cols, rows) = (
+                highs_sys::Highs_getNumCol(ptr),
+                highs_sys::Highs_getNumRow(ptr),
+            );
+            let mut col = vec![-1; cols as usize];
+            let mut row = vec![-1; rows as usize];
+            let status = highs_sys::Highs_getBasis(ptr, col.as_mut_ptr(), row.as_mut_ptr());
+            assert_eq!(status, highs_sys::kHighsStatusOk);
+            col
+        }
+    }
+
+    /// min 5 x0 + 2 x1 + 3 x2 with x0 + x1 + x2 = 1, x1 and x2 added after a first solve
+    /// with bounds [0, 1]: `add_to` leaves them at 0, `add_at_upper_to` at 1, and both
+    /// re-solve to x1 = 1.
+    #[test]
+    fn columns_added_at_upper_start_there_and_reach_the_same_optimum() {
+        for at_upper in [false, true] {
+            let mut pb = ColProblem::default();
+            let r0 = pb.add_row(1.0..=1.0);
+            pb.add_column(5.0, 0.0.., [(r0, 1.0)]);
+            let mut model = pb.optimise(Sense::Minimise);
+            model.make_quiet();
+            let solved = model.solve();
+            assert_eq!(solved.status(), HighsModelStatus::Optimal);
+            let mut model = highs::Model::from(solved);
+            let mut batch = ColumnBatch::default();
+            batch.push(2.0, 0.0, 1.0, [(0, 1.0)]).expect("push");
+            batch.push(3.0, 0.0, 1.0, [(0, 1.0)]).expect("push");
+            if at_upper {
+                batch.add_at_upper_to(&mut model).expect("added");
+            } else {
+                batch.add_to(&mut model).expect("added");
+            }
+            let start = if at_upper { 2 } else { 0 };
+            assert_eq!(column_statuses(&mut model), vec![1, start, start]);
+            let solved = model.solve();
+            assert_eq!(solved.status(), HighsModelStatus::Optimal);
+            assert_eq!(solved.get_solution().columns(), &[0.0, 1.0, 0.0]);
+            assert!((solved.objective_value() - 2.0).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn columns_without_a_finite_upper_bound_cannot_start_there() {
+        let mut pb = ColProblem::default();
+        let r0 = pb.add_row(1.0..=1.0);
+        pb.add_column(1.0, 0.0.., [(r0, 1.0)]);
+        let mut model = pb.optimise(Sense::Minimise);
+        model.make_quiet();
+        let mut batch = ColumnBatch::default();
+        batch
+            .push(1.0, 0.0, f64::INFINITY, [(0, 1.0)])
+            .expect("push");
+        assert!(batch.add_at_upper_to(&mut model).is_err());
     }
 
     #[test]

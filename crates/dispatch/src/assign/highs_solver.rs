@@ -60,7 +60,8 @@
 //! of the 37.91 G instructions of 17:00–17:10 of the full day (callgrind), and the ILP's
 //! instructions fell 12.02 → 10.96 G with the batch, `requests.csv` byte-identical. The
 //! priced columns enter with the bound `x ≤ 1`, which the rows imply, so that the dual simplex
-//! re-solves without its phase 1 ([`Resolve`]): 0.91 of the ILP's time paired as above.
+//! can flip them instead of a long phase 1 ([`Resolve`]): 0.91 of the ILP's time paired as
+//! above; they start at that bound, so that it starts in phase 2: 0.96–0.97 of that again.
 
 use super::cuts;
 use super::fixing::{self, Prices};
@@ -150,7 +151,8 @@ pub struct Pricing {
 /// 0.90; median problem 0.91), objectives equal in every problem no limit stopped. Under
 /// callgrind over 17:00–17:10 (the same 130 component problems for both): 11.14 G against
 /// 10.67 G instructions (0.96). Letting HiGHS choose the primal simplex for these re-solves
-/// (`simplex_strategy` 0) was slower, 1.09 in the same pairing.
+/// (`simplex_strategy` 0) was slower, 1.09 in the same pairing. [`Resolve::DualAtUpper`]
+/// goes further (below) and is what [`Steps::CURRENT`] uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Resolve {
     /// Priced columns enter unbounded above; the dual simplex then runs its phase 1, which
@@ -158,12 +160,23 @@ pub enum Resolve {
     /// against 13 M for a phase 2.
     Dual,
     /// Priced columns enter with the bound `x ≤ 1`, implied by the rows anyway (each column
-    /// has a row with right-hand side 1), so the LP's optimum is the same; the dual simplex
-    /// flips a column of negative reduced cost to that bound instead of running phase 1.
-    /// A column may then end at its bound with a negative reduced cost; pricing never looks
-    /// at columns in the model, and fixing's bound `L + N` counts such a cost once
-    /// ([`super::fixing`]), which is what the bound `x ≤ 1` allows.
+    /// has a row with right-hand side 1), so the LP's optimum is the same, and the dual
+    /// simplex can flip a column of negative reduced cost to that bound. A column may then
+    /// end at its bound with a negative reduced cost; pricing never looks at columns in the
+    /// model, and fixing's bound `L + N` counts such a cost once ([`super::fixing`]), which
+    /// is what the bound `x ≤ 1` allows. HiGHS still starts such a re-solve in its phase 1
+    /// (a column at 0 with a negative reduced cost counts as dual infeasible there), a
+    /// short one: over 17:00–17:10 (callgrind) phase 1 ran in 79 of 225 HiGHS runs, 815 M
+    /// of the ILP's 12.18 G instructions.
     DualBounded,
+    /// As [`Resolve::DualBounded`], and each priced column starts nonbasic at that bound
+    /// ([`ColumnBatch::add_at_upper_to`]) rather than at 0, where its negative reduced cost
+    /// is dual feasible, so the re-solve starts in the dual simplex's phase 2. Paired
+    /// against [`Resolve::DualBounded`] (`COMPARE_RESOLVE=bounded,upper`, 17:30–18:30, 129
+    /// problems, three runs): 0.972 / 0.961 / 0.974 of its time, and 0.95 with the two in
+    /// the other order (`upper,bounded`: 1.052); the same objective in every problem but one
+    /// a time limit stopped.
+    DualAtUpper,
 }
 
 impl Steps {
@@ -174,7 +187,7 @@ impl Steps {
         odd_sets: true,
         pricing: Some(Pricing {
             start_per_row: 3,
-            resolve: Resolve::DualBounded,
+            resolve: Resolve::DualAtUpper,
         }),
     };
     /// [`Steps::CURRENT`] without pricing: the solver before it (every LP over all columns).
@@ -786,13 +799,10 @@ impl LpModel {
     ) -> Result<(), SolverError> {
         let first_cut = self.rows.vehicle_rows.len() + p.n_requests;
         let mut batch = ColumnBatch::default();
-        let upper = if self
-            .pricing
-            .is_some_and(|k| k.resolve == Resolve::DualBounded)
-        {
-            1.0
-        } else {
-            f64::INFINITY
+        let resolve = self.pricing.map_or(Resolve::Dual, |k| k.resolve);
+        let upper = match resolve {
+            Resolve::Dual => f64::INFINITY,
+            Resolve::DualBounded | Resolve::DualAtUpper => 1.0,
         };
         for &c in priced {
             let in_cuts = self.cuts.iter().enumerate().filter_map(|(k, (t, _))| {
@@ -809,7 +819,10 @@ impl LpModel {
             self.columns.push(ModelColumn::Trip(c));
             self.handles.push(self.numbering.add_column(0.0, 0.0..=1.0));
         }
-        batch.add_to(model)
+        match resolve {
+            Resolve::DualAtUpper => batch.add_at_upper_to(model),
+            Resolve::Dual | Resolve::DualBounded => batch.add_to(model),
+        }
     }
 
     /// Solves `model` (this layout, with its cut rows).
