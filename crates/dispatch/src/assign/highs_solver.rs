@@ -175,7 +175,8 @@ pub enum Resolve {
     /// against [`Resolve::DualBounded`] (`COMPARE_RESOLVE=bounded,upper`, 17:30–18:30, 129
     /// problems, three runs): 0.972 / 0.961 / 0.974 of its time, and 0.95 with the two in
     /// the other order (`upper,bounded`: 1.052); the same objective in every problem but one
-    /// a time limit stopped.
+    /// a time limit stopped. Under callgrind over 17:00–17:10 no phase 1 is left (none in
+    /// 220 HiGHS runs).
     DualAtUpper,
 }
 
