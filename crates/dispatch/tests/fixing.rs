@@ -440,17 +440,9 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
         let plain = fulls[0].objective;
         for (steps, full) in steps_tried.into_iter().zip(&fulls) {
             assert_eq!(full.model_columns, p.columns.len());
-            let starts = [
-                (0, Dual),
-                (1, Dual),
-                (3, Dual),
-                (0, DualBounded),
-                (1, DualBounded),
-                (3, DualBounded),
-                (0, DualAtUpper),
-                (1, DualAtUpper),
-                (3, DualAtUpper),
-            ];
+            let starts = [Dual, DualBounded, DualAtUpper]
+                .into_iter()
+                .flat_map(|resolve| [0, 1, 3].map(|start_per_row| (start_per_row, resolve)));
             for (start_per_row, resolve) in starts {
                 for warm in [&greedy_warm, &no_warm] {
                     let priced = Steps {

@@ -41,27 +41,19 @@ fn main() -> anyhow::Result<()> {
     let pricing = match std::env::var("COMPARE_PRICING") {
         Ok(k) => Some(Pricing {
             start_per_row: k.parse()?,
-            resolve: Resolve::DualBounded,
+            ..current_pricing()
         }),
         Err(_) => None,
     };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
             _ if resolve.is_some() => {
-                let v = resolve.unwrap_or_default();
-                let (a, b) = if v == "1" {
-                    (Resolve::Dual, current_resolve())
-                } else {
-                    let (a, b) = v
-                        .split_once(',')
-                        .ok_or_else(|| anyhow::anyhow!("COMPARE_RESOLVE=a,b or 1"))?;
-                    (resolve_named(a)?, resolve_named(b)?)
-                };
+                let (a, b) = resolve_pair(resolve.as_deref().unwrap_or_default())?;
                 let with = |resolve| -> Arc<dyn AssignmentSolver> {
                     Arc::new(Decomposing::new(HighsWith(Steps {
                         pricing: Some(Pricing {
-                            start_per_row: 3,
                             resolve,
+                            ..current_pricing()
                         }),
                         ..Steps::CURRENT
                     })))
@@ -158,11 +150,23 @@ fn main() -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The re-solve [`Steps::CURRENT`] uses.
-fn current_resolve() -> Resolve {
+/// The pricing [`Steps::CURRENT`] uses.
+fn current_pricing() -> Pricing {
     Steps::CURRENT
         .pricing
-        .map_or(Resolve::Dual, |pricing| pricing.resolve)
+        .expect("the current solver prices its columns")
+}
+
+/// `COMPARE_RESOLVE`'s value as the reference's and the candidate's re-solve: `a,b`, or `1`
+/// for dual against the current one.
+fn resolve_pair(value: &str) -> anyhow::Result<(Resolve, Resolve)> {
+    if value == "1" {
+        return Ok((Resolve::Dual, current_pricing().resolve));
+    }
+    let (a, b) = value
+        .split_once(',')
+        .ok_or_else(|| anyhow::anyhow!("COMPARE_RESOLVE=a,b or 1"))?;
+    Ok((resolve_named(a)?, resolve_named(b)?))
 }
 
 /// `dual`, `bounded` or `upper` as a [`Resolve`].

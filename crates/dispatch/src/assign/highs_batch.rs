@@ -12,8 +12,8 @@
 //!
 //! The safety argument is local: [`ColumnBatch`] only grows through [`ColumnBatch::push`],
 //! which keeps its arrays consistent (one cost, lower and upper bound and start per column;
-//! one row index and value per entry, starts ascending), and [`ColumnBatch::add_to`] passes
-//! their lengths with their pointers. HiGHS checks every row index against the model and
+//! one row index and value per entry, starts ascending), and every call passes their
+//! lengths with their pointers. HiGHS checks every row index against the model and
 //! returns an error status for a bad one, which becomes a [`SolverError`].
 #![allow(unsafe_code)]
 
@@ -57,22 +57,23 @@ impl ColumnBatch {
         self.costs.len()
     }
 
-    /// Adds every column to `model`, after its existing ones, in the order pushed; a column
-    /// that is not basic starts at its lower bound when that is nearer to zero, as HiGHS
-    /// places new columns.
-    pub(super) fn add_to(&self, model: &mut highs::Model) -> Result<(), SolverError> {
-        self.add_with_bounds(model, &self.lower)
-    }
-
-    /// Adds every column like [`ColumnBatch::add_to`], each nonbasic at its upper bound
-    /// (which must be finite and above the lower bound): HiGHS places a new column with
-    /// bounds of equal size at its upper bound, and changing them to the real ones keeps that
-    /// status. A column of negative reduced cost at its upper bound is dual feasible, so the
-    /// dual simplex re-solves without a phase 1.
-    pub(super) fn add_at_upper_to(&self, model: &mut highs::Model) -> Result<(), SolverError> {
+    /// Adds every column to `model`, after its existing ones, in the order pushed, each
+    /// nonbasic where `start` says.
+    pub(super) fn add_to(&self, model: &mut highs::Model, start: Start) -> Result<(), SolverError> {
         if self.costs.is_empty() {
             return Ok(());
         }
+        match start {
+            Start::Lower => self.add_with_lower(model, &self.lower),
+            Start::Upper => self.add_at_upper(model),
+        }
+    }
+
+    /// [`Start::Upper`]: HiGHS places a new column whose bounds are of equal size at its
+    /// upper bound, and changing them to the real ones keeps that status. So the columns go
+    /// in with `[-upper, upper]` and then get `[lower, upper]`; each upper bound must be
+    /// finite and above both 0 and the lower bound.
+    fn add_at_upper(&self, model: &mut highs::Model) -> Result<(), SolverError> {
         if let Some(k) = (0..self.len()).find(|&k| {
             !(self.upper[k].is_finite() && self.upper[k] > self.lower[k] && self.upper[k] > 0.0)
         }) {
@@ -85,7 +86,7 @@ impl ColumnBatch {
         // SAFETY: the model pointer is live and borrowed mutably for the call; HiGHS reads
         // nothing through it but its own instance.
         let first = unsafe { highs_sys::Highs_getNumCol(model.as_mut_ptr()) };
-        self.add_with_bounds(model, &mirrored)?;
+        self.add_with_lower(model, &mirrored)?;
         let last = first + count(self.len())? - 1;
         // SAFETY: as above; `lower` and `upper` hold one value per added column, which is
         // the number of columns from `first` to `last` inclusive that HiGHS reads.
@@ -98,21 +99,12 @@ impl ColumnBatch {
                 self.upper.as_ptr(),
             )
         };
-        if status == highs_sys::kHighsStatusOk {
-            Ok(())
-        } else {
-            Err(SolverError(format!(
-                "bounding {} priced columns: HiGHS status {status}",
-                self.len()
-            )))
-        }
+        self.check(status, "bounding")
     }
 
-    /// Adds every column to `model` with lower bounds `lower` (one per column).
-    fn add_with_bounds(&self, model: &mut highs::Model, lower: &[f64]) -> Result<(), SolverError> {
-        if self.costs.is_empty() {
-            return Ok(());
-        }
+    /// Adds every column to `model` with lower bounds `lower` (one per column), in one
+    /// `Highs_addCols` call.
+    fn add_with_lower(&self, model: &mut highs::Model, lower: &[f64]) -> Result<(), SolverError> {
         if lower.len() != self.costs.len() {
             return Err(SolverError(format!(
                 "{} lower bounds for {} columns",
@@ -122,11 +114,11 @@ impl ColumnBatch {
         }
         let (n, nnz) = (count(self.costs.len())?, count(self.indices.len())?);
         // SAFETY: `model.as_mut_ptr()` is a live Highs instance owned by `model`, borrowed
-        // mutably for the call. `costs`, `lower` (checked above), `upper` and `starts` each hold
-        // `n` values and
-        // `indices` and `values` each hold `nnz` (`push` appends to them together), so every
-        // pointer is valid for the length HiGHS reads; HiGHS copies the data and keeps no
-        // pointer. Row indices out of range are rejected by HiGHS with an error status.
+        // mutably for the call. `costs`, `lower` (checked above), `upper` and `starts` each
+        // hold `n` values and `indices` and `values` each hold `nnz` (`push` appends to them
+        // together), so every pointer is valid for the length HiGHS reads; HiGHS copies the
+        // data and keeps no pointer. Row indices out of range are rejected by HiGHS with an
+        // error status.
         let status = unsafe {
             highs_sys::Highs_addCols(
                 model.as_mut_ptr(),
@@ -140,15 +132,31 @@ impl ColumnBatch {
                 self.values.as_ptr(),
             )
         };
+        self.check(status, "adding")
+    }
+
+    /// HiGHS's `status` of a call on the batch as a result; `doing` names the call.
+    fn check(&self, status: HighsInt, doing: &str) -> Result<(), SolverError> {
         if status == highs_sys::kHighsStatusOk {
             Ok(())
         } else {
             Err(SolverError(format!(
-                "adding {} priced columns: HiGHS status {status}",
+                "{doing} {} priced columns: HiGHS status {status}",
                 self.len()
             )))
         }
     }
+}
+
+/// Where added columns start, nonbasic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Start {
+    /// Where HiGHS places a new column: at the bound nearer to zero (the lower one for
+    /// `[0, u]`).
+    Lower,
+    /// At the upper bound, where a negative reduced cost is dual feasible, so the dual
+    /// simplex re-solves without a phase 1.
+    Upper,
 }
 
 /// `n` as HiGHS's integer type; an error past its range.
@@ -160,6 +168,16 @@ fn count(n: usize) -> Result<HighsInt, SolverError> {
 mod tests {
     use super::*;
     use highs::{ColProblem, HighsModelStatus, Sense};
+
+    /// A quiet model with one row `x0 = 1` and its column `x0 ≥ 0` of cost `cost`.
+    fn one_row_model(cost: f64) -> highs::Model {
+        let mut pb = ColProblem::default();
+        let r0 = pb.add_row(1.0..=1.0);
+        pb.add_column(cost, 0.0.., [(r0, 1.0)]);
+        let mut model = pb.optimise(Sense::Minimise);
+        model.make_quiet();
+        model
+    }
 
     /// min x0 + 2 x1 + 3 x2 with x0 + x1 + x2 = 1 and x1 + x2 ≥ 1 (rows 0 and 1), the last two
     /// columns added by a batch after a first solve: the optimum moves from infeasible to x1.
@@ -182,7 +200,7 @@ mod tests {
             .push(3.0, 0.0, f64::INFINITY, [(0, 1.0), (1, 1.0)])
             .expect("push");
         assert_eq!(batch.len(), 2);
-        batch.add_to(&mut model).expect("added");
+        batch.add_to(&mut model, Start::Lower).expect("added");
         let solved = model.solve();
         assert_eq!(solved.status(), HighsModelStatus::Optimal);
         assert_eq!(solved.get_solution().columns(), &[0.0, 1.0, 0.0]);
@@ -208,29 +226,21 @@ mod tests {
     }
 
     /// min 5 x0 + 2 x1 + 3 x2 with x0 + x1 + x2 = 1, x1 and x2 added after a first solve
-    /// with bounds [0, 1]: `add_to` leaves them at 0, `add_at_upper_to` at 1, and both
+    /// with bounds [0, 1]: `Start::Lower` leaves them at 0, `Start::Upper` at 1, and both
     /// re-solve to x1 = 1.
     #[test]
     fn columns_added_at_upper_start_there_and_reach_the_same_optimum() {
         for at_upper in [false, true] {
-            let mut pb = ColProblem::default();
-            let r0 = pb.add_row(1.0..=1.0);
-            pb.add_column(5.0, 0.0.., [(r0, 1.0)]);
-            let mut model = pb.optimise(Sense::Minimise);
-            model.make_quiet();
-            let solved = model.solve();
+            let solved = one_row_model(5.0).solve();
             assert_eq!(solved.status(), HighsModelStatus::Optimal);
             let mut model = highs::Model::from(solved);
             let mut batch = ColumnBatch::default();
             batch.push(2.0, 0.0, 1.0, [(0, 1.0)]).expect("push");
             batch.push(3.0, 0.0, 1.0, [(0, 1.0)]).expect("push");
-            if at_upper {
-                batch.add_at_upper_to(&mut model).expect("added");
-            } else {
-                batch.add_to(&mut model).expect("added");
-            }
-            let start = if at_upper { 2 } else { 0 };
-            assert_eq!(column_statuses(&mut model), vec![1, start, start]);
+            let start = if at_upper { Start::Upper } else { Start::Lower };
+            batch.add_to(&mut model, start).expect("added");
+            let status = if at_upper { 2 } else { 0 };
+            assert_eq!(column_statuses(&mut model), vec![1, status, status]);
             let solved = model.solve();
             assert_eq!(solved.status(), HighsModelStatus::Optimal);
             assert_eq!(solved.get_solution().columns(), &[0.0, 1.0, 0.0]);
@@ -240,29 +250,21 @@ mod tests {
 
     #[test]
     fn columns_without_a_finite_upper_bound_cannot_start_there() {
-        let mut pb = ColProblem::default();
-        let r0 = pb.add_row(1.0..=1.0);
-        pb.add_column(1.0, 0.0.., [(r0, 1.0)]);
-        let mut model = pb.optimise(Sense::Minimise);
-        model.make_quiet();
+        let mut model = one_row_model(1.0);
         let mut batch = ColumnBatch::default();
         batch
             .push(1.0, 0.0, f64::INFINITY, [(0, 1.0)])
             .expect("push");
-        assert!(batch.add_at_upper_to(&mut model).is_err());
+        assert!(batch.add_to(&mut model, Start::Upper).is_err());
     }
 
     #[test]
     fn a_row_index_out_of_range_is_an_error() {
-        let mut pb = ColProblem::default();
-        let r0 = pb.add_row(1.0..=1.0);
-        pb.add_column(1.0, 0.0.., [(r0, 1.0)]);
-        let mut model = pb.optimise(Sense::Minimise);
-        model.make_quiet();
+        let mut model = one_row_model(1.0);
         let mut batch = ColumnBatch::default();
         batch
             .push(1.0, 0.0, f64::INFINITY, [(5, 1.0)])
             .expect("push");
-        assert!(batch.add_to(&mut model).is_err());
+        assert!(batch.add_to(&mut model, Start::Lower).is_err());
     }
 }

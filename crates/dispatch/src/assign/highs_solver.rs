@@ -65,7 +65,7 @@
 
 use super::cuts;
 use super::fixing::{self, Prices};
-use super::highs_batch::ColumnBatch;
+use super::highs_batch::{ColumnBatch, Start};
 use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
@@ -170,7 +170,7 @@ pub enum Resolve {
     /// of the ILP's 12.18 G instructions.
     DualBounded,
     /// As [`Resolve::DualBounded`], and each priced column starts nonbasic at that bound
-    /// ([`ColumnBatch::add_at_upper_to`]) rather than at 0, where its negative reduced cost
+    /// ([`Start::Upper`]) rather than at 0, where its negative reduced cost
     /// is dual feasible, so the re-solve starts in the dual simplex's phase 2. Paired
     /// against [`Resolve::DualBounded`] (`COMPARE_RESOLVE=bounded,upper`, 17:30–18:30, 129
     /// problems, three runs): 0.972 / 0.961 / 0.974 of its time, and 0.95 with the two in
@@ -178,6 +178,24 @@ pub enum Resolve {
     /// a time limit stopped. Under callgrind over 17:00–17:10 no phase 1 is left (none in
     /// 220 HiGHS runs).
     DualAtUpper,
+}
+
+impl Resolve {
+    /// The upper bound a priced column enters with.
+    fn upper_bound(self) -> f64 {
+        match self {
+            Resolve::Dual => f64::INFINITY,
+            Resolve::DualBounded | Resolve::DualAtUpper => 1.0,
+        }
+    }
+
+    /// Where a priced column starts, nonbasic.
+    fn start(self) -> Start {
+        match self {
+            Resolve::Dual | Resolve::DualBounded => Start::Lower,
+            Resolve::DualAtUpper => Start::Upper,
+        }
+    }
 }
 
 impl Steps {
@@ -801,10 +819,7 @@ impl LpModel {
         let first_cut = self.rows.vehicle_rows.len() + p.n_requests;
         let mut batch = ColumnBatch::default();
         let resolve = self.pricing.map_or(Resolve::Dual, |k| k.resolve);
-        let upper = match resolve {
-            Resolve::Dual => f64::INFINITY,
-            Resolve::DualBounded | Resolve::DualAtUpper => 1.0,
-        };
+        let upper = resolve.upper_bound();
         for &c in priced {
             let in_cuts = self.cuts.iter().enumerate().filter_map(|(k, (t, _))| {
                 let a = t.coefficient(c as u32);
@@ -820,10 +835,7 @@ impl LpModel {
             self.columns.push(ModelColumn::Trip(c));
             self.handles.push(self.numbering.add_column(0.0, 0.0..=1.0));
         }
-        match resolve {
-            Resolve::DualAtUpper => batch.add_at_upper_to(model),
-            Resolve::Dual | Resolve::DualBounded => batch.add_to(model),
-        }
+        batch.add_to(model, resolve.start())
     }
 
     /// Solves `model` (this layout, with its cut rows).
