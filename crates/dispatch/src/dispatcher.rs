@@ -6,7 +6,9 @@
 use crate::assign::decompose::Decomposing;
 use crate::assign::greedy;
 use crate::assign::highs_solver::HighsSolver;
-use crate::assign::{AssignmentProblem, AssignmentSolver, Column, Selection, SolverOutput};
+use crate::assign::{
+    AssignmentProblem, AssignmentSolver, Column, RowPrices, Selection, SolverOutput,
+};
 use crate::cache::FeasibilityCache;
 use crate::config::DispatchConfig;
 use crate::planner::Planner;
@@ -185,6 +187,47 @@ pub struct Dispatcher {
     solver: Box<dyn AssignmentSolver>,
     rebalancer: Box<dyn Rebalancer>,
     cache: Mutex<FeasibilityCache>,
+    prices: Mutex<PriceMemory>,
+}
+
+/// The row prices of the last epoch's LP relaxation, by vehicle and by request id: the next
+/// epoch's [`AssignmentProblem::hint`]. Where the pricing LP starts depends on them, not
+/// its optimum; from one epoch to the next most vehicles and requests are the same and
+/// their duals change little, so a start chosen by them needs few columns priced in.
+#[derive(Debug, Default)]
+struct PriceMemory {
+    /// Per vehicle (`VehicleId` index).
+    vehicle: Vec<Option<f64>>,
+    /// Per request still in the pool.
+    request: std::collections::HashMap<RequestId, f64>,
+}
+
+impl PriceMemory {
+    /// The hint for `snap`'s rows.
+    fn hint(&self, snap: &Snapshot) -> RowPrices {
+        RowPrices {
+            vehicle: (0..snap.vehicles.len())
+                .map(|v| self.vehicle.get(v).copied().flatten())
+                .collect(),
+            request: snap
+                .requests
+                .iter()
+                .map(|r| self.request.get(&r.id).copied())
+                .collect(),
+        }
+    }
+
+    /// Keeps `prices` (of `snap`'s rows) for the next epoch, or forgets all without them.
+    fn remember(&mut self, snap: &Snapshot, prices: Option<RowPrices>) {
+        let prices = prices.unwrap_or_default();
+        self.vehicle = prices.vehicle;
+        self.request = snap
+            .requests
+            .iter()
+            .zip(prices.request)
+            .filter_map(|(r, y)| Some((r.id, y?)))
+            .collect();
+    }
 }
 
 impl Dispatcher {
@@ -216,6 +259,7 @@ impl Dispatcher {
             solver,
             rebalancer,
             cache: Mutex::new(FeasibilityCache::default()),
+            prices: Mutex::new(PriceMemory::default()),
         }
     }
 
@@ -293,7 +337,11 @@ impl Dispatcher {
         st.record_graphs(snap, rvg, rtvg);
         let t = Instant::now();
         let (problem, keep) = self.problem(snap, rtvg, &mut st);
-        let selection = self.choose_selection(&problem, &keep, rtvg, &mut st);
+        let (selection, prices) = self.choose_selection(&problem, &keep, rtvg, &mut st);
+        self.prices
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remember(snap, prices);
         st.ilp_s = t.elapsed().as_secs_f64();
         let out = build_plans(snap, rtvg, &problem, &selection);
         st.assignment_digest = fnv(out.plans.iter().flat_map(|p| {
@@ -311,14 +359,15 @@ impl Dispatcher {
     }
 
     /// The assignment to apply: the solver's, if it is valid and no worse than the greedy warm
-    /// start; the greedy one otherwise (with the reason in the status).
+    /// start; the greedy one otherwise (with the reason in the status). Also the row prices
+    /// the solver returned, if it returned any.
     fn choose_selection(
         &self,
         problem: &AssignmentProblem,
         keep: &[bool],
         rtvg: &RtvGraph,
         st: &mut EpochStats,
-    ) -> Selection {
+    ) -> (Selection, Option<RowPrices>) {
         let warm = greedy::solve(problem, keep);
         let warm_obj = problem.evaluate(&warm);
         let base_total: f64 = rtvg
@@ -336,12 +385,15 @@ impl Dispatcher {
                 columns: Vec::new(),
                 status: "Empty".into(),
                 gap: 0.0,
+                prices: None,
             })
         } else {
             self.solver.solve(problem, &warm, &self.cfg.tuning.solver)
         };
+        let mut prices = None;
         let selection = match solved {
             Ok(out) => {
+                prices = out.prices;
                 let sel = Selection {
                     columns: out.columns,
                 };
@@ -372,7 +424,7 @@ impl Dispatcher {
         st.objective = problem
             .evaluate(&selection)
             .map_or(f64::NAN, |o| o + base_total);
-        selection
+        (selection, prices)
     }
 
     /// Rebalancing moves for the vehicles the assignment left idle.
@@ -460,12 +512,18 @@ impl Dispatcher {
                 }
             })
             .collect();
+        let hint = self
+            .prices
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .hint(snap);
         (
             AssignmentProblem {
                 n_vehicles: snap.vehicles.len(),
                 n_requests: snap.requests.len(),
                 columns,
                 slack,
+                hint: Some(hint),
             },
             keep,
         )

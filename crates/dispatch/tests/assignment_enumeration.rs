@@ -140,6 +140,7 @@ impl AssignmentSolver for Broken {
                 columns: (0..p.columns.len()).collect(),
                 status: "Optimal".into(),
                 gap: 0.0,
+                prices: None,
             })
         }
     }

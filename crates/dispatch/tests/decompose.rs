@@ -5,7 +5,10 @@ mod common;
 use common::Lcg;
 use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::HighsSolver;
-use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column, Selection};
+use ridepool_dispatch::assign::{
+    greedy, AssignmentProblem, AssignmentSolver, Column, RowPrices, Selection, SolverError,
+    SolverOutput,
+};
 use ridepool_dispatch::config::SolverConfig;
 
 fn random_problem(rng: &mut Lcg, nv: usize, nr: usize, cols_per_v: usize) -> AssignmentProblem {
@@ -34,6 +37,7 @@ fn random_problem(rng: &mut Lcg, nv: usize, nr: usize, cols_per_v: usize) -> Ass
         n_requests: nr,
         columns,
         slack,
+        hint: None,
     }
 }
 
@@ -121,4 +125,101 @@ fn components_apart_equal_merged_on_any_thread_count() {
         multi >= 30,
         "only {multi} cases had several multi-vehicle components"
     );
+}
+
+/// Solves with HiGHS and returns its problem's hint as its prices, so that what comes back
+/// shows where each part's hint came from.
+struct Echo;
+
+impl AssignmentSolver for Echo {
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        let hint = p.hint.clone().expect("every part gets a hint");
+        assert_eq!(
+            (hint.vehicle.len(), hint.request.len()),
+            (p.n_vehicles, p.n_requests)
+        );
+        Ok(SolverOutput {
+            prices: Some(hint),
+            ..HighsSolver.solve(p, warm, cfg)?
+        })
+    }
+    fn name(&self) -> &'static str {
+        "echo"
+    }
+}
+
+/// The hint reaches each multi-vehicle component with its rows renumbered, and the
+/// component's prices come back to the same rows of the whole problem; rows of the
+/// single-vehicle components (enumerated, no LP) come back unknown.
+#[test]
+fn hints_go_to_their_parts_and_prices_come_back_to_their_rows() {
+    let cfg = SolverConfig::default();
+    let mut rng = Lcg(7);
+    let mut multi_rows = 0;
+    for _ in 0..30 {
+        let mut p = random_problem(&mut rng, 40, 60, 2);
+        // Distinct prices per row, a fifth unknown.
+        let price = |rng: &mut Lcg, x: f64| (rng.below(5) != 0).then_some(x);
+        p.hint = Some(RowPrices {
+            vehicle: (0..p.n_vehicles)
+                .map(|v| price(&mut rng, -1.0 - v as f64))
+                .collect(),
+            request: (0..p.n_requests)
+                .map(|r| price(&mut rng, 0.5 + 10.0 * r as f64))
+                .collect(),
+        });
+        // Components by brute union of rows that share a column (vehicles then requests).
+        let nv = p.n_vehicles;
+        let mut comp: Vec<usize> = (0..nv + p.n_requests).collect();
+        loop {
+            let mut changed = false;
+            for c in &p.columns {
+                let rows = std::iter::once(c.vehicle as usize)
+                    .chain(c.requests.iter().map(|&r| nv + r as usize));
+                let least = rows.clone().map(|x| comp[x]).min().expect("a vehicle row");
+                for x in rows {
+                    changed |= comp[x] != least;
+                    comp[x] = least;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let vehicles_with_columns: std::collections::BTreeSet<usize> =
+            p.columns.iter().map(|c| c.vehicle as usize).collect();
+        let in_multi = |x: usize| {
+            vehicles_with_columns
+                .iter()
+                .filter(|&&v| comp[v] == comp[x])
+                .count()
+                >= 2
+        };
+        let warm = greedy::solve(&p, &vec![false; p.columns.len()]);
+        let out = Decomposing::new(Echo)
+            .solve(&p, &warm, &cfg)
+            .expect("decomposed");
+        let back = out.prices.expect("prices");
+        let hint = p.hint.as_ref().expect("hint");
+        for v in 0..nv {
+            let want = if in_multi(v) { hint.vehicle[v] } else { None };
+            assert_eq!(back.vehicle[v], want, "vehicle {v}");
+            multi_rows += usize::from(want.is_some());
+        }
+        for r in 0..p.n_requests {
+            let want = if in_multi(nv + r) {
+                hint.request[r]
+            } else {
+                None
+            };
+            assert_eq!(back.request[r], want, "request {r}");
+            multi_rows += usize::from(want.is_some());
+        }
+    }
+    assert!(multi_rows > 1000, "only {multi_rows} priced rows came back");
 }

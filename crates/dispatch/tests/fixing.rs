@@ -20,7 +20,7 @@ use ridepool_dispatch::assign::highs_solver::{
     Steps,
 };
 use ridepool_dispatch::assign::Selection;
-use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column};
+use ridepool_dispatch::assign::{greedy, AssignmentProblem, AssignmentSolver, Column, RowPrices};
 use ridepool_dispatch::config::SolverConfig;
 
 fn col(vehicle: usize, requests: &[u32], cost: f64) -> Column {
@@ -69,6 +69,7 @@ fn problem(
         n_requests: nr,
         columns,
         slack,
+        hint: None,
     }
 }
 
@@ -403,8 +404,21 @@ fn dense_problem(rng: &mut Lcg) -> AssignmentProblem {
     problem(nv, nr, columns, slack)
 }
 
-/// Pricing from 0, 1 and 3 columns per row, re-solved in each way of `Resolve` (and from
-/// no warm start, so that a must-cover request can make the first restricted LP infeasible)
+/// A hint for `p`: each row's price unknown with probability 1/3, else a random price
+/// (vehicles at most 0, requests either sign), far from any dual.
+fn random_hint(rng: &mut Lcg, p: &AssignmentProblem) -> RowPrices {
+    let mut price = |lo: i64, hi: i64| {
+        (rng.below(3) != 0).then(|| (lo + rng.below((hi - lo) as u64) as i64) as f64)
+    };
+    RowPrices {
+        vehicle: (0..p.n_vehicles).map(|_| price(-300, 0)).collect(),
+        request: (0..p.n_requests).map(|_| price(-200, 400)).collect(),
+    }
+}
+
+/// Pricing from 0, 1 and 3 columns per row, re-solved in each way of `Resolve`, chosen with
+/// no hint, a random one and the problem's own LP duals (and from no warm start, so that a
+/// must-cover request can make the first restricted LP infeasible)
 /// gives the objective of the LP over all columns, with and without cuts, and the whole
 /// solver with it the brute-force optimum.
 /// Not vacuous: most cases leave columns out of the last LP, and most price columns in.
@@ -413,7 +427,7 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
     let mut rng = Lcg(4242);
     let cfg = SolverConfig::default();
     let (mut solved, mut left_out, mut with_cuts) = (0, 0, 0);
-    let (mut empty_starts, mut priced_in, mut full_solves) = (0, 0, 0);
+    let (mut empty_starts, mut priced_in, mut full_solves, mut runs) = (0, 0, 0, 0);
     for case in 0..300 {
         let p = dense_problem(&mut rng);
         let opt = valid_selections(&p)
@@ -438,68 +452,90 @@ fn pricing_reaches_the_full_lp_and_the_brute_force_optimum() {
             lp_relaxation(&p, &no_warm, &cfg, unpriced).expect("full LP")
         });
         let plain = fulls[0].objective;
+        // The start chosen without a hint, by a random one (some rows unpriced, as rows new
+        // since the last epoch are), and by the problem's own LP duals (what the next epoch
+        // gets).
+        let own = HighsWith(Steps::CURRENT)
+            .solve(&p, &greedy_warm, &cfg)
+            .ok()
+            .and_then(|out| out.prices);
+        if let Some(y) = &own {
+            assert_eq!(
+                (y.vehicle.len(), y.request.len()),
+                (p.n_vehicles, p.n_requests)
+            );
+            assert!(y.request.iter().all(|y| y.is_some_and(f64::is_finite)));
+        }
+        let hints = [None, Some(random_hint(&mut rng, &p)), own];
         for (steps, full) in steps_tried.into_iter().zip(&fulls) {
-            assert_eq!(full.model_columns, p.columns.len());
-            let starts = [Dual, DualBounded, DualAtUpper]
-                .into_iter()
-                .flat_map(|resolve| [0, 1, 3].map(|start_per_row| (start_per_row, resolve)));
-            for (start_per_row, resolve) in starts {
-                for warm in [&greedy_warm, &no_warm] {
-                    let priced = Steps {
-                        pricing: Some(Pricing {
-                            start_per_row,
-                            resolve,
-                        }),
-                        ..steps
-                    };
-                    let lp = lp_relaxation(&p, warm, &cfg, priced).expect("priced LP");
-                    if steps.cut_rounds == 0 {
-                        // Without cuts both solve the same LP.
+            for hint in &hints {
+                let p = AssignmentProblem {
+                    hint: hint.clone(),
+                    ..p.clone()
+                };
+                assert_eq!(full.model_columns, p.columns.len());
+                let starts = [Dual, DualBounded, DualAtUpper]
+                    .into_iter()
+                    .flat_map(|resolve| [0, 1, 3].map(|start_per_row| (start_per_row, resolve)));
+                for (start_per_row, resolve) in starts {
+                    for warm in [&greedy_warm, &no_warm] {
+                        let priced = Steps {
+                            pricing: Some(Pricing {
+                                start_per_row,
+                                hint: true,
+                                resolve,
+                            }),
+                            ..steps
+                        };
+                        runs += 1;
+                        let lp = lp_relaxation(&p, warm, &cfg, priced).expect("priced LP");
+                        if steps.cut_rounds == 0 {
+                            // Without cuts both solve the same LP.
+                            assert!(
+                                (lp.objective - full.objective).abs() < 1e-6,
+                                "case {case}, start {start_per_row}: priced LP {} vs full {}",
+                                lp.objective,
+                                full.objective
+                            );
+                        } else {
+                            // With cuts, each may stop at another round (other fractional
+                            // points give other cuts); both lie between the LP and the optimum.
+                            assert!(lp.objective <= opt + 1e-6, "case {case}: LP above optimum");
+                            assert!(
+                                lp.objective >= plain - 1e-6,
+                                "case {case}: LP with cuts {} below the LP {plain}",
+                                lp.objective
+                            );
+                            with_cuts += usize::from(lp.cuts > 0);
+                        }
+                        left_out += usize::from(lp.model_columns < p.columns.len());
+                        if start_per_row == 0 {
+                            // The start held the warm start's columns alone.
+                            empty_starts += 1;
+                            priced_in += usize::from(lp.model_columns > warm.columns.len());
+                        }
+                        if p.evaluate(warm).is_none() {
+                            // The solver needs a valid warm start (the dispatcher always has
+                            // one); without it, only its LP is checked.
+                            continue;
+                        }
+                        full_solves += 1;
+                        let out = HighsWith(priced).solve(&p, warm, &cfg).expect("highs");
+                        let got = p
+                            .evaluate(&Selection {
+                                columns: out.columns.clone(),
+                            })
+                            .expect("valid selection");
                         assert!(
-                            (lp.objective - full.objective).abs() < 1e-6,
-                            "case {case}, start {start_per_row}: priced LP {} vs full {}",
-                            lp.objective,
-                            full.objective
-                        );
-                    } else {
-                        // With cuts, each may stop at another round (other fractional
-                        // points give other cuts); both lie between the LP and the optimum.
-                        assert!(lp.objective <= opt + 1e-6, "case {case}: LP above optimum");
-                        assert!(
-                            lp.objective >= plain - 1e-6,
-                            "case {case}: LP with cuts {} below the LP {plain}",
-                            lp.objective
-                        );
-                        with_cuts += usize::from(lp.cuts > 0);
-                    }
-                    left_out += usize::from(lp.model_columns < p.columns.len());
-                    if start_per_row == 0 {
-                        // The start held the warm start's columns alone.
-                        empty_starts += 1;
-                        priced_in += usize::from(lp.model_columns > warm.columns.len());
-                    }
-                    if p.evaluate(warm).is_none() {
-                        // The solver needs a valid warm start (the dispatcher always has
-                        // one); without it, only its LP is checked.
-                        continue;
-                    }
-                    full_solves += 1;
-                    let out = HighsWith(priced).solve(&p, warm, &cfg).expect("highs");
-                    let got = p
-                        .evaluate(&Selection {
-                            columns: out.columns.clone(),
-                        })
-                        .expect("valid selection");
-                    assert!(
                         (got - opt).abs() < 1e-6,
                         "case {case}, start {start_per_row} ({}): highs {got} vs brute force {opt}",
                         out.status
                     );
+                    }
                 }
             }
         }
     }
-    let runs = solved * 2 * 3 * 2;
     assert!(solved >= 200, "only {solved} of 300 cases were feasible");
     assert!(
         left_out * 2 >= runs,

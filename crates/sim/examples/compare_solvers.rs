@@ -36,7 +36,11 @@ fn main() -> anyhow::Result<()> {
     // COMPARE_RESOLVE=a,b (each of dual, bounded, upper: `Resolve::Dual`, `DualBounded`,
     // `DualAtUpper`): the current solver re-solving after pricing the way a as the reference
     // and b as the candidate; COMPARE_RESOLVE=1 is dual against the current solver.
+    // COMPARE_HINT=a,b (each of on, off; 1 is off,on): the current solver with its pricing
+    // start chosen with (on) or without (off) the previous epoch's duals, a as the reference
+    // and b as the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
+    let hint = std::env::var("COMPARE_HINT").ok();
     let resolve = std::env::var("COMPARE_RESOLVE").ok();
     let pricing = match std::env::var("COMPARE_PRICING") {
         Ok(k) => Some(Pricing {
@@ -47,6 +51,19 @@ fn main() -> anyhow::Result<()> {
     };
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
         match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
+            _ if hint.is_some() => {
+                let with = |hint| -> Arc<dyn AssignmentSolver> {
+                    Arc::new(Decomposing::new(HighsWith(Steps {
+                        pricing: Some(Pricing {
+                            hint,
+                            ..current_pricing()
+                        }),
+                        ..Steps::CURRENT
+                    })))
+                };
+                let (a, b) = hint_pair(hint.as_deref().unwrap_or_default())?;
+                (with(a), with(b))
+            }
             _ if resolve.is_some() => {
                 let (a, b) = resolve_pair(resolve.as_deref().unwrap_or_default())?;
                 let with = |resolve| -> Arc<dyn AssignmentSolver> {
@@ -178,5 +195,22 @@ fn resolve_named(name: &str) -> anyhow::Result<Resolve> {
         other => {
             anyhow::bail!("COMPARE_RESOLVE: unknown re-solve {other:?} (dual, bounded, upper)")
         }
+    }
+}
+
+/// `COMPARE_HINT`'s value as whether the reference and the candidate use the hint: `a,b`
+/// (each `on` or `off`), or `1` for off against on.
+fn hint_pair(value: &str) -> anyhow::Result<(bool, bool)> {
+    let named = |name: &str| match name {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        other => Err(anyhow::anyhow!(
+            "COMPARE_HINT: {other:?} is neither on nor off"
+        )),
+    };
+    match value.split_once(',') {
+        _ if value == "1" => Ok((false, true)),
+        Some((a, b)) => Ok((named(a)?, named(b)?)),
+        None => anyhow::bail!("COMPARE_HINT=a,b or 1"),
     }
 }

@@ -6,7 +6,9 @@
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
 //! and heuristics; triangle and odd-set cuts on fractional LPs; every LP solved by pricing),
 //! and by each change alone; no limit is set, so every answer is optimal and the objectives
-//! must be equal.
+//! must be equal. The current solver chooses its pricing start by the previous epoch's duals
+//! (the dispatcher's hint, here the deciding stock solver's), and the test checks that those
+//! hints priced most of the rows it saw.
 
 mod common;
 
@@ -17,8 +19,37 @@ use ridepool_dispatch::assign::AssignmentSolver;
 use ridepool_dispatch::Dispatcher;
 use ridepool_sim::config::DemandSpec;
 use ridepool_sim::{load, Scenario};
-use std::sync::atomic::AtomicBool;
+use ridepool_dispatch::assign::{AssignmentProblem, Selection, SolverError, SolverOutput};
+use ridepool_dispatch::config::SolverConfig;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
+
+/// Passes every problem to `inner`, counting the request rows its hint priced.
+struct Hinted<S> {
+    inner: S,
+    rows: AtomicUsize,
+    priced: AtomicUsize,
+}
+
+impl<S: AssignmentSolver> AssignmentSolver for Hinted<S> {
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        let priced = p
+            .hint
+            .as_ref()
+            .map_or(0, |h| h.request.iter().flatten().count());
+        self.rows.fetch_add(p.n_requests, Ordering::Relaxed);
+        self.priced.fetch_add(priced, Ordering::Relaxed);
+        self.inner.solve(p, warm, cfg)
+    }
+    fn name(&self) -> &'static str {
+        "hinted"
+    }
+}
 
 /// The evening peak of `experiments/scenarios/nyc-full-day.toml` from a cold start, with no
 /// MIP limit (the demand still drawn over the whole day, so these are the day's requests).
@@ -80,8 +111,24 @@ fn every_solver_change_keeps_every_epochs_objective() {
     let inputs = load::load(&s).expect("inputs");
     let stock = || Decomposing::merged(HighsStockSolver);
     // All changes together.
-    let all = shadow(&s, &inputs, stock(), Decomposing::new(HighsSolver));
+    let current = Arc::new(Hinted {
+        inner: Decomposing::new(HighsSolver),
+        rows: AtomicUsize::new(0),
+        priced: AtomicUsize::new(0),
+    });
+    let all = shadow(&s, &inputs, stock(), current.clone());
     assert_same_objectives(&all, "current solver");
+    // The first epoch has no hint; after it, a request row is unpriced only if its request
+    // arrived in the last epoch.
+    let (rows, priced) = (
+        current.rows.load(Ordering::Relaxed),
+        current.priced.load(Ordering::Relaxed),
+    );
+    assert!(
+        priced * 2 > rows,
+        "the hints priced only {priced} of {rows} request rows"
+    );
+    eprintln!("hints priced {priced} of {rows} request rows");
     // The MIP stages that ran: fractional LPs, so both MIP stages were exercised.
     let fractional = all
         .iter()

@@ -37,6 +37,7 @@ impl AssignmentSolver for Flaky {
                 columns: (0..p.columns.len()).collect(),
                 status: "Optimal".into(),
                 gap: 0.0,
+                prices: None,
             }),
             _ => HighsSolver.solve(p, warm, cfg),
         }

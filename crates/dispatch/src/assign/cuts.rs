@@ -417,6 +417,7 @@ mod tests {
                 col(0, &[0], 50.0),
             ],
             slack: vec![Some(100.0); 3],
+            hint: None,
         }
     }
 

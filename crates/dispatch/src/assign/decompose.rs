@@ -16,7 +16,9 @@
 //! the stock HiGHS settings), while off-peak epochs split into tens of components
 //! (`docs/results.md`, "A full NYC day").
 
-use super::{AssignmentProblem, AssignmentSolver, Column, Selection, SolverError, SolverOutput};
+use super::{
+    AssignmentProblem, AssignmentSolver, Column, RowPrices, Selection, SolverError, SolverOutput,
+};
 use crate::config::SolverConfig;
 use rayon::prelude::*;
 
@@ -63,6 +65,10 @@ struct Part {
     warm: Selection,
     /// Local column index → column index in the whole problem.
     columns: Vec<usize>,
+    /// Local vehicle index → vehicle in the whole problem.
+    vehicles: Vec<u32>,
+    /// Local request index → request in the whole problem.
+    requests: Vec<u32>,
 }
 
 /// The connected components of `p`'s vehicles and requests: per vehicle and request (requests
@@ -131,12 +137,12 @@ fn part(
     warm: &[bool],
     local: &mut LocalNumbers,
 ) -> Part {
-    let mut n_vehicles = 0u32;
+    let mut vehicles = Vec::new();
     for &ci in &cols {
-        let v = p.columns[ci].vehicle as usize;
-        if local.vehicle[v] == u32::MAX {
-            local.vehicle[v] = n_vehicles;
-            n_vehicles += 1;
+        let v = p.columns[ci].vehicle;
+        if local.vehicle[v as usize] == u32::MAX {
+            local.vehicle[v as usize] = vehicles.len() as u32;
+            vehicles.push(v);
         }
     }
     for (i, &r) in requests.iter().enumerate() {
@@ -167,15 +173,28 @@ fn part(
             .map(|(k, _)| k)
             .collect(),
     };
+    let hint = p.hint.as_ref().map(|h| RowPrices {
+        vehicle: vehicles
+            .iter()
+            .map(|&v| h.vehicle.get(v as usize).copied().flatten())
+            .collect(),
+        request: requests
+            .iter()
+            .map(|&r| h.request.get(r as usize).copied().flatten())
+            .collect(),
+    });
     Part {
         problem: AssignmentProblem {
-            n_vehicles: n_vehicles as usize,
+            n_vehicles: vehicles.len(),
             n_requests: requests.len(),
             columns,
             slack: requests.iter().map(|&r| p.slack[r as usize]).collect(),
+            hint,
         },
         warm,
         columns: cols,
+        vehicles,
+        requests: requests.to_vec(),
     }
 }
 
@@ -289,11 +308,13 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             .collect();
         let mut statuses = Vec::with_capacity(parts.len());
         let mut gap: f64 = 0.0;
+        let mut prices = RowPrices::unknown(nv, p.n_requests);
         for (part, answer) in parts.iter().zip(answers) {
             let SolverOutput {
                 columns,
                 status,
                 gap: part_gap,
+                prices: part_prices,
             } = answer?;
             // Checked here, where the local indices are mapped back.
             let local = Selection { columns };
@@ -304,6 +325,14 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
                 )));
             }
             gap = gap.max(part_gap);
+            if let Some(y) = part_prices {
+                for (&v, y) in part.vehicles.iter().zip(y.vehicle) {
+                    prices.vehicle[v as usize] = y;
+                }
+                for (&r, y) in part.requests.iter().zip(y.request) {
+                    prices.request[r as usize] = y;
+                }
+            }
             chosen.extend(local.columns.iter().map(|&k| part.columns[k]));
             statuses.push(status);
         }
@@ -317,6 +346,7 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             columns: chosen,
             status,
             gap,
+            prices: Some(prices),
         })
     }
 }

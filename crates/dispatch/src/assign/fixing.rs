@@ -149,6 +149,7 @@ mod tests {
             n_requests: 1,
             columns: vec![col(0, &[0], 5.0), col(1, &[0], 50.0)],
             slack: vec![Some(100.0)],
+            hint: None,
         }
     }
 

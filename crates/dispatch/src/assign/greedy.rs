@@ -158,6 +158,7 @@ mod tests {
                     .map(|&(k, cost)| Column { vehicle: 0, trip: 0, requests: (0..k as u32).collect(), cost })
                     .collect(),
                 slack: vec![Some(1.0); 4],
+                hint: None,
             };
             prop_assert_eq!(by_size_then_cost(&p, 0..p.columns.len()), by_comparison(&p));
         }

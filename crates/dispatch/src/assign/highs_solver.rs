@@ -66,7 +66,7 @@
 use super::cuts;
 use super::fixing::{self, Prices};
 use super::highs_batch::{ColumnBatch, Start};
-use super::{AssignmentProblem, AssignmentSolver, Selection, SolverError, SolverOutput};
+use super::{AssignmentProblem, AssignmentSolver, RowPrices, Selection, SolverError, SolverOutput};
 use crate::config::SolverConfig;
 use highs::{ColProblem, HighsModelStatus, Sense};
 use std::collections::HashSet;
@@ -137,6 +137,9 @@ pub struct Steps {
 pub struct Pricing {
     /// Columns per row in the start (0: the warm start's columns and the slacks alone).
     pub start_per_row: usize,
+    /// Whether the start is chosen by the problem's [`AssignmentProblem::hint`] (the
+    /// previous epoch's duals) where it has one ([`guessed_prices`]).
+    pub hint: bool,
     /// How an LP is solved again after columns were priced in.
     pub resolve: Resolve,
 }
@@ -206,6 +209,7 @@ impl Steps {
         odd_sets: true,
         pricing: Some(Pricing {
             start_per_row: 3,
+            hint: true,
             resolve: Resolve::DualAtUpper,
         }),
     };
@@ -299,6 +303,8 @@ struct Lp {
     /// How many of the problem's columns the model held (all of the subset's without
     /// pricing).
     model_columns: usize,
+    /// The duals of the first LP, before any cut (what [`SolverOutput::prices`] returns).
+    first_duals: RowPrices,
 }
 
 /// The LP relaxation (cuts included) as the four steps with some [`Steps`] solve it: what
@@ -401,6 +407,7 @@ fn solve(
                 .collect(),
             status,
             gap: 0.0,
+            prices: Some(lp.first_duals),
         });
     }
     // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
@@ -472,6 +479,7 @@ fn solve(
                 all.columns.len() + all.slacks.len()
             ),
             gap: 0.0,
+            prices: Some(lp.first_duals),
         });
     }
     let sub = Subset {
@@ -534,6 +542,7 @@ fn solve(
         columns,
         status,
         gap,
+        prices: Some(lp.first_duals),
     })
 }
 
@@ -692,16 +701,19 @@ fn solve_lp(
     steps: Steps,
 ) -> Result<Lp, SolverError> {
     let start = if let Some(pricing) = steps.pricing {
-        initial_columns(p, sub, warm, pricing.start_per_row)
+        let hint = p.hint.as_ref().filter(|_| pricing.hint);
+        initial_columns(p, sub, warm, pricing.start_per_row, hint)
     } else {
         sub.columns.clone()
     };
     let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
     let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing);
     let (mut solved, mut lp) = lp_model.solve(p, sub, model)?;
+    lp.first_duals = lp_model.row_prices(&lp.prices);
     if lp.integral || steps.cut_rounds == 0 {
         return Ok(lp);
     }
+    let first_duals = std::mem::take(&mut lp.first_duals);
     let index = cuts::RowIndex::new(p);
     let mut known = HashSet::new();
     for _ in 0..steps.cut_rounds {
@@ -722,6 +734,7 @@ fn solve_lp(
             break;
         }
     }
+    lp.first_duals = first_duals;
     Ok(lp)
 }
 
@@ -942,25 +955,47 @@ impl LpModel {
             integral,
             vehicle_rows: n_vrows,
             model_columns,
+            first_duals: RowPrices::default(),
         })
+    }
+
+    /// `prices` of the vehicle and request rows as [`RowPrices`] (vehicles without a row
+    /// unknown).
+    fn row_prices(&self, prices: &Prices) -> RowPrices {
+        RowPrices {
+            vehicle: self
+                .rows
+                .vehicle
+                .iter()
+                .zip(&prices.vehicle)
+                .map(|(row, &y)| row.map(|_| y))
+                .collect(),
+            request: prices.request.iter().map(|&y| Some(y)).collect(),
+        }
     }
 }
 
 /// The columns the pricing LP starts from: the warm start's, and for every vehicle and every
-/// request the `per_row` columns of least reduced cost under guessed prices (every
-/// request at its penalty, a must-cover one at the largest penalty, vehicles at 0), ascending.
-/// Any start gives the same LP optimum; a good one needs few columns priced in.
+/// request the `per_row` columns of least reduced cost under guessed prices
+/// ([`guessed_prices`]), ascending. Any start gives the same LP optimum; a good one needs
+/// few columns priced in.
 fn initial_columns(
     p: &AssignmentProblem,
     sub: &Subset,
     warm: &Selection,
     per_row: usize,
+    hint: Option<&RowPrices>,
 ) -> Vec<usize> {
-    let largest = p.slack.iter().flatten().copied().fold(0.0, f64::max);
-    let guess: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(largest)).collect();
+    let (vehicle, request) = guessed_prices(p, hint);
     let d = |c: usize| {
         let col = &p.columns[c];
-        col.cost - col.requests.iter().map(|&r| guess[r as usize]).sum::<f64>()
+        col.cost
+            - vehicle[col.vehicle as usize]
+            - col
+                .requests
+                .iter()
+                .map(|&r| request[r as usize])
+                .sum::<f64>()
     };
     let mut of_row: Vec<Vec<(f64, usize)>> = vec![Vec::new(); p.n_vehicles + p.n_requests];
     for &c in &sub.columns {
@@ -986,6 +1021,51 @@ fn initial_columns(
         }
     }
     sub.columns.iter().copied().filter(|&c| chosen[c]).collect()
+}
+
+/// The row prices the pricing LP's start is chosen by, per vehicle and per request.
+///
+/// Without a hint: every request at its penalty (a must-cover one at the largest penalty),
+/// every vehicle at 0. With one (the previous epoch's duals), the rows it prices keep their
+/// price, vehicles it does not price are at 0, and a request it does not price (one that
+/// arrived since) gets the most its row can be worth with the others' prices: the least
+/// `cost − price of the vehicle − prices of the column's other requests` over its columns
+/// whose other requests are all priced, at most its penalty (that is its dual at an optimum
+/// where one of those columns is basic and the others' prices are right).
+fn guessed_prices(p: &AssignmentProblem, hint: Option<&RowPrices>) -> (Vec<f64>, Vec<f64>) {
+    let largest = p.slack.iter().flatten().copied().fold(0.0, f64::max);
+    let penalty: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(largest)).collect();
+    let Some(hint) = hint else {
+        return (vec![0.0; p.n_vehicles], penalty);
+    };
+    let vehicle: Vec<f64> = (0..p.n_vehicles)
+        .map(|v| hint.vehicle.get(v).copied().flatten().unwrap_or(0.0))
+        .collect();
+    let known = |r: usize| hint.request.get(r).copied().flatten();
+    let mut request: Vec<f64> = (0..p.n_requests)
+        .map(|r| known(r).unwrap_or(penalty[r]))
+        .collect();
+    for col in &p.columns {
+        let mut unknown = col
+            .requests
+            .iter()
+            .filter(|&&r| known(r as usize).is_none());
+        let (Some(&r), None) = (unknown.next(), unknown.next()) else {
+            continue;
+        };
+        let others: f64 = col
+            .requests
+            .iter()
+            .filter(|&&o| o != r)
+            .map(|&o| request[o as usize])
+            .sum();
+        let worth = col.cost - vehicle[col.vehicle as usize] - others;
+        let y = &mut request[r as usize];
+        if worth < *y {
+            *y = worth;
+        }
+    }
+    (vehicle, request)
 }
 
 /// The MIP over `sub`, pruned at `cutoff` if given.
@@ -1041,5 +1121,6 @@ fn solve_mip(
         columns,
         status: format!("{status:?}"),
         gap: solved.mip_gap(),
+        prices: None,
     }))
 }

@@ -43,6 +43,31 @@ pub struct AssignmentProblem {
     pub columns: Vec<Column>,
     /// Per request: the penalty of leaving it unassigned, or `None` if it must be covered.
     pub slack: Vec<Option<f64>>,
+    /// Row prices a solver may start from, if any (the dispatcher passes the previous
+    /// epoch's LP duals of the vehicles and requests still there). Only where a solve
+    /// starts depends on them, never its answer's objective.
+    pub hint: Option<RowPrices>,
+}
+
+/// Prices of the ILP's rows, per vehicle and per request (`None`: not known), as one
+/// solve hands them to the next: what [`SolverOutput::prices`] returns and
+/// [`AssignmentProblem::hint`] takes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RowPrices {
+    /// Per vehicle row.
+    pub vehicle: Vec<Option<f64>>,
+    /// Per request row.
+    pub request: Vec<Option<f64>>,
+}
+
+impl RowPrices {
+    /// Every price unknown, for `n_vehicles` and `n_requests` rows.
+    pub fn unknown(n_vehicles: usize, n_requests: usize) -> Self {
+        RowPrices {
+            vehicle: vec![None; n_vehicles],
+            request: vec![None; n_requests],
+        }
+    }
 }
 
 /// A choice of columns.
@@ -99,6 +124,9 @@ pub struct SolverOutput {
     pub status: String,
     /// Relative MIP gap reported.
     pub gap: f64,
+    /// The duals of the LP relaxation (before any cut), where the solver solved one: the
+    /// next epoch's [`AssignmentProblem::hint`].
+    pub prices: Option<RowPrices>,
 }
 
 /// A solver failure.
