@@ -16,11 +16,11 @@ use ridepool_dispatch::assign::compare::{Compare, Comparison};
 use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::{HighsSolver, HighsStockSolver, HighsWith, Steps};
 use ridepool_dispatch::assign::AssignmentSolver;
+use ridepool_dispatch::assign::{AssignmentProblem, Selection, SolverError, SolverOutput};
+use ridepool_dispatch::config::SolverConfig;
 use ridepool_dispatch::Dispatcher;
 use ridepool_sim::config::DemandSpec;
 use ridepool_sim::{load, Scenario};
-use ridepool_dispatch::assign::{AssignmentProblem, Selection, SolverError, SolverOutput};
-use ridepool_dispatch::config::SolverConfig;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 

@@ -62,6 +62,14 @@
 //! priced columns enter with the bound `x ≤ 1`, which the rows imply, so that the dual simplex
 //! can flip them instead of a long phase 1 ([`Resolve`]): 0.91 of the ILP's time paired as
 //! above; they start at that bound, so that it starts in phase 2: 0.96–0.97 of that again.
+//!
+//! The start is chosen by the previous epoch's duals where the problem has them
+//! ([`AssignmentProblem::hint`], [`guessed_prices`]): most vehicles and requests are the
+//! same from one epoch to the next, and their duals move little. With every request guessed
+//! at its penalty, the first LP's duals priced in about as many columns again as the start
+//! held (8k more in the 18:00 component), each round a HiGHS run of 5–25 ms. Paired
+//! (`COMPARE_HINT=1`, 17:30–18:30, 129 problems, four runs): 0.700–0.722 of the ILP's time,
+//! and with the two in the other order (`on,off`) 1/1.404; objectives equal in all 129.
 
 use super::cuts;
 use super::fixing::{self, Prices};
@@ -138,7 +146,11 @@ pub struct Pricing {
     /// Columns per row in the start (0: the warm start's columns and the slacks alone).
     pub start_per_row: usize,
     /// Whether the start is chosen by the problem's [`AssignmentProblem::hint`] (the
-    /// previous epoch's duals) where it has one ([`guessed_prices`]).
+    /// previous epoch's duals) where it has one ([`guessed_prices`]). Paired over
+    /// 17:30–18:30 of the full day (`compare_solvers` with `COMPARE_HINT=1`, 129 problems):
+    /// 0.700–0.722 of the ILP's time without it (four runs), the same objectives. With it,
+    /// 1 column per row gave 0.874, 2 gave 0.690 and 5 gave 0.751 (one run each), and
+    /// guessing the new requests at their penalty instead of by their columns 0.956.
     pub hint: bool,
     /// How an LP is solved again after columns were priced in.
     pub resolve: Resolve,
