@@ -20,7 +20,7 @@ use crate::snapshot::{PoolIdx, Snapshot, VehicleId};
 use crate::DispatchError;
 use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
-use ridepool_network::Times;
+use ridepool_network::{Seconds, Times};
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 use std::time::Instant;
@@ -194,8 +194,17 @@ pub struct Dispatcher {
 /// epoch's [`AssignmentProblem::hint`]. Where the pricing LP starts depends on them, not
 /// its optimum; from one epoch to the next most vehicles and requests are the same and
 /// their duals change little, so a start chosen by them needs few columns priced in.
+///
+/// Which optimal vertex the LP ends at may depend on the start, so a run's answers depend on
+/// its own earlier epochs and on nothing else: prices are handed on only to a later epoch
+/// than the one they come from. A run replayed from its start by a dispatcher that ran
+/// later epochs before (a service rebuilding its state from its log) so starts without a
+/// hint, as the run did, and repeats it exactly; an epoch solved again (a benchmark's
+/// iterations on one snapshot) gets none either.
 #[derive(Debug, Default)]
 struct PriceMemory {
+    /// The epoch the prices come from.
+    time: Option<Seconds>,
     /// Per vehicle (`VehicleId` index).
     vehicle: Vec<Option<f64>>,
     /// Per request still in the pool.
@@ -203,9 +212,10 @@ struct PriceMemory {
 }
 
 impl PriceMemory {
-    /// The hint for `snap`'s rows.
-    fn hint(&self, snap: &Snapshot) -> RowPrices {
-        RowPrices {
+    /// The hint for `snap`'s rows, if the prices come from an earlier epoch.
+    fn hint(&self, snap: &Snapshot) -> Option<RowPrices> {
+        self.time.filter(|&t| t < snap.now)?;
+        Some(RowPrices {
             vehicle: (0..snap.vehicles.len())
                 .map(|v| self.vehicle.get(v).copied().flatten())
                 .collect(),
@@ -214,12 +224,13 @@ impl PriceMemory {
                 .iter()
                 .map(|r| self.request.get(&r.id).copied())
                 .collect(),
-        }
+        })
     }
 
     /// Keeps `prices` (of `snap`'s rows) for the next epoch, or forgets all without them.
     fn remember(&mut self, snap: &Snapshot, prices: Option<RowPrices>) {
         let prices = prices.unwrap_or_default();
+        self.time = Some(snap.now);
         self.vehicle = prices.vehicle;
         self.request = snap
             .requests
@@ -523,7 +534,7 @@ impl Dispatcher {
                 n_requests: snap.requests.len(),
                 columns,
                 slack,
-                hint: Some(hint),
+                hint,
             },
             keep,
         )

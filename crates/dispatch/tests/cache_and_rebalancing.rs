@@ -1,11 +1,17 @@
-//! The feasibility cache's invalidation rule, and the rebalancers against brute force.
+//! The dispatcher's state across epochs (the feasibility cache's invalidation rule, the price
+//! memory's epoch rule), and the rebalancers against brute force.
 
 mod common;
 use common::Lcg;
 use ridepool_demand::cluster::NodeClusters;
 use ridepool_demand::history::HistoryModel;
 use ridepool_demand::{Request, RequestId};
-use ridepool_dispatch::config::{OneToOneConfig, ProactiveConfig};
+use ridepool_dispatch::assign::decompose::Decomposing;
+use ridepool_dispatch::assign::highs_solver::HighsSolver;
+use ridepool_dispatch::assign::{
+    AssignmentProblem, AssignmentSolver, RowPrices, Selection, SolverError, SolverOutput,
+};
+use ridepool_dispatch::config::{OneToOneConfig, ProactiveConfig, SolverConfig};
 use ridepool_dispatch::rebalance::one_to_one::OneToOneRebalancer;
 use ridepool_dispatch::rebalance::pnas::PnasRebalancer;
 use ridepool_dispatch::rebalance::proactive::ProactiveRebalancer;
@@ -15,7 +21,7 @@ use ridepool_dispatch::{
 };
 use ridepool_network::oracle::{self, Backend, TravelTimeOracle};
 use ridepool_network::{import, LatLon, NodeId, Seconds, Times};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 fn grid(speed: f64) -> Arc<dyn TravelTimeOracle> {
     let spec = format!("grid:6x6,block=120,speed={speed},oneway=two-way,jitter=0");
@@ -104,6 +110,63 @@ fn cache_is_cleared_when_travel_times_change() {
     );
     assert_eq!(wrong.stats.assigned, 0);
     assert_eq!(wrong.stats.unserviceable, 1);
+}
+
+/// The default solver, recording the hint of every problem it is given.
+struct Probe {
+    inner: Decomposing<HighsSolver>,
+    hints: Mutex<Vec<Option<RowPrices>>>,
+}
+
+impl AssignmentSolver for Probe {
+    fn solve(
+        &self,
+        p: &AssignmentProblem,
+        warm: &Selection,
+        cfg: &SolverConfig,
+    ) -> Result<SolverOutput, SolverError> {
+        self.hints.lock().expect("hints").push(p.hint.clone());
+        self.inner.solve(p, warm, cfg)
+    }
+    fn name(&self) -> &'static str {
+        "probe"
+    }
+}
+
+/// The last LP's duals reach the next epoch's problem by request id, and only a later
+/// epoch's: an epoch solved again, or an earlier one (a run replayed from its start by the
+/// same dispatcher), gets no hint, so it is solved as it was the first time.
+#[test]
+fn prices_go_to_later_epochs_only() {
+    let o = grid(12.0);
+    let probe = Arc::new(Probe {
+        inner: Decomposing::new(HighsSolver),
+        hints: Mutex::new(Vec::new()),
+    });
+    let d = Dispatcher::with_solver(DispatchConfig::default(), None, Box::new(probe.clone()))
+        .expect("dispatcher");
+    // Two vehicles that both reach the request: one component of two vehicles, so the LP
+    // runs and has duals.
+    let at = |now: i64| {
+        let mut s = snapshot(o.as_ref(), Seconds::new(now), 0);
+        s.vehicles.push(idle(1, 1, s.now));
+        d.dispatch(&s, &Times::fixed(o.as_ref()))
+    };
+    for now in [1000, 1030, 1030, 1000, 1060] {
+        assert_eq!(at(now).stats.assigned, 1, "epoch at {now}");
+    }
+    let hints = probe.hints.lock().expect("hints").clone();
+    let priced = |h: &Option<RowPrices>| h.as_ref().and_then(|h| h.request[0]);
+    assert_eq!(hints.len(), 5);
+    assert_eq!(hints[0], None, "the first epoch has no earlier one");
+    assert!(
+        priced(&hints[1]).is_some_and(f64::is_finite),
+        "{:?}",
+        hints[1]
+    );
+    assert_eq!(hints[2], None, "the same epoch again");
+    assert_eq!(hints[3], None, "an earlier epoch");
+    assert!(priced(&hints[4]).is_some(), "{:?}", hints[4]);
 }
 
 fn random_input(o: &dyn TravelTimeOracle, rng: &mut Lcg, nv: usize, nr: usize) -> Snapshot {

@@ -7,7 +7,7 @@
 //! Run: `cargo bench -p ridepool-sim --bench epoch`.
 #![allow(missing_docs)]
 
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use ridepool_dispatch::assign::decompose::Decomposing;
 use ridepool_dispatch::assign::highs_solver::HighsStockSolver;
 use ridepool_dispatch::planner::Planner;
@@ -98,20 +98,15 @@ fn bench(c: &mut Criterion) {
         let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
         let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
         let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
+        let disp = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
         g.bench_function(format!("{name}/rv"), |b| {
             b.iter(|| rv::build(&planner, &snap, &cfg, None))
         });
         g.bench_function(format!("{name}/rtv"), |b| {
             b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
         });
-        // A fresh dispatcher each time: one kept across iterations would start each ILP from
-        // the same problem's own duals (its price memory), a hint no real epoch has.
         g.bench_function(format!("{name}/ilp_and_rebalancing"), |b| {
-            b.iter_batched(
-                || Dispatcher::new(cfg.clone(), None).expect("dispatcher"),
-                |disp| disp.finish(&snap, o, &rvg, &rtvg, Default::default()),
-                BatchSize::SmallInput,
-            )
+            b.iter(|| disp.finish(&snap, o, &rvg, &rtvg, Default::default()))
         });
     }
     g.finish();
@@ -143,18 +138,14 @@ fn peak(c: &mut Criterion) {
     let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
     let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
     let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
-    // Fresh dispatchers for every ILP: one kept across iterations would start each from the
-    // same problem's own duals (its price memory), a hint no real epoch has.
-    let current = || Dispatcher::new(cfg.clone(), None).expect("dispatcher");
-    let stock = || {
-        Dispatcher::with_solver(
-            cfg.clone(),
-            None,
-            Box::new(Decomposing::merged(HighsStockSolver)),
-        )
-        .expect("dispatcher")
-    };
-    for (name, d) in [("current", &current()), ("stock", &stock())] {
+    let current = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
+    let stock = Dispatcher::with_solver(
+        cfg.clone(),
+        None,
+        Box::new(Decomposing::merged(HighsStockSolver)),
+    )
+    .expect("dispatcher");
+    for (name, d) in [("current", &current), ("stock", &stock)] {
         let st = d.finish(&snap, o, &rvg, &rtvg, Default::default()).stats;
         eprintln!(
             "{name}: ILP {} cols x {} rows, objective {:.3}, {} | ilp {:.3} s",
@@ -173,18 +164,10 @@ fn peak(c: &mut Criterion) {
         b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
     });
     g.bench_function("speedup/ilp_and_rebalancing", |b| {
-        b.iter_batched(
-            current,
-            |d| d.finish(&snap, o, &rvg, &rtvg, Default::default()),
-            BatchSize::SmallInput,
-        )
+        b.iter(|| current.finish(&snap, o, &rvg, &rtvg, Default::default()))
     });
     g.bench_function("speedup/ilp_stock_solver", |b| {
-        b.iter_batched(
-            stock,
-            |d| d.finish(&snap, o, &rvg, &rtvg, Default::default()),
-            BatchSize::SmallInput,
-        )
+        b.iter(|| stock.finish(&snap, o, &rvg, &rtvg, Default::default()))
     });
     g.finish();
 }
