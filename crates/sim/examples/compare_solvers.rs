@@ -40,71 +40,68 @@ fn main() -> anyhow::Result<()> {
     // start chosen with (on) or without (off) the previous epoch's duals, a as the reference
     // and b as the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
-    let hint = std::env::var("COMPARE_HINT").ok();
-    let resolve = std::env::var("COMPARE_RESOLVE").ok();
+    let current = current_pricing();
+    let pricing_pair = if let Ok(v) = std::env::var("COMPARE_HINT") {
+        let (a, b) = pair("COMPARE_HINT", &v, (false, true), hint_named)?;
+        Some((
+            Pricing { hint: a, ..current },
+            Pricing { hint: b, ..current },
+        ))
+    } else if let Ok(v) = std::env::var("COMPARE_RESOLVE") {
+        let one = (Resolve::Dual, current.resolve);
+        let (a, b) = pair("COMPARE_RESOLVE", &v, one, resolve_named)?;
+        Some((
+            Pricing {
+                resolve: a,
+                ..current
+            },
+            Pricing {
+                resolve: b,
+                ..current
+            },
+        ))
+    } else {
+        None
+    };
     let pricing = match std::env::var("COMPARE_PRICING") {
         Ok(k) => Some(Pricing {
             start_per_row: k.parse()?,
-            ..current_pricing()
+            ..current
         }),
         Err(_) => None,
     };
-    let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) =
-        match (pricing, odd_sets, std::env::var("COMPARE_CUT_ROUNDS")) {
-            _ if hint.is_some() => {
-                let with = |hint| -> Arc<dyn AssignmentSolver> {
-                    Arc::new(Decomposing::new(HighsWith(Steps {
-                        pricing: Some(Pricing {
-                            hint,
-                            ..current_pricing()
-                        }),
-                        ..Steps::CURRENT
-                    })))
-                };
-                let (a, b) = hint_pair(hint.as_deref().unwrap_or_default())?;
-                (with(a), with(b))
-            }
-            _ if resolve.is_some() => {
-                let (a, b) = resolve_pair(resolve.as_deref().unwrap_or_default())?;
-                let with = |resolve| -> Arc<dyn AssignmentSolver> {
-                    Arc::new(Decomposing::new(HighsWith(Steps {
-                        pricing: Some(Pricing {
-                            resolve,
-                            ..current_pricing()
-                        }),
-                        ..Steps::CURRENT
-                    })))
-                };
-                (with(a), with(b))
-            }
-            (Some(pricing), _, _) => (
-                Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
-                Arc::new(Decomposing::new(HighsWith(Steps {
-                    pricing: Some(pricing),
+    let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) = match (
+        pricing_pair,
+        pricing,
+        odd_sets,
+        std::env::var("COMPARE_CUT_ROUNDS"),
+    ) {
+        (Some((a, b)), ..) => (priced_with(a), priced_with(b)),
+        (None, Some(pricing), _, _) => (
+            Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),
+            priced_with(pricing),
+        ),
+        (None, None, true, _) => (
+            Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
+            Arc::new(Decomposing::new(HighsSolver)),
+        ),
+        (None, None, false, Ok(v)) => {
+            let (a, b) = v
+                .split_once(',')
+                .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
+            let with = |x: &str| -> anyhow::Result<Arc<dyn AssignmentSolver>> {
+                Ok(Arc::new(Decomposing::new(HighsWith(Steps {
+                    cut_rounds: x.parse()?,
                     ..Steps::CURRENT
-                }))),
-            ),
-            (None, true, _) => (
-                Arc::new(Decomposing::new(HighsWith(Steps::TRIANGLES_ONLY))),
-                Arc::new(Decomposing::new(HighsSolver)),
-            ),
-            (None, false, Ok(v)) => {
-                let (a, b) = v
-                    .split_once(',')
-                    .ok_or_else(|| anyhow::anyhow!("COMPARE_CUT_ROUNDS=a,b"))?;
-                let with = |x: &str| -> anyhow::Result<Arc<dyn AssignmentSolver>> {
-                    Ok(Arc::new(Decomposing::new(HighsWith(Steps {
-                        cut_rounds: x.parse()?,
-                        ..Steps::CURRENT
-                    }))))
-                };
-                (with(a)?, with(b)?)
-            }
-            (None, false, Err(_)) => (
-                Arc::new(Decomposing::merged(HighsStockSolver)),
-                Arc::new(Decomposing::new(HighsSolver)),
-            ),
-        };
+                }))))
+            };
+            (with(a)?, with(b)?)
+        }
+        (None, None, false, Err(_)) => (
+            Arc::new(Decomposing::merged(HighsStockSolver)),
+            Arc::new(Decomposing::new(HighsSolver)),
+        ),
+    };
     let compare = Arc::new(Compare::new(reference, candidate));
     let d = Dispatcher::with_solver(cfg, inputs.history.as_ref(), Box::new(compare.clone()))?;
     let res = ridepool_sim::simulate_with(&s, &inputs, &d, &AtomicBool::new(false), &mut |_| {})?;
@@ -174,16 +171,29 @@ fn current_pricing() -> Pricing {
         .expect("the current solver prices its columns")
 }
 
-/// `COMPARE_RESOLVE`'s value as the reference's and the candidate's re-solve: `a,b`, or `1`
-/// for dual against the current one.
-fn resolve_pair(value: &str) -> anyhow::Result<(Resolve, Resolve)> {
+/// The current solver with `pricing`.
+fn priced_with(pricing: Pricing) -> Arc<dyn AssignmentSolver> {
+    Arc::new(Decomposing::new(HighsWith(Steps {
+        pricing: Some(pricing),
+        ..Steps::CURRENT
+    })))
+}
+
+/// The value `value` of the variable `var` as the reference's and the candidate's setting:
+/// `a,b` (each read by `named`), or `1` for `one`.
+fn pair<T>(
+    var: &str,
+    value: &str,
+    one: (T, T),
+    named: fn(&str) -> anyhow::Result<T>,
+) -> anyhow::Result<(T, T)> {
     if value == "1" {
-        return Ok((Resolve::Dual, current_pricing().resolve));
+        return Ok(one);
     }
     let (a, b) = value
         .split_once(',')
-        .ok_or_else(|| anyhow::anyhow!("COMPARE_RESOLVE=a,b or 1"))?;
-    Ok((resolve_named(a)?, resolve_named(b)?))
+        .ok_or_else(|| anyhow::anyhow!("{var}=a,b or 1"))?;
+    Ok((named(a)?, named(b)?))
 }
 
 /// `dual`, `bounded` or `upper` as a [`Resolve`].
@@ -198,19 +208,11 @@ fn resolve_named(name: &str) -> anyhow::Result<Resolve> {
     }
 }
 
-/// `COMPARE_HINT`'s value as whether the reference and the candidate use the hint: `a,b`
-/// (each `on` or `off`), or `1` for off against on.
-fn hint_pair(value: &str) -> anyhow::Result<(bool, bool)> {
-    let named = |name: &str| match name {
+/// `on` or `off` as whether the pricing start uses the hint.
+fn hint_named(name: &str) -> anyhow::Result<bool> {
+    match name {
         "on" => Ok(true),
         "off" => Ok(false),
-        other => Err(anyhow::anyhow!(
-            "COMPARE_HINT: {other:?} is neither on nor off"
-        )),
-    };
-    match value.split_once(',') {
-        _ if value == "1" => Ok((false, true)),
-        Some((a, b)) => Ok((named(a)?, named(b)?)),
-        None => anyhow::bail!("COMPARE_HINT=a,b or 1"),
+        other => anyhow::bail!("COMPARE_HINT: {other:?} is neither on nor off"),
     }
 }

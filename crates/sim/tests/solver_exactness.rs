@@ -118,8 +118,8 @@ fn every_solver_change_keeps_every_epochs_objective() {
     });
     let all = shadow(&s, &inputs, stock(), current.clone());
     assert_same_objectives(&all, "current solver");
-    // The first epoch has no hint; after it, a request row is unpriced only if its request
-    // arrived in the last epoch.
+    // The first epoch has no hint; after it, a request row is unpriced if its request
+    // arrived in the last epoch or had no LP there (a single-vehicle component).
     let (rows, priced) = (
         current.rows.load(Ordering::Relaxed),
         current.priced.load(Ordering::Relaxed),

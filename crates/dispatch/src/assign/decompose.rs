@@ -133,7 +133,7 @@ struct LocalNumbers {
 fn part(
     p: &AssignmentProblem,
     cols: Vec<usize>,
-    requests: &[u32],
+    requests: Vec<u32>,
     warm: &[bool],
     local: &mut LocalNumbers,
 ) -> Part {
@@ -194,7 +194,7 @@ fn part(
         warm,
         columns: cols,
         vehicles,
-        requests: requests.to_vec(),
+        requests,
     }
 }
 
@@ -299,7 +299,7 @@ impl<S: AssignmentSolver> AssignmentSolver for Decomposing<S> {
             .into_iter()
             .map(|(mut cols, requests)| {
                 cols.sort_unstable();
-                part(p, cols, &requests, &in_warm, &mut local)
+                part(p, cols, requests, &in_warm, &mut local)
             })
             .collect();
         let answers: Vec<Result<SolverOutput, SolverError>> = parts

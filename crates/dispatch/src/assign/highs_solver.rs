@@ -315,8 +315,6 @@ struct Lp {
     /// How many of the problem's columns the model held (all of the subset's without
     /// pricing).
     model_columns: usize,
-    /// The duals of the first LP, before any cut (what [`SolverOutput::prices`] returns).
-    first_duals: RowPrices,
 }
 
 /// The LP relaxation (cuts included) as the four steps with some [`Steps`] solve it: what
@@ -341,7 +339,7 @@ pub fn lp_relaxation(
     cfg: &SolverConfig,
     steps: Steps,
 ) -> Result<LpRelaxation, SolverError> {
-    let lp = solve_lp(p, &Subset::all(p), warm, cfg, steps)?;
+    let (lp, _) = solve_lp(p, &Subset::all(p), warm, cfg, steps)?;
     Ok(LpRelaxation {
         objective: lp.objective,
         integral: lp.integral,
@@ -407,7 +405,7 @@ fn solve(
 ) -> Result<SolverOutput, SolverError> {
     let stages = steps.mip;
     let all = Subset::all(p);
-    let lp = solve_lp(p, &all, warm, cfg, steps)?;
+    let (lp, first_duals) = solve_lp(p, &all, warm, cfg, steps)?;
     if lp.integral {
         let status = match lp.prices.cuts.len() {
             0 => "Optimal (integral LP)".to_string(),
@@ -419,7 +417,7 @@ fn solve(
                 .collect(),
             status,
             gap: 0.0,
-            prices: Some(lp.first_duals),
+            prices: Some(first_duals),
         });
     }
     // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
@@ -491,7 +489,7 @@ fn solve(
                 all.columns.len() + all.slacks.len()
             ),
             gap: 0.0,
-            prices: Some(lp.first_duals),
+            prices: Some(first_duals),
         });
     }
     let sub = Subset {
@@ -554,7 +552,7 @@ fn solve(
         columns,
         status,
         gap,
-        prices: Some(lp.first_duals),
+        prices: Some(first_duals),
     })
 }
 
@@ -704,14 +702,15 @@ fn options(
 /// fractional, up to `cut_rounds` rounds of triangle cuts ([`super::cuts`]), each re-solved by
 /// HiGHS from the previous basis, until the LP is integral or no cut is violated. With
 /// [`Steps::pricing`], every one of these LPs is solved by pricing ([`LpModel::solve`]),
-/// starting from the columns [`initial_columns`] picks with the help of `warm`.
+/// starting from the columns [`initial_columns`] picks with the help of `warm`. Also the
+/// duals of the first LP, before any cut (what [`SolverOutput::prices`] returns).
 fn solve_lp(
     p: &AssignmentProblem,
     sub: &Subset,
     warm: &Selection,
     cfg: &SolverConfig,
     steps: Steps,
-) -> Result<Lp, SolverError> {
+) -> Result<(Lp, RowPrices), SolverError> {
     let start = if let Some(pricing) = steps.pricing {
         let hint = p.hint.as_ref().filter(|_| pricing.hint);
         initial_columns(p, sub, warm, pricing.start_per_row, hint)
@@ -721,11 +720,10 @@ fn solve_lp(
     let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
     let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing);
     let (mut solved, mut lp) = lp_model.solve(p, sub, model)?;
-    lp.first_duals = lp_model.row_prices(&lp.prices);
+    let first_duals = lp_model.row_prices(&lp.prices);
     if lp.integral || steps.cut_rounds == 0 {
-        return Ok(lp);
+        return Ok((lp, first_duals));
     }
-    let first_duals = std::mem::take(&mut lp.first_duals);
     let index = cuts::RowIndex::new(p);
     let mut known = HashSet::new();
     for _ in 0..steps.cut_rounds {
@@ -746,8 +744,7 @@ fn solve_lp(
             break;
         }
     }
-    lp.first_duals = first_duals;
-    Ok(lp)
+    Ok((lp, first_duals))
 }
 
 /// Pricing adds the columns whose reduced cost is below minus this (seconds). HiGHS's own
@@ -967,7 +964,6 @@ impl LpModel {
             integral,
             vehicle_rows: n_vrows,
             model_columns,
-            first_duals: RowPrices::default(),
         })
     }
 
@@ -998,20 +994,10 @@ fn initial_columns(
     per_row: usize,
     hint: Option<&RowPrices>,
 ) -> Vec<usize> {
-    let (vehicle, request) = guessed_prices(p, hint);
-    let d = |c: usize| {
-        let col = &p.columns[c];
-        col.cost
-            - vehicle[col.vehicle as usize]
-            - col
-                .requests
-                .iter()
-                .map(|&r| request[r as usize])
-                .sum::<f64>()
-    };
+    let d = fixing::reduced_costs(p, &guessed_prices(p, hint));
     let mut of_row: Vec<Vec<(f64, usize)>> = vec![Vec::new(); p.n_vehicles + p.n_requests];
     for &c in &sub.columns {
-        let (dc, col) = (d(c), &p.columns[c]);
+        let (dc, col) = (d[c], &p.columns[c]);
         of_row[col.vehicle as usize].push((dc, c));
         for &r in &col.requests {
             of_row[p.n_vehicles + r as usize].push((dc, c));
@@ -1044,11 +1030,15 @@ fn initial_columns(
 /// `cost − price of the vehicle − prices of the column's other requests` over its columns
 /// whose other requests are all priced, at most its penalty (that is its dual at an optimum
 /// where one of those columns is basic and the others' prices are right).
-fn guessed_prices(p: &AssignmentProblem, hint: Option<&RowPrices>) -> (Vec<f64>, Vec<f64>) {
+fn guessed_prices(p: &AssignmentProblem, hint: Option<&RowPrices>) -> Prices {
     let largest = p.slack.iter().flatten().copied().fold(0.0, f64::max);
     let penalty: Vec<f64> = p.slack.iter().map(|s| s.unwrap_or(largest)).collect();
     let Some(hint) = hint else {
-        return (vec![0.0; p.n_vehicles], penalty);
+        return Prices {
+            vehicle: vec![0.0; p.n_vehicles],
+            request: penalty,
+            cuts: Vec::new(),
+        };
     };
     let vehicle: Vec<f64> = (0..p.n_vehicles)
         .map(|v| hint.vehicle.get(v).copied().flatten().unwrap_or(0.0))
@@ -1077,7 +1067,11 @@ fn guessed_prices(p: &AssignmentProblem, hint: Option<&RowPrices>) -> (Vec<f64>,
             *y = worth;
         }
     }
-    (vehicle, request)
+    Prices {
+        vehicle,
+        request,
+        cuts: Vec::new(),
+    }
 }
 
 /// The MIP over `sub`, pruned at `cutoff` if given.
