@@ -14,6 +14,26 @@
 //! With hourly times the look-ahead's bounds come from the lower metric (no hour is faster
 //! on any edge), which obeys the triangle inequality whatever hours the legs of a completion
 //! start in; with fixed times they are the legs themselves, as before.
+//!
+//! **Dominance.** With fixed times, two partial orders that visited the same stops and stand
+//! at the same one have the same completions, and each completion's legs take the same times
+//! from either: the one that got there no later and no dearer makes every completion at least
+//! as early (so feasible whenever the other's is) and at least as cheap (a delay only grows
+//! with time). The search remembers, per (visited set, last stop), the label (time, cost) of
+//! an order that reached it, in a small lossy table ([`Memo`]), and a later order whose label
+//! is dominated by it is cut. The earlier order's subtree was searched to the end before
+//! (depth-first: the later order is not inside it), so the best cost then is already at most
+//! any of its completions, and a completion of the later order, at least as dear, could not be
+//! strictly cheaper than the best: no cut changes the sequence of bests, and the search
+//! returns the same order, with fewer search nodes. With hourly times a later departure may
+//! meet a faster hour, so the rule does not hold and is not used.
+//!
+//! What it saves (a later session): on the paper grid's `original` 3,000 vehicles × 10 seats
+//! at Ω 300 over 06:00–07:30, 7.1 M search nodes per epoch instead of 11.9 M and the same
+//! `requests.csv`; paired as whole runs over 06:00–07:00 (five pairs), 0.880 of the wall time.
+//! Below [`MEMO_MIN_STOPS`] stops it is not used: on the full day's 17:00–17:30 (4 seats,
+//! `speedup`) keeping labels for every search cost what it saved (1.028 of the wall time,
+//! paired), and from 8 stops on it is even (0.992), with the same `requests.csv`.
 
 use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
@@ -25,6 +45,88 @@ thread_local! {
     /// Each thread's leg table, reused by its searches (one allocation per thread, not per
     /// search: the RTV step runs millions of searches an hour at the peak).
     static LEGS: RefCell<Vec<i64>> = const { RefCell::new(Vec::new()) };
+    /// Each thread's dominance table, reused by its searches likewise.
+    static MEMO: RefCell<Memo> = RefCell::new(Memo::new());
+}
+
+/// Searches of fewer stops run without the dominance table: their trees are small, and
+/// keeping labels cost about what it saved (see the module docs).
+const MEMO_MIN_STOPS: usize = 8;
+
+/// Slots of the dominance table (a power of two).
+const MEMO_SLOTS: usize = 1 << 12;
+
+/// One remembered partial order: its visited set and last stop (the key), its arrival time
+/// at that stop and its cost so far, in ms, and the search it belongs to.
+#[derive(Clone, Copy, Default)]
+struct Label {
+    search: u32,
+    visited: u32,
+    last: u8,
+    time: i64,
+    cost: i64,
+}
+
+/// The dominance table: direct-mapped by (visited set, last stop), a newer label replacing an
+/// older one in its slot. Losing a label loses only a cut, never an answer. Labels of earlier
+/// searches are told apart by the search number, so the table is never cleared.
+pub(crate) struct Memo {
+    slots: Vec<Label>,
+    search: u32,
+}
+
+impl Memo {
+    fn new() -> Self {
+        Memo {
+            slots: vec![Label::default(); MEMO_SLOTS],
+            search: 0,
+        }
+    }
+
+    /// Starts a new search: every label in the table becomes stale.
+    fn begin(&mut self) {
+        self.search = self.search.wrapping_add(1);
+        if self.search == 0 {
+            // After 2^32 searches a stale label could match again: clear them once.
+            self.slots.fill(Label::default());
+            self.search = 1;
+        }
+    }
+
+    #[inline(always)]
+    fn slot(visited: u32, last: usize) -> usize {
+        let key = (u64::from(visited) << 5) | last as u64;
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - MEMO_SLOTS.trailing_zeros())) as usize
+    }
+
+    /// Whether an order of this search that reached `last` having visited `visited` got
+    /// there no later and no dearer; if not, this label is remembered in its place.
+    #[inline(always)]
+    fn dominated(&mut self, visited: u32, last: usize, time: i64, cost: i64) -> bool {
+        let l = &mut self.slots[Self::slot(visited, last)];
+        if l.search == self.search
+            && l.visited == visited
+            && usize::from(l.last) == last
+            && l.time <= time
+            && l.cost <= cost
+        {
+            return true;
+        }
+        *l = Label {
+            search: self.search,
+            visited,
+            last: last as u8,
+            time,
+            cost,
+        };
+        false
+    }
+}
+
+/// What a search writes into: its leg table and, with fixed times, the dominance table.
+struct Tables<'t> {
+    legs: &'t mut [i64],
+    memo: Option<&'t mut Memo>,
 }
 
 /// `Dfs::legs` entry of a leg not yet asked.
@@ -48,6 +150,8 @@ struct Dfs<'a> {
     /// Whether the look-ahead first checks a drop-off through its unvisited pickup (always,
     /// except in the test that shows it changes nothing).
     through_pickups: bool,
+    /// The dominance table, with fixed times (see the module docs).
+    memo: Option<&'a mut Memo>,
     best: i64,
     best_order: [u8; MAX_STOPS],
     cur: [u8; MAX_STOPS],
@@ -140,6 +244,13 @@ impl Dfs<'_> {
                 continue;
             }
             let next = visited | bit;
+            if depth > 0 {
+                if let Some(memo) = self.memo.as_deref_mut() {
+                    if memo.dominated(next, i, t.millis(), c) {
+                        continue;
+                    }
+                }
+            }
             if self.look_ahead && !self.lookahead(i, t, next) {
                 continue;
             }
@@ -212,22 +323,30 @@ pub(crate) fn search(
     nodes: &mut u64,
 ) -> Option<[u8; MAX_STOPS]> {
     let size = (specs.len() + 1) * specs.len();
-    LEGS.with(|cell| match cell.try_borrow_mut() {
-        Ok(mut legs) => {
-            legs.clear();
-            legs.resize(size, UNKNOWN);
-            search_with(times, v, specs, pruning, nodes, &mut legs, true)
-        }
-        // A search inside a search on this thread (none today): a table of its own.
-        Err(_) => search_with(
-            times,
-            v,
-            specs,
-            pruning,
-            nodes,
-            &mut vec![UNKNOWN; size],
-            true,
-        ),
+    let fixed = times.is_fixed() && specs.len() >= MEMO_MIN_STOPS;
+    LEGS.with(|legs| {
+        MEMO.with(
+            |memo| match (legs.try_borrow_mut(), memo.try_borrow_mut()) {
+                (Ok(mut legs), Ok(mut memo)) => {
+                    legs.clear();
+                    legs.resize(size, UNKNOWN);
+                    let tables = Tables {
+                        legs: &mut legs,
+                        memo: fixed.then_some(&mut *memo),
+                    };
+                    search_with(times, v, specs, pruning, nodes, tables, true)
+                }
+                // A search inside a search on this thread (none today): tables of its own.
+                _ => {
+                    let mut own = Memo::new();
+                    let tables = Tables {
+                        legs: &mut vec![UNKNOWN; size],
+                        memo: fixed.then_some(&mut own),
+                    };
+                    search_with(times, v, specs, pruning, nodes, tables, true)
+                }
+            },
+        )
     })
 }
 
@@ -237,10 +356,14 @@ fn search_with(
     specs: &[Spec],
     pruning: Pruning,
     nodes: &mut u64,
-    legs: &mut [i64],
+    tables: Tables<'_>,
     through_pickups: bool,
 ) -> Option<[u8; MAX_STOPS]> {
     let n = specs.len();
+    let Tables { legs, mut memo } = tables;
+    if let Some(m) = memo.as_deref_mut() {
+        m.begin();
+    }
     let mut d = Dfs {
         times,
         specs,
@@ -260,6 +383,7 @@ fn search_with(
         cap: u32::from(v.capacity),
         look_ahead: pruning == Pruning::LookAhead,
         through_pickups,
+        memo,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -295,78 +419,95 @@ mod tests {
         }
     }
 
+    /// The grid every test searches on.
+    fn grid() -> Arc<dyn ridepool_network::TravelTimeOracle> {
+        let (net, _) = import::load(
+            "grid:7x7,block=120,speed=6,oneway=alternating,seed=4",
+            &Default::default(),
+        )
+        .expect("grid");
+        oracle::build(Arc::new(net), Backend::Matrix)
+    }
+
+    /// Instance `i`: a vehicle of 1..=`max_cap` seats with fewer than `max_onboard`
+    /// passengers and 1..=`max_reqs` requests, under tight to loose limits (by `i`), with
+    /// `direct` exact for even `i` and below the shortest time for odd `i` (still a lower
+    /// bound of the ride, as the look-ahead needs, so that the check through the pickup
+    /// sometimes fails and the drop-off's own bound decides).
+    fn instance(
+        o: &dyn ridepool_network::TravelTimeOracle,
+        rng: &mut Lcg,
+        i: usize,
+        (max_onboard, max_reqs, max_cap): (u64, u64, u64),
+    ) -> (VehicleState, Vec<PoolRequest>) {
+        let n = o.network().num_nodes() as u64;
+        let now = Seconds::new(10_000);
+        let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][i % 3];
+        let node = NodeId(rng.below(n) as u32);
+        let time = now + Seconds::new(rng.below(20) as i64);
+        let onboard = (0..rng.below(max_onboard))
+            .map(|j| {
+                let d = NodeId(rng.below(n) as u32);
+                let direct = o.tt(node, d);
+                Passenger {
+                    request: RequestId(100 + j as u32),
+                    destination: d,
+                    deadline: time + direct + Seconds::new(rng.below(400) as i64),
+                    ideal_dropoff: time + direct - Seconds::new(rng.below(60) as i64),
+                    seats: 1,
+                }
+            })
+            .collect();
+        let v = VehicleState {
+            id: VehicleId(0),
+            node,
+            time,
+            capacity: 1 + rng.below(max_cap) as u8,
+            onboard,
+            assigned: Vec::new(),
+            rebalancing: false,
+            rebalance_target: None,
+            heading: None,
+        };
+        let reqs = (0..1 + rng.below(max_reqs))
+            .map(|k| {
+                let origin = NodeId(rng.below(n) as u32);
+                let destination = NodeId(rng.below(n) as u32);
+                let t = now - Seconds::new(rng.below(omega / 2) as i64);
+                let tt = o.tt(origin, destination);
+                let direct = if i % 2 == 0 {
+                    tt
+                } else {
+                    tt - Seconds::new(rng.below(tt.millis() as u64 / 1000 + 1) as i64)
+                };
+                PoolRequest {
+                    id: RequestId(k as u32),
+                    origin,
+                    destination,
+                    time: t,
+                    direct,
+                    pickup_deadline: t + Seconds::new(omega as i64),
+                    dropoff_deadline: t + direct + Seconds::new(delta as i64),
+                    seats: 1,
+                    assigned_to: None,
+                }
+            })
+            .collect();
+        (v, reqs)
+    }
+
     /// The look-ahead's check of a drop-off through its unvisited pickup returns what the
     /// drop-off's own bound would: on 20,000 random instances (vehicles with 0–2 passengers,
     /// 1–3 requests, tight to loose limits, `direct` exact or below) the search finds the same order with the same
     /// number of search nodes with and without it, and without it asks more legs.
     #[test]
     fn checking_drop_offs_through_their_pickups_changes_nothing() {
-        let (net, _) = import::load(
-            "grid:7x7,block=120,speed=6,oneway=alternating,seed=4",
-            &Default::default(),
-        )
-        .expect("grid");
-        let o = oracle::build(Arc::new(net), Backend::Matrix);
+        let o = grid();
         let times = Times::fixed(o.as_ref());
-        let n = o.network().num_nodes() as u64;
         let mut rng = Lcg(17);
-        let now = Seconds::new(10_000);
         let (mut asked_with, mut asked_without, mut feasible) = (0usize, 0usize, 0usize);
         for i in 0..20_000 {
-            let (omega, delta) = [(120, 240), (300, 600), (600, 1200)][i % 3];
-            let node = NodeId(rng.below(n) as u32);
-            let time = now + Seconds::new(rng.below(20) as i64);
-            let onboard = (0..rng.below(3))
-                .map(|j| {
-                    let d = NodeId(rng.below(n) as u32);
-                    let direct = o.tt(node, d);
-                    Passenger {
-                        request: RequestId(100 + j as u32),
-                        destination: d,
-                        deadline: time + direct + Seconds::new(rng.below(400) as i64),
-                        ideal_dropoff: time + direct - Seconds::new(rng.below(60) as i64),
-                        seats: 1,
-                    }
-                })
-                .collect();
-            let v = VehicleState {
-                id: VehicleId(0),
-                node,
-                time,
-                capacity: 1 + rng.below(4) as u8,
-                onboard,
-                assigned: Vec::new(),
-                rebalancing: false,
-                rebalance_target: None,
-                heading: None,
-            };
-            let reqs: Vec<PoolRequest> = (0..1 + rng.below(3))
-                .map(|k| {
-                    let origin = NodeId(rng.below(n) as u32);
-                    let destination = NodeId(rng.below(n) as u32);
-                    let t = now - Seconds::new(rng.below(omega / 2) as i64);
-                    // Half the instances with `direct` below the shortest time (still a lower
-                    // bound of the ride, as the look-ahead needs), so that the check through the
-                    // pickup sometimes fails and the drop-off's own bound decides.
-                    let tt = o.tt(origin, destination);
-                    let direct = if i % 2 == 0 {
-                        tt
-                    } else {
-                        tt - Seconds::new(rng.below(tt.millis() as u64 / 1000 + 1) as i64)
-                    };
-                    PoolRequest {
-                        id: RequestId(k as u32),
-                        origin,
-                        destination,
-                        time: t,
-                        direct,
-                        pickup_deadline: t + Seconds::new(omega as i64),
-                        dropoff_deadline: t + direct + Seconds::new(delta as i64),
-                        seats: 1,
-                        assigned_to: None,
-                    }
-                })
-                .collect();
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (3, 3, 4));
             let refs: Vec<&PoolRequest> = reqs.iter().collect();
             let Some(specs) = super::super::specs(&times, &v, &refs) else {
                 continue;
@@ -374,13 +515,17 @@ mod tests {
             let size = (specs.len() + 1) * specs.len();
             let run = |through: bool| {
                 let (mut legs, mut nodes) = (vec![UNKNOWN; size], 0);
+                let tables = Tables {
+                    legs: &mut legs,
+                    memo: None,
+                };
                 let order = search_with(
                     &times,
                     &v,
                     &specs,
                     Pruning::LookAhead,
                     &mut nodes,
-                    &mut legs,
+                    tables,
                     through,
                 );
                 let asked = legs.iter().filter(|&&l| l != UNKNOWN).count();
@@ -397,5 +542,63 @@ mod tests {
             asked_with < asked_without,
             "legs asked: {asked_with} vs {asked_without}"
         );
+    }
+
+    /// The dominance cut returns the same order as the search without it, never with more
+    /// search nodes: on 20,000 random instances of up to 13 stops (0–3 passengers, 1–5
+    /// requests, 1–10 seats), with both deadline checks, one dominance table shared by every
+    /// search (as a thread's is, so labels of earlier searches must not match). Overall it
+    /// saves nodes with either check.
+    #[test]
+    fn the_dominance_cut_changes_no_order() {
+        let o = grid();
+        let times = Times::fixed(o.as_ref());
+        let mut rng = Lcg(29);
+        let mut memo = Memo::new();
+        let mut feasible = [0usize; 2];
+        let mut nodes = [[0u64; 2]; 2];
+        for i in 0..20_000 {
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (4, 5, 10));
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            let Some(specs) = super::super::specs(&times, &v, &refs) else {
+                continue;
+            };
+            let size = (specs.len() + 1) * specs.len();
+            for (p, pruning) in [Pruning::AtArrival, Pruning::LookAhead]
+                .into_iter()
+                .enumerate()
+            {
+                let run = |memo: Option<&mut Memo>| {
+                    let (mut legs, mut n) = (vec![UNKNOWN; size], 0);
+                    let tables = Tables {
+                        legs: &mut legs,
+                        memo,
+                    };
+                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, true);
+                    (order.map(|o| o[..specs.len()].to_vec()), n)
+                };
+                let (with, without) = (run(Some(&mut memo)), run(None));
+                assert_eq!(with.0, without.0, "instance {i}, {pruning:?}");
+                assert!(
+                    with.1 <= without.1,
+                    "instance {i}, {pruning:?}: {with:?} {without:?}"
+                );
+                nodes[p][0] += with.1;
+                nodes[p][1] += without.1;
+                feasible[p] += usize::from(with.0.is_some());
+            }
+        }
+        assert_eq!(feasible[0], feasible[1]);
+        assert!(
+            feasible[0] > 2_000 && feasible[0] < 18_000,
+            "{feasible:?} feasible"
+        );
+        for [with, without] in nodes {
+            assert!(
+                with < without,
+                "search nodes: {with} with the cut, {without} without"
+            );
+        }
+        eprintln!("search nodes (at arrival, look-ahead): {nodes:?}; feasible {feasible:?}");
     }
 }
