@@ -70,6 +70,16 @@
 //! held (8k more in the 18:00 component), each round a HiGHS run of 5–25 ms. Paired
 //! (`COMPARE_HINT=1`, 17:30–18:30, 129 problems, four runs): 0.700–0.722 of the ILP's time,
 //! and with the two in the other order (`on,off`) 1/1.404; objectives equal in all 129.
+//!
+//! Up to 32 rounds of cuts (8 before, a later session). In the paper grid's worst epoch
+//! (proactive, 2,000 vehicles of 10 seats, Ω 300, 09:17:30: 491,863 columns) the LP after 8
+//! rounds (44 cuts) was still 3,943 s below the optimum, fixing kept 490k columns and the MIP
+//! over them took about a minute; the LP became integral after 13 rounds (63 cuts, 2.5 s of
+//! LP), and the whole ILP took 6.7 s instead of 69 s (`solve_snapshot` on its dumped
+//! snapshot). Paired (`COMPARE_CUT_ROUNDS=8,32`): that cell over 06:00–09:30, 429 problems,
+//! 86.53 s against 18.20 s, and 0.993 without that epoch; the full day's 17:30–18:30, 129
+//! problems, 9.12 s against 9.11 s (no epoch there needs more than 8). Objectives equal in
+//! every problem of both.
 
 use super::cuts;
 use super::fixing::{self, Prices};
@@ -217,7 +227,7 @@ impl Steps {
     /// What [`HighsSolver`] uses.
     pub const CURRENT: Steps = Steps {
         mip: MipStages::LEAN,
-        cut_rounds: 8,
+        cut_rounds: 32,
         odd_sets: true,
         pricing: Some(Pricing {
             start_per_row: 3,
