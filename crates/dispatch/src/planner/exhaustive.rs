@@ -34,6 +34,13 @@
 //! Below [`MEMO_MIN_STOPS`] stops it is not used: on the full day's 17:00–17:30 (4 seats,
 //! `speedup`) keeping labels for every search cost what it saved (1.028 of the wall time,
 //! paired), and from 8 stops on it is even (0.992), with the same `requests.csv`.
+//!
+//! A node tries only the stops that are ready (unvisited, and a drop-off only once its
+//! pickup is visited), kept as a bit mask and walked lowest bit first, the same order as a
+//! scan of every stop: 0.948 of the wall time of the same `original` hour (paired, five
+//! pairs), the same `requests.csv`. Tried and dropped: seeding the cost bound of searches of
+//! 9 or more stops with the cost of a cheapest-insertion order (exact with the bound one
+//! millisecond above it): 1.057 of the wall time, 1.051 from 11 stops.
 
 use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
@@ -152,6 +159,8 @@ struct Dfs<'a> {
     through_pickups: bool,
     /// The dominance table, with fixed times (see the module docs).
     memo: Option<&'a mut Memo>,
+    /// Per stop, the stops it makes ready (a pickup: its drop-off).
+    unlocks: [u32; MAX_STOPS],
     best: i64,
     best_order: [u8; MAX_STOPS],
     cur: [u8; MAX_STOPS],
@@ -209,7 +218,18 @@ impl Dfs<'_> {
         Seconds::from_millis(self.bounds[k])
     }
 
-    fn go(&mut self, depth: usize, at: usize, time: Seconds, load: u32, visited: u32, cost: i64) {
+    /// Searches on from stop `at` (or the start), reached at `time` with `load` seats taken,
+    /// having visited `visited` at `cost`; `ready` holds the unvisited stops whose pickup, if
+    /// any, is visited (the only ones that may come next).
+    fn go(
+        &mut self,
+        depth: usize,
+        at: usize,
+        time: Seconds,
+        load: u32,
+        (visited, ready): (u32, u32),
+        cost: i64,
+    ) {
         let n = self.specs.len();
         if depth == n {
             if cost < self.best {
@@ -222,11 +242,13 @@ impl Dfs<'_> {
         // The stops through their own reference (not `self`'s), so that a stop is read in
         // place while `self` is borrowed mutably, instead of copied whole.
         let specs = self.specs;
-        for (i, s) in specs.iter().enumerate() {
+        // The ready stops in index order (lowest bit first), as the enumeration goes.
+        let mut rest = ready;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
             let bit = 1u32 << i;
-            if visited & bit != 0 || visited & s.requires != s.requires {
-                continue;
-            }
+            rest &= !bit;
+            let s = &specs[i];
             if s.pickup && load + u32::from(s.seats) > self.cap {
                 continue;
             }
@@ -260,7 +282,8 @@ impl Dfs<'_> {
             } else {
                 load - u32::from(s.seats)
             };
-            self.go(depth + 1, i, t, l, next, c);
+            let ready = (ready & !bit) | self.unlocks[i];
+            self.go(depth + 1, i, t, l, (next, ready), c);
         }
     }
 
@@ -384,6 +407,7 @@ fn search_with(
         look_ahead: pruning == Pruning::LookAhead,
         through_pickups,
         memo,
+        unlocks: [0; MAX_STOPS],
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -393,7 +417,17 @@ fn search_with(
     // The look-ahead also applies to the start state.
     let start_ok = !d.look_ahead || d.lookahead(n, v.time, 0);
     if start_ok {
-        d.go(0, n, v.time, v.load(), 0, 0);
+        let mut ready = 0;
+        for (j, s) in specs.iter().enumerate() {
+            if s.requires == 0 {
+                ready |= 1 << j;
+            } else {
+                // A drop-off waits for one stop, its pickup.
+                debug_assert_eq!(s.requires.count_ones(), 1);
+                d.unlocks[s.requires.trailing_zeros() as usize] |= 1 << j;
+            }
+        }
+        d.go(0, n, v.time, v.load(), (0, ready), 0);
     }
     *nodes += d.nodes;
     d.found.then_some(d.best_order)
