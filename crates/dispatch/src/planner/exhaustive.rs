@@ -40,7 +40,8 @@
 //! scan of every stop: 0.948 of the wall time of the same `original` hour (paired, five
 //! pairs), the same `requests.csv`. Tried and dropped: seeding the cost bound of searches of
 //! 9 or more stops with the cost of a cheapest-insertion order (exact with the bound one
-//! millisecond above it): 1.057 of the wall time, 1.051 from 11 stops.
+//! millisecond above it): 1.057 of the wall time, 1.051 from 11 stops; the dominance table
+//! from 6 stops for searches without the look-ahead (1.008, within the noise).
 
 use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
