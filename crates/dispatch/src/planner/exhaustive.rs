@@ -347,7 +347,9 @@ pub(crate) fn search(
     nodes: &mut u64,
 ) -> Option<[u8; MAX_STOPS]> {
     let size = (specs.len() + 1) * specs.len();
-    let fixed = times.is_fixed() && specs.len() >= MEMO_MIN_STOPS;
+    // The dominance cut needs fixed times (see the module docs) and pays only on searches
+    // of `MEMO_MIN_STOPS` stops or more.
+    let dominance = times.is_fixed() && specs.len() >= MEMO_MIN_STOPS;
     LEGS.with(|legs| {
         MEMO.with(
             |memo| match (legs.try_borrow_mut(), memo.try_borrow_mut()) {
@@ -356,7 +358,7 @@ pub(crate) fn search(
                     legs.resize(size, UNKNOWN);
                     let tables = Tables {
                         legs: &mut legs,
-                        memo: fixed.then_some(&mut *memo),
+                        memo: dominance.then_some(&mut *memo),
                     };
                     search_with(times, v, specs, pruning, nodes, tables, true)
                 }
@@ -365,7 +367,7 @@ pub(crate) fn search(
                     let mut own = Memo::new();
                     let tables = Tables {
                         legs: &mut vec![UNKNOWN; size],
-                        memo: fixed.then_some(&mut own),
+                        memo: dominance.then_some(&mut own),
                     };
                     search_with(times, v, specs, pruning, nodes, tables, true)
                 }
