@@ -437,7 +437,7 @@ fn search_with(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::snapshot::{Passenger, PoolRequest, VehicleId};
     use ridepool_demand::RequestId;
@@ -445,9 +445,9 @@ mod tests {
     use ridepool_network::{import, NodeId};
     use std::sync::Arc;
 
-    struct Lcg(u64);
+    pub(crate) struct Lcg(pub(crate) u64);
     impl Lcg {
-        fn below(&mut self, n: u64) -> u64 {
+        pub(crate) fn below(&mut self, n: u64) -> u64 {
             self.0 = self
                 .0
                 .wrapping_mul(6364136223846793005)
@@ -457,7 +457,7 @@ mod tests {
     }
 
     /// The grid every test searches on.
-    fn grid() -> Arc<dyn ridepool_network::TravelTimeOracle> {
+    pub(crate) fn grid() -> Arc<dyn ridepool_network::TravelTimeOracle> {
         let (net, _) = import::load(
             "grid:7x7,block=120,speed=6,oneway=alternating,seed=4",
             &Default::default(),
@@ -471,7 +471,7 @@ mod tests {
     /// `direct` exact for even `i` and below the shortest time for odd `i` (still a lower
     /// bound of the ride, as the look-ahead needs, so that the check through the pickup
     /// sometimes fails and the drop-off's own bound decides).
-    fn instance(
+    pub(crate) fn instance(
         o: &dyn ridepool_network::TravelTimeOracle,
         rng: &mut Lcg,
         i: usize,
