@@ -137,8 +137,8 @@ struct Tables<'t> {
     memo: Option<&'t mut Memo>,
 }
 
-/// `Dfs::legs` entry of a leg not yet asked.
-const UNKNOWN: i64 = -1;
+/// `Dfs::legs` entry of a leg not yet asked (also the insertion heuristic's).
+pub(super) const UNKNOWN: i64 = -1;
 
 struct Dfs<'a> {
     times: &'a Times<'a>,

@@ -10,13 +10,11 @@
 //! whole runs of the paper grid's `original` 1,000 vehicles × 10 seats at Ω 300 over
 //! 06:00–08:00 (four pairs, medians): 0.916 of the wall time, the same `requests.csv`.
 
-use super::{delay, exhaustive, route_leg, Spec};
+use super::exhaustive::{self, UNKNOWN};
+use super::{delay, route_leg, Spec};
 use crate::config::Pruning;
 use crate::snapshot::VehicleState;
 use ridepool_network::{Seconds, Times};
-
-/// A leg table entry not yet asked.
-const UNKNOWN: i64 = -1;
 
 /// The legs of one search, asked once each with fixed times.
 struct Legs<'a> {
@@ -48,20 +46,23 @@ impl<'a> Legs<'a> {
     /// Leg `k` of a route, from origin `from` (a stop, or the start) to stop `to`, departing
     /// at `depart`: [`route_leg`]'s time.
     fn leg(&mut self, k: usize, from: usize, to: usize, depart: Seconds) -> Seconds {
-        let n = self.specs.len();
-        let a = self.specs.get(from).map_or(self.v.node, |s| s.node);
-        let b = self.specs[to].node;
         if self.table.is_empty() {
-            return route_leg(self.times, self.v, k, (a, b), depart);
+            return self.ask(k, from, to, depart);
         }
         // With fixed times a leg's time depends only on its ends, and the first leg of a
         // route is the only one from the start.
+        let n = self.specs.len();
         debug_assert_eq!(k == 0, from == n);
-        let e = &mut self.table[from * n + to];
-        if *e == UNKNOWN {
-            *e = route_leg(self.times, self.v, k, (a, b), depart).millis();
+        if self.table[from * n + to] == UNKNOWN {
+            self.table[from * n + to] = self.ask(k, from, to, depart).millis();
         }
-        Seconds::from_millis(*e)
+        Seconds::from_millis(self.table[from * n + to])
+    }
+
+    /// The leg asked of the travel times.
+    fn ask(&self, k: usize, from: usize, to: usize, depart: Seconds) -> Seconds {
+        let a = self.specs.get(from).map_or(self.v.node, |s| s.node);
+        route_leg(self.times, self.v, k, (a, self.specs[to].node), depart)
     }
 }
 
