@@ -38,7 +38,9 @@ fn main() -> anyhow::Result<()> {
     // and b as the candidate; COMPARE_RESOLVE=1 is dual against the current solver.
     // COMPARE_HINT=a,b (each of on, off; 1 is off,on): the current solver with its pricing
     // start chosen with (on) or without (off) the previous epoch's duals, a as the reference
-    // and b as the candidate.
+    // and b as the candidate. COMPARE_SHARED_RUNS=1: the current solver with every round of
+    // cuts in a HiGHS run of its own (`Steps::SEPARATE_RUNS`) as the reference, the current
+    // one as the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
     let current = current_pricing();
     let pricing_pair = if let Ok(v) = std::env::var("COMPARE_HINT") {
@@ -70,12 +72,17 @@ fn main() -> anyhow::Result<()> {
         }),
         Err(_) => None,
     };
+    let shared_runs = std::env::var("COMPARE_SHARED_RUNS").is_ok();
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) = match (
         pricing_pair,
         pricing,
         odd_sets,
         std::env::var("COMPARE_CUT_ROUNDS"),
     ) {
+        _ if shared_runs => (
+            Arc::new(Decomposing::new(HighsWith(Steps::SEPARATE_RUNS))),
+            Arc::new(Decomposing::new(HighsSolver)),
+        ),
         (Some((a, b)), ..) => (priced_with(a), priced_with(b)),
         (None, Some(pricing), _, _) => (
             Arc::new(Decomposing::new(HighsWith(Steps::UNPRICED))),

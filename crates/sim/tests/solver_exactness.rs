@@ -4,7 +4,8 @@
 //! fractional and both MIP stages run. Every epoch's problem is solved by the stock solver
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
-//! and heuristics; triangle and odd-set cuts on fractional LPs; every LP solved by pricing),
+//! and heuristics; triangle and odd-set cuts on fractional LPs; every LP solved by pricing, a
+//! round of cuts sharing a HiGHS run with the columns priced in),
 //! and by each change alone; no limit is set, so every answer is optimal and the objectives
 //! must be equal. The current solver chooses its pricing start by the previous epoch's duals
 //! (the dispatcher's hint, here the deciding stock solver's), and the test checks that those
@@ -169,4 +170,14 @@ fn every_solver_change_keeps_every_epochs_objective() {
     });
     let priced = shadow(&s, &inputs, stock(), Decomposing::merged(priced));
     assert_same_objectives(&priced, "LP pricing alone");
+    // Cuts in the pricing runs needs both the cuts and the pricing; with the stock MIP.
+    let shared = HighsWith(Steps {
+        cut_rounds: Steps::CURRENT.cut_rounds,
+        odd_sets: true,
+        pricing: Steps::CURRENT.pricing,
+        shared_runs: true,
+        ..Steps::STOCK
+    });
+    let shared = shadow(&s, &inputs, stock(), Decomposing::merged(shared));
+    assert_same_objectives(&shared, "cuts and pricing in shared runs");
 }

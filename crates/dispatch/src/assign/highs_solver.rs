@@ -145,6 +145,20 @@ pub struct Steps {
     /// Whether the LPs are solved by pricing: over a few columns first, adding those of
     /// negative reduced cost until there are none ([`LpModel::solve`]).
     pub pricing: Option<Pricing>,
+    /// Whether a round of cuts goes into the same HiGHS run as the columns priced in at the
+    /// LP point it is separated from ([`solve_lp`]), instead of waiting until that LP is
+    /// priced out and then taking a run of its own.
+    ///
+    /// Why: each HiGHS run pays a fixed cost of its own besides the simplex iterations
+    /// (assessing the model, random vectors, a fresh factorization, duals, the KKT check):
+    /// about 5 ms at the evening peak's 3,400 rows and 9,000 columns. Over 17:30–18:30 of the
+    /// full day (a temporary print of every run), 490 of the 787 runs of LPs over 2,500 rows
+    /// took 30 iterations or fewer, 2.5 s of their 6.4 s, and the runs after a round of cuts
+    /// and the pricing runs after those were 431 and 281 runs, 2.5 s and 1.7 s. Paired in one
+    /// process (`COMPARE_SHARED_RUNS=1 compare_solvers`, 129 problems each, the same
+    /// objective in all): 0.952 and 0.958 of the ILP's time over 17:30–18:30 (two runs) and
+    /// 0.963 over 08:00–09:00.
+    pub shared_runs: bool,
 }
 
 /// How the pricing LP starts: from the warm start's columns and, for every vehicle and every
@@ -234,6 +248,13 @@ impl Steps {
             hint: true,
             resolve: Resolve::DualAtUpper,
         }),
+        shared_runs: true,
+    };
+    /// [`Steps::CURRENT`] with every round of cuts in a run of its own, after the LP is
+    /// priced out: the solver before [`Steps::shared_runs`].
+    pub const SEPARATE_RUNS: Steps = Steps {
+        shared_runs: false,
+        ..Steps::CURRENT
     };
     /// [`Steps::CURRENT`] without pricing: the solver before it (every LP over all columns).
     pub const UNPRICED: Steps = Steps {
@@ -256,6 +277,7 @@ impl Steps {
         cut_rounds: 0,
         odd_sets: false,
         pricing: None,
+        shared_runs: false,
     };
 }
 
@@ -710,7 +732,8 @@ fn options(
 
 /// The LP relaxation of `sub` (no time limit), with its duals as row prices; if it is
 /// fractional, up to `cut_rounds` rounds of triangle cuts ([`super::cuts`]), each re-solved by
-/// HiGHS from the previous basis, until the LP is integral or no cut is violated. With
+/// HiGHS from the previous basis, until the LP is integral or no cut is violated (with
+/// [`Steps::shared_runs`], a round in the same re-solve as the columns priced in). With
 /// [`Steps::pricing`], every one of these LPs is solved by pricing ([`LpModel::solve`]),
 /// starting from the columns [`initial_columns`] picks with the help of `warm`. Also the
 /// duals of the first LP, before any cut (what [`SolverOutput::prices`] returns).
@@ -728,32 +751,45 @@ fn solve_lp(
         sub.columns.clone()
     };
     let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
-    let mut lp_model = LpModel::new(p, sub, &start, rows, steps.pricing);
-    let (mut solved, mut lp) = lp_model.solve(p, sub, model)?;
+    let mut lp_model = LpModel::new(p, sub, &start, rows, steps);
+    let (solved, lp) = lp_model.solve(p, sub, model, &mut |_| Vec::new())?;
     let first_duals = lp_model.row_prices(&lp.prices);
     if lp.integral || steps.cut_rounds == 0 {
         return Ok((lp, first_duals));
     }
     let index = cuts::RowIndex::new(p);
     let mut known = HashSet::new();
-    for _ in 0..steps.cut_rounds {
+    let mut rounds = 0;
+    // A round's cuts are separated from each fractional LP point, priced out over all of
+    // `sub` or not: a cut is valid for every integer point, so where it comes from changes
+    // nothing but how useful it is, and the columns priced in and the cuts of the next round
+    // go into one re-solve instead of two.
+    let mut cutter = |lp: &Lp| {
+        if lp.integral || rounds == steps.cut_rounds {
+            return Vec::new();
+        }
         let mut new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
         if new.is_empty() && steps.odd_sets {
             new = cuts::separate_odd_sets(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
         }
         if new.is_empty() {
-            break;
+            // No violated cut at this point: the rounds end here, as before.
+            rounds = steps.cut_rounds;
+        } else {
+            rounds += 1;
+            known.extend(new.iter().map(|t| t.rows().to_vec()));
         }
-        let mut model = highs::Model::from(solved);
-        for t in new {
-            known.insert(t.rows().to_vec());
-            lp_model.add_cut(&mut model, t)?;
-        }
-        (solved, lp) = lp_model.solve(p, sub, model)?;
-        if lp.integral {
-            break;
-        }
+        new
+    };
+    let new = cutter(&lp);
+    if new.is_empty() {
+        return Ok((lp, first_duals));
     }
+    let mut model = highs::Model::from(solved);
+    for t in new {
+        lp_model.add_cut(&mut model, t)?;
+    }
+    let (_, lp) = lp_model.solve(p, sub, model, &mut cutter)?;
     Ok((lp, first_duals))
 }
 
@@ -788,17 +824,13 @@ struct LpModel {
     cuts: Vec<(cuts::OddSet, highs::Row)>,
     /// How columns of `sub` outside the model are priced in ([`LpModel::solve`]), if they are.
     pricing: Option<Pricing>,
+    /// [`Steps::shared_runs`].
+    shared_runs: bool,
 }
 
 impl LpModel {
     /// The layout of [`highs_model`]'s model with columns `start` and the slacks of `sub`.
-    fn new(
-        p: &AssignmentProblem,
-        sub: &Subset,
-        start: &[usize],
-        rows: Rows,
-        pricing: Option<Pricing>,
-    ) -> Self {
+    fn new(p: &AssignmentProblem, sub: &Subset, start: &[usize], rows: Rows, steps: Steps) -> Self {
         let columns: Vec<ModelColumn> = start
             .iter()
             .map(|&c| ModelColumn::Trip(c))
@@ -820,7 +852,8 @@ impl LpModel {
             numbering,
             position,
             cuts: Vec::new(),
-            pricing,
+            pricing: steps.pricing,
+            shared_runs: steps.shared_runs,
         }
     }
 
@@ -879,35 +912,50 @@ impl LpModel {
     /// optimum (the objective is the same; where the optimum is not unique the point may be
     /// another one). A restricted LP that is infeasible (a must-cover request whose columns
     /// all wait outside) or has no column at all gets every remaining column at once.
+    ///
+    /// After an optimal run `cutter` may give cut rows to add: with [`Steps::shared_runs`]
+    /// after every one (added after the priced columns, so that a cut's row covers them too,
+    /// and solved in the same re-solve), else only after a run that priced nothing in. It
+    /// ends when a run has neither a column priced in nor a cut, so the answer is priced
+    /// out over `sub` whatever the cuts.
     fn solve(
         &mut self,
         p: &AssignmentProblem,
         sub: &Subset,
         mut model: highs::Model,
+        cutter: &mut dyn FnMut(&Lp) -> Vec<cuts::OddSet>,
     ) -> Result<(highs::SolvedModel, Lp), SolverError> {
         loop {
             let solved = model
                 .try_solve()
                 .map_err(|e| SolverError(format!("LP run: {e:?}")))?;
             let status = solved.status();
-            let priced: Vec<usize> = match status {
+            let (priced, new): (Vec<usize>, Vec<cuts::OddSet>) = match status {
                 HighsModelStatus::Optimal => {
                     let lp = self.read(p, &solved)?;
                     let priced = self.priced_in(p, sub, &lp.prices);
-                    if priced.is_empty() {
+                    let new = if priced.is_empty() || self.shared_runs {
+                        cutter(&lp)
+                    } else {
+                        Vec::new()
+                    };
+                    if priced.is_empty() && new.is_empty() {
                         return Ok((solved, lp));
                     }
-                    priced
+                    (priced, new)
                 }
                 HighsModelStatus::Infeasible | HighsModelStatus::ModelEmpty
                     if self.pricing.is_some() && self.outside(sub).next().is_some() =>
                 {
-                    self.outside(sub).collect()
+                    (self.outside(sub).collect(), Vec::new())
                 }
                 s => return Err(SolverError(format!("LP status {s:?}"))),
             };
             model = highs::Model::from(solved);
             self.add_columns(&mut model, p, &priced)?;
+            for t in new {
+                self.add_cut(&mut model, t)?;
+            }
         }
     }
 
