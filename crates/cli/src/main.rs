@@ -19,6 +19,28 @@ use std::process::ExitCode;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// mimalloc's `mi_option_purge_delay`: its index in the option enum of `mimalloc.h` in the
+/// v3 sources that libmimalloc-sys 0.1.49 (Cargo.lock) builds, which names no constant for
+/// it (`options.c` there lists the options in the same order, with their defaults). The test
+/// below checks it holds that option's default.
+const PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+/// Tells mimalloc to keep the memory it frees instead of returning it to the system a second
+/// later (its default). The epochs allocate and free the same large buffers again and again
+/// (HiGHS's per-run vectors among them), and each return meant the kernel faulting and
+/// zeroing fresh pages (huge ones) for the next epoch: about 4 % of a profile of the full
+/// day's evening peak (`clear_page_erms`, the page faults). Paired whole runs of its
+/// 17:30–18:00 (six pairs, medians): 0.958 of the wall time, system time 0.43 → 0.30 s, peak
+/// RSS 291 → 311 MB (0.965 with `MIMALLOC_PURGE_DELAY=-1` set outside instead).
+fn keep_freed_memory() {
+    // SAFETY: sets one integer option of the allocator, which mimalloc allows at any time;
+    // called first in `main`, before any other thread exists.
+    #[allow(unsafe_code)]
+    unsafe {
+        libmimalloc_sys::mi_option_set(PURGE_DELAY, -1)
+    }
+}
+
 /// Ride-pooling dispatch (RTV with exact speed-ups and proactive rebalancing) and city-scale
 /// simulation.
 #[derive(Parser)]
@@ -64,6 +86,7 @@ pub(crate) fn print_warnings<W: std::fmt::Display>(warnings: &[W]) {
 }
 
 fn main() -> ExitCode {
+    keep_freed_memory();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
@@ -127,5 +150,22 @@ fn main() -> ExitCode {
             eprintln!("error: {}", msg.join(": "));
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// [`super::PURGE_DELAY`] is the purge delay: it holds that option's default, 1,000 ms
+    /// (no other option before the guarded-allocation ones defaults to 1,000), unless the
+    /// environment set it.
+    #[test]
+    fn the_purge_delay_option_is_the_one_set() {
+        if std::env::var_os("MIMALLOC_PURGE_DELAY").is_some() {
+            return;
+        }
+        #[allow(unsafe_code)]
+        // SAFETY: reads one integer option of the allocator.
+        let v = unsafe { libmimalloc_sys::mi_option_get(super::PURGE_DELAY) };
+        assert_eq!(v, 1000);
     }
 }
