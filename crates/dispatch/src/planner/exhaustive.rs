@@ -35,6 +35,20 @@
 //! `speedup`) keeping labels for every search cost what it saved (1.028 of the wall time,
 //! paired), and from 8 stops on it is even (0.992), with the same `requests.csv`.
 //!
+//! **Cost bound.** With fixed times and [`COST_MIN_STOPS`] stops or more, a node is cut when
+//! its cost so far plus a lower bound of the delay still to come reaches the best cost found:
+//! every unvisited drop-off is reached no earlier than by its direct leg from the node's stop
+//! (the triangle inequality of shortest times), so its delay is at least that arrival's.
+//! Every completion then costs at least the best, is not strictly cheaper, and the search
+//! returns the same order. It is not one of the paper's techniques (those are about
+//! deadlines), and like the dominance table it serves every method. Measured: 20,000 random
+//! instances of up to 13 stops (the test `the_cost_bound_changes_no_order`) take 79.9 M search
+//! nodes instead of 234.4 M at arrival and 2.1 M instead of 15.2 M with the look-ahead; the
+//! paper grid's `original` 1,000 × 10 Ω 300 over 06:00–08:00, 4.98 M search nodes per epoch
+//! instead of 6.80 M, RTV 10.9 s instead of 13.0 s, the same `requests.csv`; paired whole runs
+//! (four pairs, medians) 0.942 of the wall time there and 0.983 on the full day's
+//! 17:30–18:00 (five pairs, the same `requests.csv`).
+//!
 //! A node tries only the stops that are ready (unvisited, and a drop-off only once its
 //! pickup is visited), kept as a bit mask and walked lowest bit first, the same order as a
 //! scan of every stop: 0.948 of the wall time of the same `original` hour (paired, five
@@ -60,6 +74,11 @@ thread_local! {
 /// Searches of fewer stops run without the dominance table: their trees are small, and
 /// keeping labels cost about what it saved (see the module docs).
 const MEMO_MIN_STOPS: usize = 8;
+
+/// Searches of fewer stops run without the cost bound ([`Dfs::delay_bound`]): on the full
+/// day's 17:30–18:00 (4 seats) it from 6 stops was even with from 8 (1.007 of the wall
+/// time, paired), and on the `original` 10-seat cell from 4, 6 or 10 stops no better.
+const COST_MIN_STOPS: usize = 8;
 
 /// Slots of the dominance table (a power of two).
 const MEMO_SLOTS: usize = 1 << 12;
@@ -137,6 +156,24 @@ struct Tables<'t> {
     memo: Option<&'t mut Memo>,
 }
 
+/// Which of its exact shortcuts a search takes (all of them, [`Variant::FULL`], except in
+/// the tests that show each changes no order).
+#[derive(Clone, Copy, Debug)]
+struct Variant {
+    /// The look-ahead first checks a drop-off through its unvisited pickup.
+    through_pickups: bool,
+    /// The cost bound ([`Dfs::delay_bound`]), with fixed times and
+    /// [`COST_MIN_STOPS`] stops or more.
+    cost_bound: bool,
+}
+
+impl Variant {
+    const FULL: Variant = Variant {
+        through_pickups: true,
+        cost_bound: true,
+    };
+}
+
 /// `Dfs::legs` entry of a leg not yet asked (also the insertion heuristic's).
 pub(super) const UNKNOWN: i64 = -1;
 
@@ -162,6 +199,10 @@ struct Dfs<'a> {
     memo: Option<&'a mut Memo>,
     /// Per stop, the stops it makes ready (a pickup: its drop-off).
     unlocks: [u32; MAX_STOPS],
+    /// The drop-offs, as a bit mask.
+    dropoffs: u32,
+    /// Whether a node whose cost plus [`Dfs::delay_bound`] reaches the best is cut.
+    cost_bound: bool,
     best: i64,
     best_order: [u8; MAX_STOPS],
     cur: [u8; MAX_STOPS],
@@ -277,6 +318,12 @@ impl Dfs<'_> {
             if self.look_ahead && !self.lookahead(i, t, next) {
                 continue;
             }
+            if self.cost_bound
+                && self.best < i64::MAX
+                && c + self.delay_bound(i, t, next) >= self.best
+            {
+                continue;
+            }
             self.cur[depth] = i as u8;
             let l = if s.pickup {
                 load + u32::from(s.seats)
@@ -286,6 +333,23 @@ impl Dfs<'_> {
             let ready = (ready & !bit) | self.unlocks[i];
             self.go(depth + 1, i, t, l, (next, ready), c);
         }
+    }
+
+    /// A lower bound of the delay still to come after reaching stop `at` at `t` having
+    /// visited `visited`: every unvisited drop-off is reached no earlier than by its direct
+    /// leg from here (the triangle inequality of shortest times).
+    #[inline(always)]
+    fn delay_bound(&mut self, at: usize, t: Seconds, visited: u32) -> i64 {
+        let specs = self.specs;
+        let mut rest = self.dropoffs & !visited;
+        let mut sum = 0;
+        while rest != 0 {
+            let j = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            let arrive = t + self.bound(at, j, t);
+            sum += delay(arrive, specs[j].ideal).millis();
+        }
+        sum
     }
 
     /// Whether the bound from origin `from` to stop `to` has been asked in this search.
@@ -360,7 +424,7 @@ pub(crate) fn search(
                         legs: &mut legs,
                         memo: dominance.then_some(&mut *memo),
                     };
-                    search_with(times, v, specs, pruning, nodes, tables, true)
+                    search_with(times, v, specs, pruning, nodes, tables, Variant::FULL)
                 }
                 // A search inside a search on this thread (none today): tables of its own.
                 _ => {
@@ -369,7 +433,7 @@ pub(crate) fn search(
                         legs: &mut vec![UNKNOWN; size],
                         memo: dominance.then_some(&mut own),
                     };
-                    search_with(times, v, specs, pruning, nodes, tables, true)
+                    search_with(times, v, specs, pruning, nodes, tables, Variant::FULL)
                 }
             },
         )
@@ -383,7 +447,7 @@ fn search_with(
     pruning: Pruning,
     nodes: &mut u64,
     tables: Tables<'_>,
-    through_pickups: bool,
+    variant: Variant,
 ) -> Option<[u8; MAX_STOPS]> {
     let n = specs.len();
     let Tables { legs, mut memo } = tables;
@@ -408,9 +472,15 @@ fn search_with(
         },
         cap: u32::from(v.capacity),
         look_ahead: pruning == Pruning::LookAhead,
-        through_pickups,
+        through_pickups: variant.through_pickups,
         memo,
         unlocks: [0; MAX_STOPS],
+        dropoffs: specs
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| !s.pickup)
+            .fold(0, |m, (j, _)| m | 1 << j),
+        cost_bound: variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -563,7 +633,10 @@ pub(crate) mod tests {
                     Pruning::LookAhead,
                     &mut nodes,
                     tables,
-                    through,
+                    Variant {
+                        through_pickups: through,
+                        cost_bound: false,
+                    },
                 );
                 let asked = legs.iter().filter(|&&l| l != UNKNOWN).count();
                 (order.map(|o| o[..specs.len()].to_vec()), nodes, asked)
@@ -611,7 +684,11 @@ pub(crate) mod tests {
                         legs: &mut legs,
                         memo,
                     };
-                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, true);
+                    let variant = Variant {
+                        cost_bound: false,
+                        ..Variant::FULL
+                    };
+                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, variant);
                     (order.map(|o| o[..specs.len()].to_vec()), n)
                 };
                 let (with, without) = (run(Some(&mut memo)), run(None));
@@ -637,5 +714,63 @@ pub(crate) mod tests {
             );
         }
         eprintln!("search nodes (at arrival, look-ahead): {nodes:?}; feasible {feasible:?}");
+    }
+
+    /// The cost bound changes no order: 20,000 random instances of up to 13 stops, with both
+    /// deadline checks, give the same order with and without it, never with more search
+    /// nodes, and with fewer overall. Fails with the bound also counting the visited
+    /// drop-offs (a temporary mutation). The node counts are printed with `--nocapture`.
+    #[test]
+    fn the_cost_bound_changes_no_order() {
+        let o = grid();
+        let times = Times::fixed(o.as_ref());
+        let mut rng = Lcg(31);
+        let mut feasible = 0usize;
+        let mut nodes = [[0u64; 2]; 2];
+        for i in 0..20_000 {
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (4, 5, 10));
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            let Some(specs) = super::super::specs(&times, &v, &refs) else {
+                continue;
+            };
+            let size = (specs.len() + 1) * specs.len();
+            for (p, pruning) in [Pruning::AtArrival, Pruning::LookAhead]
+                .into_iter()
+                .enumerate()
+            {
+                let run = |cost_bound: bool| {
+                    let (mut legs, mut n) = (vec![UNKNOWN; size], 0);
+                    let tables = Tables {
+                        legs: &mut legs,
+                        memo: None,
+                    };
+                    let variant = Variant {
+                        cost_bound,
+                        ..Variant::FULL
+                    };
+                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, variant);
+                    (order.map(|o| o[..specs.len()].to_vec()), n)
+                };
+                let (with, without) = (run(true), run(false));
+                assert_eq!(with.0, without.0, "instance {i}, {pruning:?}");
+                assert!(
+                    with.1 <= without.1,
+                    "instance {i}, {pruning:?}: {with:?} {without:?}"
+                );
+                nodes[p][0] += with.1;
+                nodes[p][1] += without.1;
+                feasible += usize::from(with.0.is_some() && p == 0);
+            }
+        }
+        assert!(feasible > 2_000 && feasible < 18_000, "{feasible} feasible");
+        for [with, without] in nodes {
+            assert!(
+                with < without,
+                "search nodes: {with} with the bound, {without} without"
+            );
+        }
+        eprintln!(
+            "search nodes with and without the cost bound (at arrival, look-ahead): {nodes:?}"
+        );
     }
 }
