@@ -759,26 +759,22 @@ fn solve_lp(
     }
     let index = cuts::RowIndex::new(p);
     let mut known = HashSet::new();
-    let mut rounds = 0;
+    let mut rounds_left = steps.cut_rounds;
     // A round's cuts are separated from each fractional LP point, priced out over all of
     // `sub` or not: a cut is valid for every integer point, so where it comes from changes
     // nothing but how useful it is, and the columns priced in and the cuts of the next round
     // go into one re-solve instead of two.
     let mut cutter = |lp: &Lp| {
-        if lp.integral || rounds == steps.cut_rounds {
+        if lp.integral || rounds_left == 0 {
             return Vec::new();
         }
         let mut new = cuts::separate(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
         if new.is_empty() && steps.odd_sets {
             new = cuts::separate_odd_sets(p, &index, &lp.values, &known, MAX_CUTS_PER_ROUND);
         }
-        if new.is_empty() {
-            // No violated cut at this point: the rounds end here, as before.
-            rounds = steps.cut_rounds;
-        } else {
-            rounds += 1;
-            known.extend(new.iter().map(|t| t.rows().to_vec()));
-        }
+        // No violated cut at this point: the rounds end here, as before.
+        rounds_left = if new.is_empty() { 0 } else { rounds_left - 1 };
+        known.extend(new.iter().map(|t| t.rows().to_vec()));
         new
     };
     let new = cutter(&lp);

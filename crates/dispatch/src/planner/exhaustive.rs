@@ -199,7 +199,7 @@ struct Dfs<'a> {
     memo: Option<&'a mut Memo>,
     /// Per stop, the stops it makes ready (a pickup: its drop-off).
     unlocks: [u32; MAX_STOPS],
-    /// The drop-offs, as a bit mask.
+    /// The drop-offs, as a bit mask (with the cost bound only).
     dropoffs: u32,
     /// Whether a node whose cost plus [`Dfs::delay_bound`] reaches the best is cut.
     cost_bound: bool,
@@ -450,6 +450,7 @@ fn search_with(
     variant: Variant,
 ) -> Option<[u8; MAX_STOPS]> {
     let n = specs.len();
+    let cost_bound = variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS;
     let Tables { legs, mut memo } = tables;
     if let Some(m) = memo.as_deref_mut() {
         m.begin();
@@ -475,12 +476,16 @@ fn search_with(
         through_pickups: variant.through_pickups,
         memo,
         unlocks: [0; MAX_STOPS],
-        dropoffs: specs
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| !s.pickup)
-            .fold(0, |m, (j, _)| m | 1 << j),
-        cost_bound: variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS,
+        dropoffs: if cost_bound {
+            specs
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| !s.pickup)
+                .fold(0, |m, (j, _)| m | 1 << j)
+        } else {
+            0
+        },
+        cost_bound,
         best: i64::MAX,
         best_order: [0; MAX_STOPS],
         cur: [0; MAX_STOPS],
@@ -654,17 +659,41 @@ pub(crate) mod tests {
         );
     }
 
-    /// The dominance cut returns the same order as the search without it, never with more
-    /// search nodes: on 20,000 random instances of up to 13 stops (0–3 passengers, 1–5
-    /// requests, 1–10 seats), with both deadline checks, one dominance table shared by every
-    /// search (as a thread's is, so labels of earlier searches must not match). Overall it
-    /// saves nodes with either check.
-    #[test]
-    fn the_dominance_cut_changes_no_order() {
+    /// One search of `specs` for `v` with fresh legs and the given dominance table and
+    /// shortcuts: its order and its search nodes.
+    fn search_once(
+        times: &Times<'_>,
+        (v, specs): (&VehicleState, &[Spec]),
+        pruning: Pruning,
+        memo: Option<&mut Memo>,
+        variant: Variant,
+    ) -> (Option<Vec<u8>>, u64) {
+        let (mut legs, mut n) = (vec![UNKNOWN; (specs.len() + 1) * specs.len()], 0);
+        let tables = Tables {
+            legs: &mut legs,
+            memo,
+        };
+        let order = search_with(times, v, specs, pruning, &mut n, tables, variant);
+        (order.map(|o| o[..specs.len()].to_vec()), n)
+    }
+
+    /// 20,000 random instances of up to 13 stops (0–3 passengers, 1–5 requests, 1–10 seats)
+    /// from `seed`, each searched with both deadline checks by `run(with, …)`, with a
+    /// shortcut and without it. Asserts the same order and never more search nodes with it;
+    /// returns per check (at arrival, look-ahead) the search nodes `[with, without]` and
+    /// the feasible instances.
+    fn with_and_without(
+        seed: u64,
+        mut run: impl FnMut(
+            bool,
+            &Times<'_>,
+            (&VehicleState, &[Spec]),
+            Pruning,
+        ) -> (Option<Vec<u8>>, u64),
+    ) -> ([[u64; 2]; 2], [usize; 2]) {
         let o = grid();
         let times = Times::fixed(o.as_ref());
-        let mut rng = Lcg(29);
-        let mut memo = Memo::new();
+        let mut rng = Lcg(seed);
         let mut feasible = [0usize; 2];
         let mut nodes = [[0u64; 2]; 2];
         for i in 0..20_000 {
@@ -673,25 +702,12 @@ pub(crate) mod tests {
             let Some(specs) = super::super::specs(&times, &v, &refs) else {
                 continue;
             };
-            let size = (specs.len() + 1) * specs.len();
             for (p, pruning) in [Pruning::AtArrival, Pruning::LookAhead]
                 .into_iter()
                 .enumerate()
             {
-                let run = |memo: Option<&mut Memo>| {
-                    let (mut legs, mut n) = (vec![UNKNOWN; size], 0);
-                    let tables = Tables {
-                        legs: &mut legs,
-                        memo,
-                    };
-                    let variant = Variant {
-                        cost_bound: false,
-                        ..Variant::FULL
-                    };
-                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, variant);
-                    (order.map(|o| o[..specs.len()].to_vec()), n)
-                };
-                let (with, without) = (run(Some(&mut memo)), run(None));
+                let with = run(true, &times, (&v, &specs), pruning);
+                let without = run(false, &times, (&v, &specs), pruning);
                 assert_eq!(with.0, without.0, "instance {i}, {pruning:?}");
                 assert!(
                     with.1 <= without.1,
@@ -702,6 +718,25 @@ pub(crate) mod tests {
                 feasible[p] += usize::from(with.0.is_some());
             }
         }
+        (nodes, feasible)
+    }
+
+    /// The dominance cut returns the same order as the search without it, never with more
+    /// search nodes: on 20,000 random instances of up to 13 stops (0–3 passengers, 1–5
+    /// requests, 1–10 seats), with both deadline checks, one dominance table shared by every
+    /// search (as a thread's is, so labels of earlier searches must not match). Overall it
+    /// saves nodes with either check.
+    #[test]
+    fn the_dominance_cut_changes_no_order() {
+        let mut memo = Memo::new();
+        let variant = Variant {
+            cost_bound: false,
+            ..Variant::FULL
+        };
+        let (nodes, feasible) = with_and_without(29, |with, times, search, pruning| {
+            let memo = if with { Some(&mut memo) } else { None };
+            search_once(times, search, pruning, memo, variant)
+        });
         assert_eq!(feasible[0], feasible[1]);
         assert!(
             feasible[0] > 2_000 && feasible[0] < 18_000,
@@ -722,46 +757,14 @@ pub(crate) mod tests {
     /// drop-offs (a temporary mutation). The node counts are printed with `--nocapture`.
     #[test]
     fn the_cost_bound_changes_no_order() {
-        let o = grid();
-        let times = Times::fixed(o.as_ref());
-        let mut rng = Lcg(31);
-        let mut feasible = 0usize;
-        let mut nodes = [[0u64; 2]; 2];
-        for i in 0..20_000 {
-            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (4, 5, 10));
-            let refs: Vec<&PoolRequest> = reqs.iter().collect();
-            let Some(specs) = super::super::specs(&times, &v, &refs) else {
-                continue;
+        let (nodes, feasible) = with_and_without(31, |with, times, search, pruning| {
+            let variant = Variant {
+                cost_bound: with,
+                ..Variant::FULL
             };
-            let size = (specs.len() + 1) * specs.len();
-            for (p, pruning) in [Pruning::AtArrival, Pruning::LookAhead]
-                .into_iter()
-                .enumerate()
-            {
-                let run = |cost_bound: bool| {
-                    let (mut legs, mut n) = (vec![UNKNOWN; size], 0);
-                    let tables = Tables {
-                        legs: &mut legs,
-                        memo: None,
-                    };
-                    let variant = Variant {
-                        cost_bound,
-                        ..Variant::FULL
-                    };
-                    let order = search_with(&times, &v, &specs, pruning, &mut n, tables, variant);
-                    (order.map(|o| o[..specs.len()].to_vec()), n)
-                };
-                let (with, without) = (run(true), run(false));
-                assert_eq!(with.0, without.0, "instance {i}, {pruning:?}");
-                assert!(
-                    with.1 <= without.1,
-                    "instance {i}, {pruning:?}: {with:?} {without:?}"
-                );
-                nodes[p][0] += with.1;
-                nodes[p][1] += without.1;
-                feasible += usize::from(with.0.is_some() && p == 0);
-            }
-        }
+            search_once(times, search, pruning, None, variant)
+        });
+        let feasible = feasible[0];
         assert!(feasible > 2_000 && feasible < 18_000, "{feasible} feasible");
         for [with, without] in nodes {
             assert!(
