@@ -49,6 +49,13 @@
 //! (four pairs, medians) 0.942 of the wall time there and 0.983 on the full day's
 //! 17:30–18:00 (five pairs, the same `requests.csv`).
 //!
+//! A drop-off whose pickup is still to come is reached no earlier than by that pickup's leg
+//! and then the ride's shortest time `t*_r` (at least its direct leg, by the triangle
+//! inequality), so the bound counts it that way (a later session). The test above then
+//! takes 77.4 M and 1.89 M search nodes instead of 79.9 M and 2.1 M; the three `original`
+//! 10-seat Ω 300 cells of the paper grid over 06:00–12:00, 5.40 / 9.66 / 11.83 M search
+//! nodes per epoch instead of 5.49 / 10.00 / 12.23 M, with the same `requests.csv`.
+//!
 //! A node tries only the stops that are ready (unvisited, and a drop-off only once its
 //! pickup is visited), kept as a bit mask and walked lowest bit first, the same order as a
 //! scan of every stop: 0.948 of the wall time of the same `original` hour (paired, five
@@ -337,7 +344,8 @@ impl Dfs<'_> {
 
     /// A lower bound of the delay still to come after reaching stop `at` at `t` having
     /// visited `visited`: every unvisited drop-off is reached no earlier than by its direct
-    /// leg from here (the triangle inequality of shortest times).
+    /// leg from here, or, while its pickup is unvisited, by the pickup's leg and the ride's
+    /// shortest time after it (the triangle inequality of shortest times).
     #[inline(always)]
     fn delay_bound(&mut self, at: usize, t: Seconds, visited: u32) -> i64 {
         let specs = self.specs;
@@ -346,8 +354,16 @@ impl Dfs<'_> {
         while rest != 0 {
             let j = rest.trailing_zeros() as usize;
             rest &= rest - 1;
-            let arrive = t + self.bound(at, j, t);
-            sum += delay(arrive, specs[j].ideal).millis();
+            let s = &specs[j];
+            let arrive = if visited & s.requires != s.requires {
+                // Its pickup is still to come: no earlier than by that pickup's leg and the
+                // ride from there.
+                let p = s.requires.trailing_zeros() as usize;
+                t + self.bound(at, p, t) + specs[p].direct
+            } else {
+                t + self.bound(at, j, t)
+            };
+            sum += delay(arrive, s.ideal).millis();
         }
         sum
     }
