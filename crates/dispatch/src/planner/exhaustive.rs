@@ -38,23 +38,22 @@
 //! **Cost bound.** With fixed times and [`COST_MIN_STOPS`] stops or more, a node is cut when
 //! its cost so far plus a lower bound of the delay still to come reaches the best cost found:
 //! every unvisited drop-off is reached no earlier than by its direct leg from the node's stop
-//! (the triangle inequality of shortest times), so its delay is at least that arrival's.
-//! Every completion then costs at least the best, is not strictly cheaper, and the search
-//! returns the same order. It is not one of the paper's techniques (those are about
-//! deadlines), and like the dominance table it serves every method. Measured: 20,000 random
-//! instances of up to 13 stops (the test `the_cost_bound_changes_no_order`) take 79.9 M search
-//! nodes instead of 234.4 M at arrival and 2.1 M instead of 15.2 M with the look-ahead; the
-//! paper grid's `original` 1,000 × 10 Ω 300 over 06:00–08:00, 4.98 M search nodes per epoch
-//! instead of 6.80 M, RTV 10.9 s instead of 13.0 s, the same `requests.csv`; paired whole runs
-//! (four pairs, medians) 0.942 of the wall time there and 0.983 on the full day's
-//! 17:30–18:00 (five pairs, the same `requests.csv`).
-//!
-//! A drop-off whose pickup is still to come is reached no earlier than by that pickup's leg
-//! and then the ride's shortest time `t*_r` (at least its direct leg, by the triangle
-//! inequality), so the bound counts it that way (a later session). The test above then
-//! takes 77.4 M and 1.89 M search nodes instead of 79.9 M and 2.1 M; the three `original`
-//! 10-seat Ω 300 cells of the paper grid over 06:00–12:00, 5.40 / 9.66 / 11.83 M search
-//! nodes per epoch instead of 5.49 / 10.00 / 12.23 M, with the same `requests.csv`.
+//! or, while its pickup is unvisited, by that pickup's leg and then the ride's shortest time
+//! `t*_r` (the triangle inequality of shortest times; the second is at least the first), so
+//! its delay is at least that arrival's. Every completion then costs at least the best, is
+//! not strictly cheaper, and the search returns the same order. It is not one of the paper's
+//! techniques (those are about deadlines), and like the dominance table it serves every
+//! method. Measured with the direct leg alone (its first version): 20,000 random instances
+//! of up to 13 stops (the test `the_cost_bound_changes_no_order`) take 79.9 M search nodes
+//! instead of 234.4 M at arrival and 2.1 M instead of 15.2 M with the look-ahead; the paper
+//! grid's `original` 1,000 × 10 Ω 300 over 06:00–08:00, 4.98 M search nodes per epoch instead
+//! of 6.80 M, RTV 10.9 s instead of 13.0 s, the same `requests.csv`; paired whole runs (four
+//! pairs, medians) 0.942 of the wall time there and 0.983 on the full day's 17:30–18:00
+//! (five pairs, the same `requests.csv`). Counting through the pickup (a later session): the
+//! test takes 77.4 M and 1.89 M nodes instead of 79.9 M and 2.1 M; the three `original`
+//! 10-seat Ω 300 cells of the paper grid over 06:00–12:00, 5.40 / 9.66 / 11.83 M search nodes
+//! per epoch instead of 5.49 / 10.00 / 12.23 M, with the same `requests.csv`; paired whole
+//! runs of 08:00–08:30 of the 3,000-vehicle cell (six pairs) 0.977 of the wall time.
 //!
 //! A node tries only the stops that are ready (unvisited, and a drop-off only once its
 //! pickup is visited), kept as a bit mask and walked lowest bit first, the same order as a
@@ -770,7 +769,8 @@ pub(crate) mod tests {
     /// The cost bound changes no order: 20,000 random instances of up to 13 stops, with both
     /// deadline checks, give the same order with and without it, never with more search
     /// nodes, and with fewer overall. Fails with the bound also counting the visited
-    /// drop-offs (a temporary mutation). The node counts are printed with `--nocapture`.
+    /// drop-offs, or with 60 s added to a drop-off counted through its pickup (temporary
+    /// mutations). The node counts are printed with `--nocapture`.
     #[test]
     fn the_cost_bound_changes_no_order() {
         let (nodes, feasible) = with_and_without(31, |with, times, search, pruning| {
