@@ -9,6 +9,14 @@
 //! lines (16 entries each) far more often than in the input's numbering, where a table this
 //! size (67 MB for Manhattan) costs a cache miss per lookup. The node → position map is 4
 //! bytes a node and stays in cache. The layout changes no answer.
+//!
+//! **Bulk scans.** [`TravelTimeOracle::tt_many_within`] (the candidate scan: every vehicle
+//! against the pool's origins, and the request–request reach) sorts the targets by column
+//! once and walks each origin's row front to back, instead of at the targets' scattered
+//! columns with a position lookup each. Same answers (the oracle cross-check compares them
+//! pair by pair); paired whole runs (`farm-bench`, medians) took 0.924 of the wall time on
+//! 08:00–08:20 of the paper grid's `original` 3,000 × 10 Ω 300 cell (six pairs) and 0.938 on
+//! the full day's 17:30–18:00 (five pairs), with the same `requests.csv`.
 
 use super::dijkstra::{Search, UNREACHED};
 use super::TravelTimeOracle;
@@ -112,6 +120,41 @@ impl TravelTimeOracle for MatrixOracle {
             };
             (t <= limit).then_some(t)
         }));
+    }
+
+    /// Row by row as the default does, but each row read in column order: the targets are
+    /// sorted once by their column, so a row is walked front to back (whole cache lines,
+    /// which the hardware prefetches) instead of at the targets' scattered columns, and no
+    /// target's column is looked up again per origin. The answers are the same, in target
+    /// order.
+    fn tt_many_within(
+        &self,
+        from: &[(NodeId, Seconds)],
+        to: &[(NodeId, Seconds)],
+    ) -> Vec<Vec<(u32, Seconds)>> {
+        let mut by_column: Vec<(u32, u32, Seconds)> = to
+            .iter()
+            .enumerate()
+            .map(|(k, &(b, deadline))| (self.pos(b.idx()) as u32, k as u32, deadline))
+            .collect();
+        by_column.sort_unstable_by_key(|&(p, k, _)| (p, k));
+        from.par_iter()
+            .map_init(Vec::new, |found: &mut Vec<(u32, Seconds)>, &(a, start)| {
+                let row = self.row(a);
+                found.clear();
+                for &(p, k, deadline) in &by_column {
+                    let t = match row[p as usize] {
+                        UNREACHED => Seconds::INFINITY,
+                        d => Seconds::from_millis(d as i64),
+                    };
+                    if t <= deadline - start {
+                        found.push((k, t));
+                    }
+                }
+                found.sort_unstable_by_key(|&(k, _)| k);
+                found.clone()
+            })
+            .collect()
     }
 
     #[inline]
