@@ -109,15 +109,21 @@ impl MatrixOracle {
     }
 }
 
+/// A table entry as a time (unreached: infinite).
+#[inline]
+fn seconds(d: u32) -> Seconds {
+    match d {
+        UNREACHED => Seconds::INFINITY,
+        d => Seconds::from_millis(d as i64),
+    }
+}
+
 impl TravelTimeOracle for MatrixOracle {
     fn tt_from_within(&self, a: NodeId, to: &[(NodeId, Seconds)], out: &mut Vec<Option<Seconds>>) {
         let row = self.row(a);
         out.clear();
         out.extend(to.iter().map(|&(b, limit)| {
-            let t = match row[self.pos(b.idx())] {
-                UNREACHED => Seconds::INFINITY,
-                d => Seconds::from_millis(d as i64),
-            };
+            let t = seconds(row[self.pos(b.idx())]);
             (t <= limit).then_some(t)
         }));
     }
@@ -135,34 +141,28 @@ impl TravelTimeOracle for MatrixOracle {
         let mut by_column: Vec<(u32, u32, Seconds)> = to
             .iter()
             .enumerate()
-            .map(|(k, &(b, deadline))| (self.pos(b.idx()) as u32, k as u32, deadline))
+            .map(|(k, &(b, deadline))| (self.pos[b.idx()], k as u32, deadline))
             .collect();
         by_column.sort_unstable_by_key(|&(p, k, _)| (p, k));
         from.par_iter()
-            .map_init(Vec::new, |found: &mut Vec<(u32, Seconds)>, &(a, start)| {
+            .map(|&(a, start)| {
                 let row = self.row(a);
-                found.clear();
-                for &(p, k, deadline) in &by_column {
-                    let t = match row[p as usize] {
-                        UNREACHED => Seconds::INFINITY,
-                        d => Seconds::from_millis(d as i64),
-                    };
-                    if t <= deadline - start {
-                        found.push((k, t));
-                    }
-                }
+                let mut found: Vec<(u32, Seconds)> = by_column
+                    .iter()
+                    .filter_map(|&(p, k, deadline)| {
+                        let t = seconds(row[p as usize]);
+                        (t <= deadline - start).then_some((k, t))
+                    })
+                    .collect();
                 found.sort_unstable_by_key(|&(k, _)| k);
-                found.clone()
+                found
             })
             .collect()
     }
 
     #[inline]
     fn tt(&self, a: NodeId, b: NodeId) -> Seconds {
-        match self.raw(a.idx(), b.idx()) {
-            UNREACHED => Seconds::INFINITY,
-            d => Seconds::from_millis(d as i64),
-        }
+        seconds(self.raw(a.idx(), b.idx()))
     }
 
     fn path(&self, a: NodeId, b: NodeId) -> Vec<NodeId> {
