@@ -161,19 +161,49 @@ pub fn candidates_among(
     out
 }
 
-/// RV edges of one request against the given candidate vehicles.
-pub fn request_edges(
+/// The RV edges of every request against the vehicles it is to be checked against
+/// (`check`, per request), planned vehicle by vehicle ([`Planner::plan_each`]: each vehicle's
+/// passengers' drop-offs are ordered once for all its candidate requests) and returned per
+/// request in the order of `check` (as each request checked its vehicles in turn before);
+/// with the search nodes spent.
+fn edges_by_vehicle(
     planner: &Planner<'_>,
     snap: &Snapshot,
-    req: PoolIdx,
-    cands: &[VehicleId],
-    nodes: &mut u64,
-) -> Vec<(VehicleId, Route)> {
-    let r = snap.request(req);
-    cands
+    check: &[Vec<VehicleId>],
+) -> (Vec<Vec<(VehicleId, Route)>>, u64) {
+    // Per vehicle, its requests (in pool order) and its place in each one's list.
+    let mut per_vehicle: Vec<Vec<(PoolIdx, u32)>> = vec![Vec::new(); snap.vehicles.len()];
+    for (r, vehicles) in check.iter().enumerate() {
+        for (k, v) in vehicles.iter().enumerate() {
+            per_vehicle[v.idx()].push((PoolIdx(r as u32), k as u32));
+        }
+    }
+    let planned: Vec<(Vec<Option<Route>>, u64)> = per_vehicle
+        .par_iter()
+        .enumerate()
+        .map(|(v, list)| {
+            let mut n = 0;
+            let reqs: Vec<&PoolRequest> = list.iter().map(|&(r, _)| snap.request(r)).collect();
+            let routes = planner.plan_each(snap.vehicle(VehicleId(v as u32)), &reqs, &mut n);
+            (routes, n)
+        })
+        .collect();
+    let mut slots: Vec<Vec<Option<(VehicleId, Route)>>> = check
         .iter()
-        .filter_map(|&v| planner.plan(snap.vehicle(v), &[r], nodes).map(|rt| (v, rt)))
-        .collect()
+        .map(|vehicles| vehicles.iter().map(|_| None).collect())
+        .collect();
+    let mut nodes = 0;
+    for (v, (list, (routes, n))) in per_vehicle.iter().zip(planned).enumerate() {
+        nodes += n;
+        for (&(r, k), route) in list.iter().zip(routes) {
+            slots[r.idx()][k as usize] = route.map(|route| (VehicleId(v as u32), route));
+        }
+    }
+    let edges = slots
+        .into_iter()
+        .map(|s| s.into_iter().flatten().collect())
+        .collect();
+    (edges, nodes)
 }
 
 /// Per request `a`, the requests `b` whose origin an empty vehicle starting from `a`'s origin
@@ -442,19 +472,7 @@ pub fn build(
         ..Default::default()
     };
     let (rv, nodes): (Vec<Vec<(VehicleId, Route)>>, u64) = match cfg.techniques.partition {
-        Partition::None => {
-            let per: Vec<(Vec<(VehicleId, Route)>, u64)> = (0..snap.requests.len() as u32)
-                .into_par_iter()
-                .map(|r| {
-                    let mut n = 0;
-                    let r = PoolIdx(r);
-                    let e = request_edges(planner, snap, r, &check[r.idx()], &mut n);
-                    (e, n)
-                })
-                .collect();
-            let nodes = per.iter().map(|p| p.1).sum();
-            (per.into_iter().map(|p| p.0).collect(), nodes)
-        }
+        Partition::None => edges_by_vehicle(planner, snap, &check),
         kind => {
             let k = if cfg.tuning.workers > 0 {
                 cfg.tuning.workers

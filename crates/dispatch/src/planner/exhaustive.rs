@@ -105,7 +105,10 @@ struct Label {
 /// searches are told apart by the search number, so the table is never cleared.
 pub(crate) struct Memo {
     slots: Vec<Label>,
+    /// The search whose labels match.
     search: u32,
+    /// The last number given to a search (never given again before the table is cleared).
+    issued: u32,
 }
 
 impl Memo {
@@ -113,17 +116,27 @@ impl Memo {
         Memo {
             slots: vec![Label::default(); MEMO_SLOTS],
             search: 0,
+            issued: 0,
         }
     }
 
-    /// Starts a new search: every label in the table becomes stale.
-    fn begin(&mut self) {
-        self.search = self.search.wrapping_add(1);
-        if self.search == 0 {
+    /// Starts a new search: every label in the table becomes stale. Returns the search's
+    /// number (for [`Memo::resume`]).
+    fn begin(&mut self) -> u32 {
+        self.issued = self.issued.wrapping_add(1);
+        if self.issued == 0 {
             // After 2^32 searches a stale label could match again: clear them once.
             self.slots.fill(Label::default());
-            self.search = 1;
+            self.issued = 1;
         }
+        self.search = self.issued;
+        self.search
+    }
+
+    /// Goes on with search `search` (a number [`Memo::begin`] gave): its labels match again,
+    /// the others' do not.
+    fn resume(&mut self, search: u32) {
+        self.search = search;
     }
 
     #[inline(always)]
@@ -347,8 +360,14 @@ impl Dfs<'_> {
     /// shortest time after it (the triangle inequality of shortest times).
     #[inline(always)]
     fn delay_bound(&mut self, at: usize, t: Seconds, visited: u32) -> i64 {
+        self.delay_bound_over(at, t, visited, self.dropoffs)
+    }
+
+    /// [`Dfs::delay_bound`]'s sum over the drop-offs of `mask` only.
+    #[inline(always)]
+    fn delay_bound_over(&mut self, at: usize, t: Seconds, visited: u32, mask: u32) -> i64 {
         let specs = self.specs;
-        let mut rest = self.dropoffs & !visited;
+        let mut rest = mask & !visited;
         let mut sum = 0;
         while rest != 0 {
             let j = rest.trailing_zeros() as usize;
@@ -388,8 +407,14 @@ impl Dfs<'_> {
     /// queries means a full label where the pickup's leg needs only a pruned one.
     #[inline(always)]
     fn lookahead(&mut self, at: usize, t: Seconds, visited: u32) -> bool {
+        self.lookahead_from(at, t, visited, 0)
+    }
+
+    /// [`Dfs::lookahead`] over the stops from `first` on only.
+    #[inline(always)]
+    fn lookahead_from(&mut self, at: usize, t: Seconds, visited: u32, first: usize) -> bool {
         let specs = self.specs;
-        for (j, s) in specs.iter().enumerate() {
+        for (j, s) in specs.iter().enumerate().skip(first) {
             if visited & (1 << j) != 0 {
                 continue;
             }
@@ -464,66 +489,322 @@ fn search_with(
     tables: Tables<'_>,
     variant: Variant,
 ) -> Option<[u8; MAX_STOPS]> {
-    let n = specs.len();
-    let cost_bound = variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS;
     let Tables { legs, mut memo } = tables;
     if let Some(m) = memo.as_deref_mut() {
         m.begin();
     }
-    let mut d = Dfs {
-        times,
-        specs,
-        v,
-        legs,
-        fixed: times.is_fixed(),
-        keys: if times.is_fixed() {
-            Vec::new()
-        } else {
-            vec![0; (n + 1) * n]
-        },
-        bounds: if times.is_fixed() {
-            Vec::new()
-        } else {
-            vec![UNKNOWN; (n + 1) * n]
-        },
-        cap: u32::from(v.capacity),
-        look_ahead: pruning == Pruning::LookAhead,
-        through_pickups: variant.through_pickups,
-        memo,
-        unlocks: [0; MAX_STOPS],
-        dropoffs: if cost_bound {
-            specs
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| !s.pickup)
-                .fold(0, |m, (j, _)| m | 1 << j)
-        } else {
-            0
-        },
-        cost_bound,
-        best: i64::MAX,
-        best_order: [0; MAX_STOPS],
-        cur: [0; MAX_STOPS],
-        found: false,
-        nodes: 0,
-    };
+    let mut d = Dfs::new(times, v, specs, pruning, (legs, memo), variant);
+    let n = specs.len();
     // The look-ahead also applies to the start state.
     let start_ok = !d.look_ahead || d.lookahead(n, v.time, 0);
     if start_ok {
-        let mut ready = 0;
-        for (j, s) in specs.iter().enumerate() {
-            if s.requires == 0 {
-                ready |= 1 << j;
+        let ready = d.ready_at_start();
+        d.go(0, n, v.time, v.load(), (0, ready), 0);
+    }
+    *nodes += d.nodes;
+    d.found.then_some(d.best_order)
+}
+
+impl<'a> Dfs<'a> {
+    /// A search of `specs` for `v` writing into `legs` (and `memo`), not yet started.
+    fn new(
+        times: &'a Times<'a>,
+        v: &'a VehicleState,
+        specs: &'a [Spec],
+        pruning: Pruning,
+        (legs, memo): (&'a mut [i64], Option<&'a mut Memo>),
+        variant: Variant,
+    ) -> Self {
+        let n = specs.len();
+        let cost_bound = variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS;
+        let mut d = Dfs {
+            times,
+            specs,
+            v,
+            legs,
+            fixed: times.is_fixed(),
+            keys: if times.is_fixed() {
+                Vec::new()
             } else {
+                vec![0; (n + 1) * n]
+            },
+            bounds: if times.is_fixed() {
+                Vec::new()
+            } else {
+                vec![UNKNOWN; (n + 1) * n]
+            },
+            cap: u32::from(v.capacity),
+            look_ahead: pruning == Pruning::LookAhead,
+            through_pickups: variant.through_pickups,
+            memo,
+            unlocks: [0; MAX_STOPS],
+            dropoffs: if cost_bound {
+                specs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, s)| !s.pickup)
+                    .fold(0, |m, (j, _)| m | 1 << j)
+            } else {
+                0
+            },
+            cost_bound,
+            best: i64::MAX,
+            best_order: [0; MAX_STOPS],
+            cur: [0; MAX_STOPS],
+            found: false,
+            nodes: 0,
+        };
+        for (j, s) in specs.iter().enumerate() {
+            if s.requires != 0 {
                 // A drop-off waits for one stop, its pickup.
                 debug_assert_eq!(s.requires.count_ones(), 1);
                 d.unlocks[s.requires.trailing_zeros() as usize] |= 1 << j;
             }
         }
-        d.go(0, n, v.time, v.load(), (0, ready), 0);
+        d
     }
-    *nodes += d.nodes;
-    d.found.then_some(d.best_order)
+
+    /// The stops that may come first: those that wait for no other.
+    fn ready_at_start(&self) -> u32 {
+        self.specs
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.requires == 0)
+            .fold(0, |m, (j, _)| m | 1 << j)
+    }
+}
+
+/// The orders [`search`] returns for each stop list of `each`, in one search.
+///
+/// Every list is one vehicle's passengers' drop-offs (the same `m` stops, first) and then one
+/// request's pickup and drop-off, as the RV step asks them: that vehicle with each of its
+/// candidate requests alone. Each of those searches first walks the orders of the drop-offs
+/// alone until it picks its request up, and that part of every search is the same tree (the
+/// same stops, times and costs). Here it is walked once ([`Each::go`]), and at every node of it
+/// each request still alive there tries its pickup next, as its own search would after the
+/// drop-offs, and searches on alone ([`Dfs::go`]). For each request the orders come in the
+/// order of its own search; every cut is one that search makes or one valid for it (a
+/// request is left out below a node by its own deadlines, best cost and cost bound; a
+/// dominance label over drop-offs alone holds for every request), so each returns the order
+/// its own search returns. Fixed times only.
+pub(crate) fn search_each(
+    times: &Times<'_>,
+    v: &VehicleState,
+    each: &[Vec<Spec>],
+    pruning: Pruning,
+    nodes: &mut u64,
+) -> Vec<Option<[u8; MAX_STOPS]>> {
+    let Some(first) = each.first() else {
+        return Vec::new();
+    };
+    let n = first.len();
+    debug_assert!(times.is_fixed() && n >= 2);
+    debug_assert!(each.iter().all(|e| e.len() == n && e[n - 2].pickup));
+    let m = n - 2;
+    let dominance = n >= MEMO_MIN_STOPS;
+    let mut own = None;
+    MEMO.with(|cell| {
+        let mut borrowed = cell.try_borrow_mut();
+        let memo: Option<&mut Memo> = match (&mut borrowed, dominance) {
+            (_, false) => None,
+            (Ok(memo), true) => Some(&mut **memo),
+            (Err(_), true) => Some(own.insert(Memo::new())),
+        };
+        let mut legs: Vec<Vec<i64>> = each.iter().map(|_| vec![UNKNOWN; (n + 1) * n]).collect();
+        let mut base_legs = vec![UNKNOWN; (m + 1) * m];
+        let variant = Variant::FULL;
+        let mut memo = memo;
+        let prefix = memo.as_deref_mut().map_or(0, Memo::begin);
+        let mut requests: Vec<Dfs<'_>> = Vec::with_capacity(each.len());
+        let mut searches = Vec::with_capacity(each.len());
+        for (specs, legs) in each.iter().zip(legs.iter_mut()) {
+            searches.push(memo.as_deref_mut().map_or(0, Memo::begin));
+            requests.push(Dfs::new(times, v, specs, pruning, (legs, None), variant));
+        }
+        if let Some(m) = memo.as_deref_mut() {
+            m.resume(prefix);
+        }
+        let base = Dfs::new(
+            times,
+            v,
+            &first[..m],
+            pruning,
+            (&mut base_legs, memo),
+            variant,
+        );
+        let mut e = Each {
+            cost_bound: requests[0].cost_bound,
+            base,
+            requests,
+            searches,
+            prefix,
+            alive: Vec::new(),
+        };
+        // The look-ahead also applies to the start state, each request's as its own.
+        for (k, r) in e.requests.iter_mut().enumerate() {
+            if !r.look_ahead || r.lookahead(n, v.time, 0) {
+                e.alive.push(k as u32);
+            }
+        }
+        let ready = e.base.ready_at_start();
+        let hi = e.alive.len();
+        if hi > 0 {
+            e.go(0, m, v.time, v.load(), (0, ready), 0, (0, hi));
+        }
+        *nodes += e.base.nodes + e.requests.iter().map(|r| r.nodes).sum::<u64>();
+        e.requests
+            .iter()
+            .map(|r| r.found.then_some(r.best_order))
+            .collect()
+    })
+}
+
+/// The shared walk of [`search_each`]: a search over the drop-offs alone, and each request's
+/// own search.
+struct Each<'a> {
+    /// The search over the drop-offs (its stops are each list's first `m`; its start is
+    /// origin `m`); it holds the dominance table while no request's search does.
+    base: Dfs<'a>,
+    /// Per request, its own search (stops: the drop-offs, then its pickup `m` and drop-off
+    /// `m + 1`; start origin `m + 2`).
+    requests: Vec<Dfs<'a>>,
+    /// Per request, its search's number in the dominance table.
+    searches: Vec<u32>,
+    /// The number in the dominance table of the labels over drop-offs alone.
+    prefix: u32,
+    /// The requests alive at each node on the current path, one range each (see [`Each::go`]).
+    alive: Vec<u32>,
+    /// Whether the searches use the cost bound (all or none: they have as many stops).
+    cost_bound: bool,
+}
+
+impl Each<'_> {
+    /// Searches on from drop-off `at` (or the start, `m`), reached at `time` with `load`
+    /// seats taken, having visited the drop-offs `visited` at `cost`, for the requests
+    /// `alive[lo..hi]`: first every drop-off next (in index order), then each request's
+    /// pickup next, as each request's own search tries them.
+    #[allow(clippy::too_many_arguments)]
+    fn go(
+        &mut self,
+        depth: usize,
+        at: usize,
+        time: Seconds,
+        load: u32,
+        (visited, ready): (u32, u32),
+        cost: i64,
+        (lo, hi): (usize, usize),
+    ) {
+        let specs = self.base.specs;
+        let m = specs.len();
+        let mut rest = ready;
+        while rest != 0 {
+            let i = rest.trailing_zeros() as usize;
+            let bit = 1u32 << i;
+            rest &= !bit;
+            let s = &specs[i];
+            self.base.nodes += 1;
+            let t = time + self.base.leg(at, i, time);
+            if t > s.deadline {
+                continue;
+            }
+            let c = cost + delay(t, s.ideal).millis();
+            let next = visited | bit;
+            if depth > 0 {
+                if let Some(memo) = self.base.memo.as_deref_mut() {
+                    if memo.dominated(next, i, t.millis(), c) {
+                        continue;
+                    }
+                }
+            }
+            if self.base.look_ahead && !self.base.lookahead(i, t, next) {
+                continue;
+            }
+            // The drop-offs' part of every request's cost bound.
+            let shared = if self.cost_bound {
+                self.base.delay_bound_over(i, t, next, (1 << m) - 1)
+            } else {
+                0
+            };
+            let from = self.alive.len();
+            for k in lo..hi {
+                let r = self.alive[k];
+                let d = &mut self.requests[r as usize];
+                if c >= d.best {
+                    continue;
+                }
+                if d.look_ahead && !d.lookahead_from(i, t, next, m) {
+                    continue;
+                }
+                if self.cost_bound
+                    && d.best < i64::MAX
+                    && c + shared + d.delay_bound_over(i, t, next, 1 << (m + 1)) >= d.best
+                {
+                    continue;
+                }
+                self.alive.push(r);
+            }
+            let to = self.alive.len();
+            if to > from {
+                self.base.cur[depth] = i as u8;
+                let l = load - u32::from(s.seats);
+                self.go(depth + 1, i, t, l, (next, ready & !bit), c, (from, to));
+            }
+            self.alive.truncate(from);
+        }
+        // Then each request's pickup, and its own search from there.
+        let start = if at == m { m + 2 } else { at };
+        for k in lo..hi {
+            let r = self.alive[k] as usize;
+            self.pickup_next(r, depth, (start, time, load), (visited, ready), cost);
+        }
+    }
+
+    /// Request `r`'s own search at this node tries its pickup (stop `m`) next and, if it
+    /// passes, searches on.
+    fn pickup_next(
+        &mut self,
+        r: usize,
+        depth: usize,
+        (at, time, load): (usize, Seconds, u32),
+        (visited, ready): (u32, u32),
+        cost: i64,
+    ) {
+        let m = self.base.specs.len();
+        let d = &mut self.requests[r];
+        let s = &d.specs[m];
+        if load + u32::from(s.seats) > d.cap {
+            return;
+        }
+        d.nodes += 1;
+        let t = time + d.leg(at, m, time);
+        if t > s.deadline || cost >= d.best {
+            return;
+        }
+        let next = visited | 1 << m;
+        let memo = self.base.memo.take();
+        d.memo = memo;
+        if let Some(memo) = d.memo.as_deref_mut() {
+            memo.resume(self.searches[r]);
+        }
+        let cut = (depth > 0
+            && d.memo
+                .as_deref_mut()
+                .is_some_and(|memo| memo.dominated(next, m, t.millis(), cost)))
+            || (d.look_ahead && !d.lookahead(m, t, next))
+            || (d.cost_bound && d.best < i64::MAX && cost + d.delay_bound(m, t, next) >= d.best);
+        if !cut {
+            d.cur[..depth].copy_from_slice(&self.base.cur[..depth]);
+            d.cur[depth] = m as u8;
+            let l = load + u32::from(s.seats);
+            let ready = (ready & !(1 << m)) | d.unlocks[m];
+            d.go(depth + 1, m, t, l, (next, ready), cost);
+        }
+        let mut memo = d.memo.take();
+        if let Some(memo) = memo.as_deref_mut() {
+            memo.resume(self.prefix);
+        }
+        self.base.memo = memo;
+    }
 }
 
 #[cfg(test)]
@@ -791,5 +1072,80 @@ pub(crate) mod tests {
         eprintln!(
             "search nodes with and without the cost bound (at arrival, look-ahead): {nodes:?}"
         );
+    }
+}
+
+#[cfg(test)]
+mod each_tests {
+    use super::tests::{grid, instance, Lcg};
+    use super::*;
+
+    /// One search per request of `reqs` for `v`, each as [`search`] runs it.
+    fn one_by_one(
+        times: &Times<'_>,
+        v: &VehicleState,
+        each: &[Vec<Spec>],
+        pruning: Pruning,
+    ) -> (Vec<Option<Vec<u8>>>, u64) {
+        let mut nodes = 0;
+        let orders = each
+            .iter()
+            .map(|specs| {
+                search(times, v, specs, pruning, &mut nodes).map(|o| o[..specs.len()].to_vec())
+            })
+            .collect();
+        (orders, nodes)
+    }
+
+    /// The shared search returns, for every request, the order its own search returns: on
+    /// 3,000 random vehicles (0–9 passengers, 1–10 seats) with 1–12 requests each, with
+    /// both deadline checks. Over all of them it spends fewer search nodes.
+    #[test]
+    fn the_shared_search_returns_each_requests_order() {
+        let o = grid();
+        let times = Times::fixed(o.as_ref());
+        let mut rng = Lcg(41);
+        let mut nodes = [[0u64; 2]; 2];
+        let mut feasible = 0usize;
+        let mut total = 0usize;
+        for i in 0..3_000 {
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (10, 12, 10));
+            let each: Vec<Vec<Spec>> = reqs
+                .iter()
+                .map(|r| super::super::specs(&times, &v, &[r]).expect("few stops"))
+                .collect();
+            if v.load() > u32::from(v.capacity) {
+                continue;
+            }
+            for (p, pruning) in [Pruning::AtArrival, Pruning::LookAhead]
+                .into_iter()
+                .enumerate()
+            {
+                let (alone, n_alone) = one_by_one(&times, &v, &each, pruning);
+                let mut n_shared = 0;
+                let shared: Vec<Option<Vec<u8>>> =
+                    search_each(&times, &v, &each, pruning, &mut n_shared)
+                        .into_iter()
+                        .zip(&each)
+                        .map(|(o, specs)| o.map(|o| o[..specs.len()].to_vec()))
+                        .collect();
+                assert_eq!(shared, alone, "instance {i}, {pruning:?}");
+                nodes[p][0] += n_shared;
+                nodes[p][1] += n_alone;
+                feasible += alone.iter().filter(|o| o.is_some()).count();
+                total += alone.len();
+            }
+        }
+        assert!(
+            feasible > total / 10 && feasible < total * 9 / 10,
+            "{feasible} of {total}"
+        );
+        for [shared, alone] in nodes {
+            assert!(
+                shared < alone,
+                "search nodes: {shared} shared, {alone} one by one"
+            );
+        }
+        eprintln!("search nodes shared / one by one (at arrival, look-ahead): {nodes:?}");
     }
 }

@@ -223,6 +223,38 @@ impl<'a> Planner<'a> {
         Some(materialise(self.times, v, &specs, &order[..specs.len()]))
     }
 
+    /// [`Planner::plan`] of `v` with each of `reqs` alone, in the order given: the same
+    /// routes, with fixed times from one search ([`exhaustive::search_each`]) that walks the
+    /// orders of `v`'s passengers' drop-offs once for all of them.
+    pub fn plan_each(
+        &self,
+        v: &VehicleState,
+        reqs: &[&PoolRequest],
+        nodes: &mut u64,
+    ) -> Vec<Option<Route>> {
+        let stops = v.onboard.len() + 2;
+        let shared = self.times.is_fixed()
+            && reqs.len() > 1
+            && stops <= MAX_STOPS
+            && stops <= self.cfg.exhaustive_max_stops
+            && v.load() <= u32::from(v.capacity);
+        if !shared {
+            return reqs.iter().map(|r| self.plan(v, &[r], nodes)).collect();
+        }
+        let each: Vec<Vec<Spec>> = reqs
+            .iter()
+            .filter_map(|r| specs(self.times, v, &[r]))
+            .collect();
+        debug_assert_eq!(each.len(), reqs.len());
+        let orders = exhaustive::search_each(self.times, v, &each, self.pruning, nodes);
+        each.iter()
+            .zip(orders)
+            .map(|(specs, order)| {
+                order.map(|o| materialise(self.times, v, specs, &o[..specs.len()]))
+            })
+            .collect()
+    }
+
     /// Whether [`Planner::plan`] would find a route, without building it.
     pub fn feasible(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> bool {
         self.order(v, reqs, nodes).is_some()
