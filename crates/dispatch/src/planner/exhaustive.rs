@@ -227,6 +227,8 @@ struct Dfs<'a> {
     cur: [u8; MAX_STOPS],
     found: bool,
     nodes: u64,
+    /// Legs asked of the travel times so far (with fixed times).
+    asked: u32,
 }
 
 impl Dfs<'_> {
@@ -238,6 +240,7 @@ impl Dfs<'_> {
         if self.fixed {
             if self.legs[k] == UNKNOWN {
                 self.legs[k] = self.ask(from, to, depart).millis();
+                self.asked += 1;
             }
             return Seconds::from_millis(self.legs[k]);
         }
@@ -553,6 +556,7 @@ impl<'a> Dfs<'a> {
             cur: [0; MAX_STOPS],
             found: false,
             nodes: 0,
+            asked: 0,
         };
         for (j, s) in specs.iter().enumerate() {
             if s.requires != 0 {
@@ -636,6 +640,7 @@ pub(crate) fn search_each(
             cost_bound: requests[0].cost_bound,
             base,
             requests,
+            seeded: vec![0; searches.len()],
             searches,
             prefix,
             alive: Vec::new(),
@@ -670,12 +675,36 @@ struct Each<'a> {
     requests: Vec<Dfs<'a>>,
     /// Per request, its search's number in the dominance table.
     searches: Vec<u32>,
+    /// Per request, how many legs the drop-offs' search had asked when they were last copied
+    /// into the request's leg table.
+    seeded: Vec<u32>,
     /// The number in the dominance table of the labels over drop-offs alone.
     prefix: u32,
     /// The requests alive at each node on the current path, one range each (see [`Each::go`]).
     alive: Vec<u32>,
     /// Whether the searches use the cost bound (all or none: they have as many stops).
     cost_bound: bool,
+}
+
+impl Each<'_> {
+    /// Copies the legs the drop-offs' search knows into request `r`'s leg table (its start
+    /// row is origin `m + 2` there, `m` in the drop-offs' own), so that its search does not
+    /// ask them of the travel times again.
+    fn seed(&mut self, r: usize) {
+        let m = self.base.specs.len();
+        let d = &mut self.requests[r];
+        for from in 0..=m {
+            let row = if from == m { m + 2 } else { from };
+            let known = &self.base.legs[from * m..from * m + m];
+            let own = &mut d.legs[row * (m + 2)..row * (m + 2) + m];
+            for (o, &k) in own.iter_mut().zip(known) {
+                if *o == UNKNOWN {
+                    *o = k;
+                }
+            }
+        }
+        self.seeded[r] = self.base.asked;
+    }
 }
 
 impl Each<'_> {
@@ -770,6 +799,9 @@ impl Each<'_> {
         cost: i64,
     ) {
         let m = self.base.specs.len();
+        if self.seeded[r] != self.base.asked {
+            self.seed(r);
+        }
         let d = &mut self.requests[r];
         let s = &d.specs[m];
         if load + u32::from(s.seats) > d.cap {
