@@ -62,6 +62,38 @@
 //! 9 or more stops with the cost of a cheapest-insertion order (exact with the bound one
 //! millisecond above it): 1.057 of the wall time, 1.051 from 11 stops; the dominance table
 //! from 6 stops for searches without the look-ahead (1.008, within the noise).
+//!
+//! **One search per vehicle in the RV step** ([`search_each`], a later session). The RV step
+//! plans each vehicle with each of its candidate requests alone: stop lists that share the
+//! vehicle's passengers' drop-offs (indices `0..m`) and end in one request's pickup `m` and
+//! drop-off `m + 1`. Each of those searches tries, at every node before its pickup, the
+//! drop-offs first and its pickup last, so its nodes over the drop-offs alone form the same
+//! tree in every one of them (same stops, times, costs). The shared search walks that tree
+//! once; at each of its nodes each request still alive tries its pickup and searches on
+//! alone. A request is left out below a node only by its own deadline checks, best cost and
+//! cost bound, and a dominance label over the drop-offs alone holds for every request (the
+//! earlier node's completions were searched for each request, or that request was already
+//! out there for one of those reasons), so each request gets the order its own search
+//! returns. Each request's search numbers its labels apart and starts from the legs the
+//! shared walk has asked. Measured: 3,000 random vehicles of 0–9 passengers with 1–12
+//! requests each (the test `the_shared_search_returns_each_requests_order`) take 12.13 M
+//! search nodes instead of 12.75 M at arrival and 0.222 M instead of 0.316 M with the
+//! look-ahead; on the real state of `crates/sim/tests/rv_shared.rs` (the `original`
+//! 1,000 × 10 Ω 300 cell at 08:06, 22,559 checks) 0.670 M instead of 0.949 M at arrival and
+//! 0.138 M instead of 0.179 M with the look-ahead, every edge the same. Starting each
+//! request's legs from the walk's: 8.38 M legs asked instead of 12.46 M over 08:00–08:15 of
+//! that cell (one thread). In the paper grid's three `original` 10-seat Ω 300 rows, with
+//! the same `requests.csv`, the RV step took 0.70–0.78 of its time with 1,000 vehicles and
+//! 0.81–0.92 with 2,000 and 3,000 (runs before and after on a drifting host); on the full
+//! day's 4-seat vehicles, even (paired, 17:30–18:00).
+//!
+//! Tried and dropped for searches of 8 stops or more (08:00–08:20 of the `original`
+//! 3,000-vehicle cell, the same `requests.csv`): a feasibility pass first (depth-first to the
+//! first feasible order with time-only dominance labels, then the cheapest search seeded
+//! with its cost), 6.06 M search nodes per epoch against 5.85 M, since time-only labels cut
+//! the infeasible searches barely (116.7 M against 118.0 M nodes); and trying ready stops by
+//! deadline instead of index, 194 M and 127 M nodes in feasible and infeasible searches
+//! against 178 M and 118 M.
 
 use super::{delay, first_leg, leg, Spec, MAX_STOPS};
 use crate::config::Pruning;
