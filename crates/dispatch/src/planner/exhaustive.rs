@@ -141,6 +141,8 @@ pub(crate) struct Memo {
     search: u32,
     /// The last number given to a search (never given again before the table is cleared).
     issued: u32,
+    /// The current search's salt (see [`Memo::slot`]).
+    salt: u32,
 }
 
 impl Memo {
@@ -149,6 +151,7 @@ impl Memo {
             slots: vec![Label::default(); MEMO_SLOTS],
             search: 0,
             issued: 0,
+            salt: 0,
         }
     }
 
@@ -162,18 +165,25 @@ impl Memo {
             self.issued = 1;
         }
         self.search = self.issued;
+        self.salt = 0;
         self.search
     }
 
-    /// Goes on with search `search` (a number [`Memo::begin`] gave): its labels match again,
-    /// the others' do not.
-    fn resume(&mut self, search: u32) {
+    /// Goes on with search `search` (a number [`Memo::begin`] gave), whose labels go with
+    /// salt `salt` (see [`Memo::slot`]): its labels match again, the others' do not.
+    fn resume(&mut self, search: u32, salt: u32) {
         self.search = search;
+        self.salt = salt;
     }
 
     #[inline(always)]
-    fn slot(visited: u32, last: usize) -> usize {
-        let key = (u64::from(visited) << 5) | last as u64;
+    fn slot(salt: u32, visited: u32, last: usize) -> usize {
+        // The salt is part of the key: the searches of one shared walk ([`search_each`])
+        // run side by side with the same stop numbering, and would otherwise take each
+        // other's slots label for label. It is their place in the walk (0 for every other
+        // search), not their number, so that where a label goes, and so which labels a
+        // search keeps, does not depend on the searches its thread ran before.
+        let key = (u64::from(salt) << 37) ^ ((u64::from(visited) << 5) | last as u64);
         (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - MEMO_SLOTS.trailing_zeros())) as usize
     }
 
@@ -181,7 +191,7 @@ impl Memo {
     /// there no later and no dearer; if not, this label is remembered in its place.
     #[inline(always)]
     fn dominated(&mut self, visited: u32, last: usize, time: i64, cost: i64) -> bool {
-        let l = &mut self.slots[Self::slot(visited, last)];
+        let l = &mut self.slots[Self::slot(self.salt, visited, last)];
         if l.search == self.search
             && l.visited == visited
             && usize::from(l.last) == last
@@ -612,16 +622,19 @@ impl<'a> Dfs<'a> {
 
 /// The orders [`search`] returns for each stop list of `each`, in one search.
 ///
-/// Every list is one vehicle's passengers' drop-offs (the same `m` stops, first) and then one
-/// request's pickup and drop-off, as the RV step asks them: that vehicle with each of its
-/// candidate requests alone. Each of those searches first walks the orders of the drop-offs
-/// alone until it picks its request up, and that part of every search is the same tree (the
-/// same stops, times and costs). Here it is walked once ([`Each::go`]), and at every node of it
+/// Every list has the same first `m` stops (the shared stops: one vehicle's passengers'
+/// drop-offs, and possibly the pickups and drop-offs of requests the lists share) and then
+/// one request's pickup and drop-off: the RV step's checks of a vehicle with each candidate
+/// request alone (trips that extend one trip by one request each have this form too; the RTV
+/// step does not use it yet). Each of those searches, at every node before its last
+/// request's pickup, tries the shared stops first (their indices are lower) and that pickup
+/// last, so its nodes over the shared stops form the same tree in every one (the same stops,
+/// times and costs). Here that tree is walked once ([`Each::go`]), and at every node of it
 /// each request still alive there tries its pickup next, as its own search would after the
-/// drop-offs, and searches on alone ([`Dfs::go`]). For each request the orders come in the
-/// order of its own search; every cut is one that search makes or one valid for it (a
+/// shared stops, and searches on alone ([`Dfs::go`]). For each request the orders come in
+/// the order of its own search; every cut is one that search makes or one valid for it (a
 /// request is left out below a node by its own deadlines, best cost and cost bound; a
-/// dominance label over drop-offs alone holds for every request), so each returns the order
+/// dominance label over the shared stops holds for every request), so each returns the order
 /// its own search returns. Fixed times only.
 pub(crate) fn search_each(
     times: &Times<'_>,
@@ -658,7 +671,7 @@ pub(crate) fn search_each(
             requests.push(Dfs::new(times, v, specs, pruning, (legs, None), variant));
         }
         if let Some(m) = memo.as_deref_mut() {
-            m.resume(prefix);
+            m.resume(prefix, 0);
         }
         let base = Dfs::new(
             times,
@@ -670,6 +683,11 @@ pub(crate) fn search_each(
         );
         let mut e = Each {
             cost_bound: requests[0].cost_bound,
+            base_dropoffs: first[..m]
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| !s.pickup)
+                .fold(0, |mask, (j, _)| mask | 1 << j),
             base,
             requests,
             seeded: vec![0; searches.len()],
@@ -696,32 +714,34 @@ pub(crate) fn search_each(
     })
 }
 
-/// The shared walk of [`search_each`]: a search over the drop-offs alone, and each request's
-/// own search.
+/// The shared walk of [`search_each`]: a search over the shared stops alone, and each
+/// request's own search.
 struct Each<'a> {
-    /// The search over the drop-offs (its stops are each list's first `m`; its start is
-    /// origin `m`); it holds the dominance table while no request's search does.
+    /// The search over the shared stops (each list's first `m`; its start is origin `m`);
+    /// it holds the dominance table while no request's search does.
     base: Dfs<'a>,
-    /// Per request, its own search (stops: the drop-offs, then its pickup `m` and drop-off
+    /// Per request, its own search (stops: the shared ones, then its pickup `m` and drop-off
     /// `m + 1`; start origin `m + 2`).
     requests: Vec<Dfs<'a>>,
     /// Per request, its search's number in the dominance table.
     searches: Vec<u32>,
-    /// Per request, how many legs the drop-offs' search had asked when they were last copied
-    /// into the request's leg table.
+    /// Per request, how many legs the shared stops' search had asked when they were last
+    /// copied into the request's leg table.
     seeded: Vec<u32>,
-    /// The number in the dominance table of the labels over drop-offs alone.
+    /// The number in the dominance table of the labels over the shared stops alone.
     prefix: u32,
     /// The requests alive at each node on the current path, one range each (see [`Each::go`]).
     alive: Vec<u32>,
     /// Whether the searches use the cost bound (all or none: they have as many stops).
     cost_bound: bool,
+    /// The drop-offs among the shared stops, as a bit mask.
+    base_dropoffs: u32,
 }
 
 impl Each<'_> {
-    /// Copies the legs the drop-offs' search knows into request `r`'s leg table (its start
-    /// row is origin `m + 2` there, `m` in the drop-offs' own), so that its search does not
-    /// ask them of the travel times again.
+    /// Copies the legs the shared stops' search knows into request `r`'s leg table (its
+    /// start row is origin `m + 2` there, `m` in the shared search's own), so that its search
+    /// does not ask them of the travel times again.
     fn seed(&mut self, r: usize) {
         let m = self.base.specs.len();
         let d = &mut self.requests[r];
@@ -740,10 +760,11 @@ impl Each<'_> {
 }
 
 impl Each<'_> {
-    /// Searches on from drop-off `at` (or the start, `m`), reached at `time` with `load`
-    /// seats taken, having visited the drop-offs `visited` at `cost`, for the requests
-    /// `alive[lo..hi]`: first every drop-off next (in index order), then each request's
-    /// pickup next, as each request's own search tries them.
+    /// Searches on from shared stop `at` (or the start, `m`), reached at `time` with `load`
+    /// seats taken, having visited the shared stops `visited` at `cost`, with `ready` the
+    /// shared stops that may come next, for the requests `alive[lo..hi]`: first every ready
+    /// shared stop next (in index order), then each request's pickup next, as each
+    /// request's own search tries them.
     #[allow(clippy::too_many_arguments)]
     fn go(
         &mut self,
@@ -763,12 +784,19 @@ impl Each<'_> {
             let bit = 1u32 << i;
             rest &= !bit;
             let s = &specs[i];
+            if s.pickup && load + u32::from(s.seats) > self.base.cap {
+                continue;
+            }
             self.base.nodes += 1;
             let t = time + self.base.leg(at, i, time);
             if t > s.deadline {
                 continue;
             }
-            let c = cost + delay(t, s.ideal).millis();
+            let c = if s.pickup {
+                cost
+            } else {
+                cost + delay(t, s.ideal).millis()
+            };
             let next = visited | bit;
             if depth > 0 {
                 if let Some(memo) = self.base.memo.as_deref_mut() {
@@ -780,9 +808,9 @@ impl Each<'_> {
             if self.base.look_ahead && !self.base.lookahead(i, t, next) {
                 continue;
             }
-            // The drop-offs' part of every request's cost bound.
+            // The shared drop-offs' part of every request's cost bound.
             let shared = if self.cost_bound {
-                self.base.delay_bound_over(i, t, next, (1 << m) - 1)
+                self.base.delay_bound_over(i, t, next, self.base_dropoffs)
             } else {
                 0
             };
@@ -807,8 +835,13 @@ impl Each<'_> {
             let to = self.alive.len();
             if to > from {
                 self.base.cur[depth] = i as u8;
-                let l = load - u32::from(s.seats);
-                self.go(depth + 1, i, t, l, (next, ready & !bit), c, (from, to));
+                let l = if s.pickup {
+                    load + u32::from(s.seats)
+                } else {
+                    load - u32::from(s.seats)
+                };
+                let ready = (ready & !bit) | self.base.unlocks[i];
+                self.go(depth + 1, i, t, l, (next, ready), c, (from, to));
             }
             self.alive.truncate(from);
         }
@@ -848,7 +881,7 @@ impl Each<'_> {
         let memo = self.base.memo.take();
         d.memo = memo;
         if let Some(memo) = d.memo.as_deref_mut() {
-            memo.resume(self.searches[r]);
+            memo.resume(self.searches[r], r as u32 + 1);
         }
         let cut = (depth > 0
             && d.memo
@@ -865,7 +898,7 @@ impl Each<'_> {
         }
         let mut memo = d.memo.take();
         if let Some(memo) = memo.as_deref_mut() {
-            memo.resume(self.prefix);
+            memo.resume(self.prefix, 0);
         }
         self.base.memo = memo;
     }
@@ -1143,6 +1176,7 @@ pub(crate) mod tests {
 mod each_tests {
     use super::tests::{grid, instance, Lcg};
     use super::*;
+    use crate::snapshot::PoolRequest;
 
     /// One search per request of `reqs` for `v`, each as [`search`] runs it.
     fn one_by_one(
@@ -1162,8 +1196,9 @@ mod each_tests {
     }
 
     /// The shared search returns, for every request, the order its own search returns: on
-    /// 3,000 random vehicles (0–9 passengers, 1–10 seats) with 1–12 requests each, with
-    /// both deadline checks. Over all of them it spends fewer search nodes.
+    /// 3,000 random vehicles (0–9 passengers, 1–10 seats) with 1–12 requests each, the
+    /// lists sharing 0–2 of them and at most 13 stops, with both deadline checks. Over all
+    /// of them it spends fewer search nodes.
     #[test]
     fn the_shared_search_returns_each_requests_order() {
         let o = grid();
@@ -1174,10 +1209,20 @@ mod each_tests {
         let mut total = 0usize;
         for i in 0..3_000 {
             let (v, reqs) = instance(o.as_ref(), &mut rng, i, (10, 12, 10));
-            let each: Vec<Vec<Spec>> = reqs
+            // The lists share 0–2 requests (not all of them), as trips extending one trip do.
+            let shared = (rng.below(3) as usize).min(reqs.len() - 1);
+            let (common, extensions) = reqs.split_at(shared);
+            let Some(each) = extensions
                 .iter()
-                .map(|r| super::super::specs(&times, &v, &[r]).expect("few stops"))
-                .collect();
+                .map(|r| {
+                    let mut trip: Vec<&PoolRequest> = common.iter().collect();
+                    trip.push(r);
+                    super::super::specs(&times, &v, &trip).filter(|s| s.len() <= 13)
+                })
+                .collect::<Option<Vec<Vec<Spec>>>>()
+            else {
+                continue;
+            };
             if v.load() > u32::from(v.capacity) {
                 continue;
             }
@@ -1204,12 +1249,12 @@ mod each_tests {
             feasible > total / 10 && feasible < total * 9 / 10,
             "{feasible} of {total}"
         );
+        eprintln!("search nodes shared / one by one (at arrival, look-ahead): {nodes:?}");
         for [shared, alone] in nodes {
             assert!(
                 shared < alone,
                 "search nodes: {shared} shared, {alone} one by one"
             );
         }
-        eprintln!("search nodes shared / one by one (at arrival, look-ahead): {nodes:?}");
     }
 }
