@@ -74,13 +74,17 @@
 //! cost bound, and a dominance label over the drop-offs alone holds for every request (the
 //! earlier node's completions were searched for each request, or that request was already
 //! out there for one of those reasons), so each request gets the order its own search
-//! returns. Each request's search numbers its labels apart and starts from the legs the
-//! shared walk has asked. Measured: 3,000 random vehicles of 0–9 passengers with 1–12
-//! requests each (the test `the_shared_search_returns_each_requests_order`) take 12.13 M
-//! search nodes instead of 12.75 M at arrival and 0.222 M instead of 0.316 M with the
-//! look-ahead; on the real state of `crates/sim/tests/rv_shared.rs` (the `original`
-//! 1,000 × 10 Ω 300 cell at 08:06, 22,559 checks) 0.670 M instead of 0.949 M at arrival and
-//! 0.138 M instead of 0.179 M with the look-ahead, every edge the same. Starting each
+//! returns. Each request's search numbers its labels apart, files them with a salt of its
+//! own (its place in the walk: the requests number their stops alike, and without it their
+//! labels took each other's slots one for one), and starts from the legs the shared walk has
+//! asked. The shared stops may include requests' pickups and drop-offs too (trips that
+//! extend one trip by one request each); the RTV step does not use that yet. Measured: 3,000
+//! random vehicles of 0–9 passengers with 1–12 requests, the lists sharing 0–2 of them (the
+//! test `the_shared_search_returns_each_requests_order`), take 25.17 M search nodes instead
+//! of 26.88 M at arrival and 0.324 M instead of 0.447 M with the look-ahead (34.7 M at
+//! arrival before the salt); on the real state of `crates/sim/tests/rv_shared.rs` (the
+//! `original` 1,000 × 10 Ω 300 cell at 08:06, 22,559 checks) 0.669 M instead of 0.949 M
+//! at arrival and 0.138 M instead of 0.179 M with the look-ahead, every edge the same. Starting each
 //! request's legs from the walk's: 8.38 M legs asked instead of 12.46 M over 08:00–08:15 of
 //! that cell (one thread). In the paper grid's three `original` 10-seat Ω 300 rows, with
 //! the same `requests.csv`, the RV step took 0.70–0.78 of its time with 1,000 vehicles and
