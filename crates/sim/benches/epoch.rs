@@ -14,27 +14,17 @@ use ridepool_dispatch::planner::Planner;
 use ridepool_dispatch::{rtv, rv, Dispatcher, Snapshot};
 use ridepool_network::Seconds;
 use ridepool_sim::config::DemandSpec;
-use ridepool_sim::{engine, load, Method, RunParams, Scenario};
+use ridepool_sim::{load, Method, Scenario};
 use std::path::Path;
-use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
 /// `base`'s inputs and the dispatcher's input at `at`, simulated from the window's start.
 fn capture(base: &Scenario, at: Seconds) -> (load::Loaded, Snapshot) {
     let inputs = load::load(base).expect("inputs");
-    let params = RunParams {
-        capture_at: Some(at),
-        ..ridepool_sim::run_params(base, &inputs).expect("params")
-    };
     let t = Instant::now();
-    let warm = engine::run(
-        inputs.run_inputs(),
-        &ridepool_sim::dispatcher_for(base, &inputs).expect("dispatcher"),
-        &params,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    );
-    let snap = warm.captured.expect("captured snapshot");
+    let snap = ridepool_sim::capture(base, &inputs, at)
+        .expect("warm-up")
+        .expect("captured snapshot");
     eprintln!(
         "warm-up {:.1} s; snapshot at {at}: {} requests in the pool, {} vehicles with passengers",
         t.elapsed().as_secs_f64(),

@@ -93,6 +93,23 @@ pub fn fill_summary(s: &Scenario, inputs: &load::Loaded, r: &mut SimResult) {
     r.summary.scenario = Some(s.clone());
 }
 
+/// The dispatcher's input of the epoch at `at` (a real mid-run state, for benchmarks and
+/// tests), simulated with the scenario's dispatcher from the window's start; `None` if no
+/// epoch starts then.
+pub fn capture(
+    s: &Scenario,
+    inputs: &load::Loaded,
+    at: Seconds,
+) -> Result<Option<ridepool_dispatch::Snapshot>, SimError> {
+    let params = RunParams {
+        capture_at: Some(at),
+        ..run_params(s, inputs)?
+    };
+    let d = dispatcher_for(s, inputs)?;
+    let stop = AtomicBool::new(false);
+    Ok(engine::run(inputs.run_inputs(), &d, &params, &stop, &mut |_| {}).captured)
+}
+
 /// Runs a loaded scenario with a given dispatcher (e.g. one with an injected solver).
 pub fn simulate_with(
     s: &Scenario,

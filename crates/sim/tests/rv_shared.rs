@@ -11,29 +11,11 @@ mod common;
 
 use ridepool_dispatch::config::Pruning;
 use ridepool_dispatch::planner::Planner;
-use ridepool_dispatch::{rv, Snapshot};
+use ridepool_dispatch::rv;
 use ridepool_dispatch::{PoolIdx, VehicleId};
 use ridepool_network::Seconds;
 use ridepool_sim::config::DemandSpec;
-use ridepool_sim::{engine, load, Method, RunParams, Scenario};
-use std::sync::atomic::AtomicBool;
-
-/// `base`'s inputs and the dispatcher's input at `at`, simulated from the window's start.
-fn capture(base: &Scenario, at: Seconds) -> (load::Loaded, Snapshot) {
-    let inputs = load::load(base).expect("inputs");
-    let params = RunParams {
-        capture_at: Some(at),
-        ..ridepool_sim::run_params(base, &inputs).expect("params")
-    };
-    let run = engine::run(
-        inputs.run_inputs(),
-        &ridepool_sim::dispatcher_for(base, &inputs).expect("dispatcher"),
-        &params,
-        &AtomicBool::new(false),
-        &mut |_| {},
-    );
-    (inputs, run.captured.expect("captured snapshot"))
-}
+use ridepool_sim::{load, Method, Scenario};
 
 #[test]
 fn the_shared_rv_search_changes_no_edge_on_a_real_state() {
@@ -60,7 +42,10 @@ fn the_shared_rv_search_changes_no_edge_on_a_real_state() {
         audit: false,
         ..Default::default()
     };
-    let (inputs, snap) = capture(&base, Seconds::new(8 * 3600 + 360));
+    let inputs = load::load(&base).expect("inputs");
+    let snap = ridepool_sim::capture(&base, &inputs, Seconds::new(8 * 3600 + 360))
+        .expect("warm-up")
+        .expect("captured snapshot");
     let most = snap.vehicles.iter().map(|v| v.onboard.len()).max();
     assert!(most >= Some(6), "most passengers on board: {most:?}");
     let (from, to) = snap.horizon();

@@ -239,6 +239,25 @@ impl Variant {
     };
 }
 
+/// The seats taken after stop `s` with `load` taken before.
+#[inline(always)]
+fn load_after(s: &Spec, load: u32) -> u32 {
+    if s.pickup {
+        load + u32::from(s.seats)
+    } else {
+        load - u32::from(s.seats)
+    }
+}
+
+/// The stops of `specs` that `keep` keeps, as a bit mask.
+fn mask(specs: &[Spec], keep: impl Fn(&Spec) -> bool) -> u32 {
+    specs
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| keep(s))
+        .fold(0, |m, (j, _)| m | 1 << j)
+}
+
 /// `Dfs::legs` entry of a leg not yet asked (also the insertion heuristic's).
 pub(super) const UNKNOWN: i64 = -1;
 
@@ -358,49 +377,82 @@ impl Dfs<'_> {
             let i = rest.trailing_zeros() as usize;
             let bit = 1u32 << i;
             rest &= !bit;
-            let s = &specs[i];
-            if s.pickup && load + u32::from(s.seats) > self.cap {
+            let Some((t, c)) = self.arrive(at, i, time, load, cost) else {
                 continue;
-            }
-            self.nodes += 1;
-            let t = time + self.leg(at, i, time);
-            if t > s.deadline {
-                continue;
-            }
-            let c = if s.pickup {
-                cost
-            } else {
-                cost + delay(t, s.ideal).millis()
             };
             if c >= self.best {
                 continue;
             }
             let next = visited | bit;
-            if depth > 0 {
-                if let Some(memo) = self.memo.as_deref_mut() {
-                    if memo.dominated(next, i, t.millis(), c) {
-                        continue;
-                    }
-                }
+            if self.dominated(depth, next, i, (t, c)) {
+                continue;
             }
             if self.look_ahead && !self.lookahead(i, t, next) {
                 continue;
             }
-            if self.cost_bound
-                && self.best < i64::MAX
-                && c + self.delay_bound(i, t, next) >= self.best
-            {
+            if self.bound_reaches_best(i, t, next, c) {
                 continue;
             }
             self.cur[depth] = i as u8;
-            let l = if s.pickup {
-                load + u32::from(s.seats)
-            } else {
-                load - u32::from(s.seats)
-            };
+            let l = load_after(&specs[i], load);
             let ready = (ready & !bit) | self.unlocks[i];
             self.go(depth + 1, i, t, l, (next, ready), c);
         }
+    }
+
+    /// Stop `i` tried next from origin `at`, left at `time` with `load` seats taken and
+    /// `cost` so far (a search node): its arrival time and the cost there, or `None` where
+    /// the seats or its deadline rule it out.
+    #[inline(always)]
+    fn arrive(
+        &mut self,
+        at: usize,
+        i: usize,
+        time: Seconds,
+        load: u32,
+        cost: i64,
+    ) -> Option<(Seconds, i64)> {
+        let specs = self.specs;
+        let s = &specs[i];
+        if s.pickup && load + u32::from(s.seats) > self.cap {
+            return None;
+        }
+        self.nodes += 1;
+        let t = time + self.leg(at, i, time);
+        if t > s.deadline {
+            return None;
+        }
+        let c = if s.pickup {
+            cost
+        } else {
+            cost + delay(t, s.ideal).millis()
+        };
+        Some((t, c))
+    }
+
+    /// Whether the dominance table cuts an order that reached stop `last` at `t` and cost
+    /// `c` having visited `visited` (never at the first stop), remembering it if not.
+    #[inline(always)]
+    fn dominated(
+        &mut self,
+        depth: usize,
+        visited: u32,
+        last: usize,
+        (t, c): (Seconds, i64),
+    ) -> bool {
+        depth > 0
+            && self
+                .memo
+                .as_deref_mut()
+                .is_some_and(|memo| memo.dominated(visited, last, t.millis(), c))
+    }
+
+    /// Whether the cost bound cuts a node at stop `at`, reached at `t` and cost `c` having
+    /// visited `visited`: with the bound on and a best found, `c` plus the delay still to
+    /// come reaches it.
+    #[inline(always)]
+    fn bound_reaches_best(&mut self, at: usize, t: Seconds, visited: u32, c: i64) -> bool {
+        self.cost_bound && self.best < i64::MAX && c + self.delay_bound(at, t, visited) >= self.best
     }
 
     /// A lower bound of the delay still to come after reaching stop `at` at `t` having
@@ -588,11 +640,7 @@ impl<'a> Dfs<'a> {
             memo,
             unlocks: [0; MAX_STOPS],
             dropoffs: if cost_bound {
-                specs
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, s)| !s.pickup)
-                    .fold(0, |m, (j, _)| m | 1 << j)
+                mask(specs, |s| !s.pickup)
             } else {
                 0
             },
@@ -616,11 +664,7 @@ impl<'a> Dfs<'a> {
 
     /// The stops that may come first: those that wait for no other.
     fn ready_at_start(&self) -> u32 {
-        self.specs
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.requires == 0)
-            .fold(0, |m, (j, _)| m | 1 << j)
+        mask(self.specs, |s| s.requires == 0)
     }
 }
 
@@ -658,7 +702,7 @@ pub(crate) fn search_each(
     let mut own = None;
     MEMO.with(|cell| {
         let mut borrowed = cell.try_borrow_mut();
-        let memo: Option<&mut Memo> = match (&mut borrowed, dominance) {
+        let mut memo: Option<&mut Memo> = match (&mut borrowed, dominance) {
             (_, false) => None,
             (Ok(memo), true) => Some(&mut **memo),
             (Err(_), true) => Some(own.insert(Memo::new())),
@@ -666,7 +710,6 @@ pub(crate) fn search_each(
         let mut legs: Vec<Vec<i64>> = each.iter().map(|_| vec![UNKNOWN; (n + 1) * n]).collect();
         let mut base_legs = vec![UNKNOWN; (m + 1) * m];
         let variant = Variant::FULL;
-        let mut memo = memo;
         let prefix = memo.as_deref_mut().map_or(0, Memo::begin);
         let mut requests: Vec<Dfs<'_>> = Vec::with_capacity(each.len());
         let mut searches = Vec::with_capacity(each.len());
@@ -687,11 +730,7 @@ pub(crate) fn search_each(
         );
         let mut e = Each {
             cost_bound: requests[0].cost_bound,
-            base_dropoffs: first[..m]
-                .iter()
-                .enumerate()
-                .filter(|(_, s)| !s.pickup)
-                .fold(0, |mask, (j, _)| mask | 1 << j),
+            base_dropoffs: mask(&first[..m], |s| !s.pickup),
             base,
             requests,
             seeded: vec![0; searches.len()],
@@ -787,27 +826,12 @@ impl Each<'_> {
             let i = rest.trailing_zeros() as usize;
             let bit = 1u32 << i;
             rest &= !bit;
-            let s = &specs[i];
-            if s.pickup && load + u32::from(s.seats) > self.base.cap {
+            let Some((t, c)) = self.base.arrive(at, i, time, load, cost) else {
                 continue;
-            }
-            self.base.nodes += 1;
-            let t = time + self.base.leg(at, i, time);
-            if t > s.deadline {
-                continue;
-            }
-            let c = if s.pickup {
-                cost
-            } else {
-                cost + delay(t, s.ideal).millis()
             };
             let next = visited | bit;
-            if depth > 0 {
-                if let Some(memo) = self.base.memo.as_deref_mut() {
-                    if memo.dominated(next, i, t.millis(), c) {
-                        continue;
-                    }
-                }
+            if self.base.dominated(depth, next, i, (t, c)) {
+                continue;
             }
             if self.base.look_ahead && !self.base.lookahead(i, t, next) {
                 continue;
@@ -839,11 +863,7 @@ impl Each<'_> {
             let to = self.alive.len();
             if to > from {
                 self.base.cur[depth] = i as u8;
-                let l = if s.pickup {
-                    load + u32::from(s.seats)
-                } else {
-                    load - u32::from(s.seats)
-                };
+                let l = load_after(&specs[i], load);
                 let ready = (ready & !bit) | self.base.unlocks[i];
                 self.go(depth + 1, i, t, l, (next, ready), c, (from, to));
             }
@@ -872,33 +892,26 @@ impl Each<'_> {
             self.seed(r);
         }
         let d = &mut self.requests[r];
-        let s = &d.specs[m];
-        if load + u32::from(s.seats) > d.cap {
+        let Some((t, c)) = d.arrive(at, m, time, load, cost) else {
             return;
-        }
-        d.nodes += 1;
-        let t = time + d.leg(at, m, time);
-        if t > s.deadline || cost >= d.best {
+        };
+        if c >= d.best {
             return;
         }
         let next = visited | 1 << m;
-        let memo = self.base.memo.take();
-        d.memo = memo;
+        d.memo = self.base.memo.take();
         if let Some(memo) = d.memo.as_deref_mut() {
             memo.resume(self.searches[r], r as u32 + 1);
         }
-        let cut = (depth > 0
-            && d.memo
-                .as_deref_mut()
-                .is_some_and(|memo| memo.dominated(next, m, t.millis(), cost)))
+        let cut = d.dominated(depth, next, m, (t, c))
             || (d.look_ahead && !d.lookahead(m, t, next))
-            || (d.cost_bound && d.best < i64::MAX && cost + d.delay_bound(m, t, next) >= d.best);
+            || d.bound_reaches_best(m, t, next, c);
         if !cut {
             d.cur[..depth].copy_from_slice(&self.base.cur[..depth]);
             d.cur[depth] = m as u8;
-            let l = load + u32::from(s.seats);
+            let l = load_after(&d.specs[m], load);
             let ready = (ready & !(1 << m)) | d.unlocks[m];
-            d.go(depth + 1, m, t, l, (next, ready), cost);
+            d.go(depth + 1, m, t, l, (next, ready), c);
         }
         let mut memo = d.memo.take();
         if let Some(memo) = memo.as_deref_mut() {

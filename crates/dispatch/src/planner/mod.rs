@@ -232,20 +232,18 @@ impl<'a> Planner<'a> {
         reqs: &[&PoolRequest],
         nodes: &mut u64,
     ) -> Vec<Option<Route>> {
-        let stops = v.onboard.len() + 2;
-        let shared = self.times.is_fixed()
-            && reqs.len() > 1
-            && stops <= MAX_STOPS
-            && stops <= self.cfg.exhaustive_max_stops
-            && v.load() <= u32::from(v.capacity);
-        if !shared {
+        // Together where each plan would be the exhaustive search (not the heuristic, not a
+        // vehicle over capacity) with fixed times.
+        let each = (self.times.is_fixed() && reqs.len() > 1 && self.proves_infeasible(v, 1))
+            .then(|| {
+                reqs.iter()
+                    .map(|r| specs(self.times, v, &[r]))
+                    .collect::<Option<Vec<Vec<Spec>>>>()
+            })
+            .flatten();
+        let Some(each) = each else {
             return reqs.iter().map(|r| self.plan(v, &[r], nodes)).collect();
-        }
-        let each: Vec<Vec<Spec>> = reqs
-            .iter()
-            .filter_map(|r| specs(self.times, v, &[r]))
-            .collect();
-        debug_assert_eq!(each.len(), reqs.len());
+        };
         let orders = exhaustive::search_each(self.times, v, &each, self.pruning, nodes);
         each.iter()
             .zip(orders)
