@@ -147,6 +147,16 @@ impl EpochStats {
     }
 }
 
+/// Frees `garbage` (an epoch's RV and RTV graphs) on a thread of the current rayon pool
+/// while the caller goes on. The graphs hold some 10^5 allocations (routes, trips), most
+/// made on the pool's threads, so freeing them on the caller's is mimalloc's slower
+/// cross-thread path, and it was on the epoch's serial path: 2.6 % of the samples of a
+/// one-thread run of the full day's 15:00-19:00 (`perf record`, the drops at the end of
+/// [`Dispatcher::dispatch`]). Nothing reads them again, so no answer depends on when they go.
+fn free_in_background<T: Send + 'static>(garbage: T) {
+    rayon::spawn(move || drop(garbage));
+}
+
 /// FNV-1a over a stream of `u32`s.
 fn fnv(words: impl Iterator<Item = u32>) -> u64 {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
@@ -332,7 +342,9 @@ impl Dispatcher {
         let t = Instant::now();
         let rtvg = self.rtv(&planner, snap, &rvg);
         st.rtv_s = t.elapsed().as_secs_f64();
-        self.finish(snap, times, &rvg, &rtvg, st)
+        let plan = self.finish(snap, times, &rvg, &rtvg, st);
+        free_in_background((rvg, rtvg));
+        plan
     }
 
     /// Assignment and rebalancing on given graphs: choose the trips, build the plans, move the
