@@ -14,7 +14,7 @@
 //! against the pool's origins, and the request–request reach) sorts the targets by column
 //! once and walks each origin's row front to back, instead of at the targets' scattered
 //! columns with a position lookup each. Same answers (the oracle cross-check compares them
-//! pair by pair); paired whole runs (`farm-bench`, medians) took 0.924 of the wall time on
+//! pair by pair); paired whole runs (medians) took 0.924 of the wall time on
 //! 08:00–08:20 of the paper grid's `original` 3,000 × 10 Ω 300 cell (six pairs) and 0.938 on
 //! the full day's 17:30–18:00 (five pairs), with the same `requests.csv`.
 
