@@ -78,18 +78,20 @@
 //! own (its place in the walk: the requests number their stops alike, and without it their
 //! labels took each other's slots one for one), and starts from the legs the shared walk has
 //! asked. The shared stops may include requests' pickups and drop-offs too (trips that
-//! extend one trip by one request each); the RTV step does not use that yet. Measured: 3,000
+//! extend one trip by one request each); the RTV step does not use that, since wired in
+//! twice it took more of RTV's time than it saved (docs/results.md). Measured: 3,000
 //! random vehicles of 0–9 passengers with 1–12 requests, the lists sharing 0–2 of them (the
 //! test `the_shared_search_returns_each_requests_order`), take 25.17 M search nodes instead
 //! of 26.88 M at arrival and 0.324 M instead of 0.447 M with the look-ahead (34.7 M at
 //! arrival before the salt); on the real state of `crates/sim/tests/rv_shared.rs` (the
 //! `original` 1,000 × 10 Ω 300 cell at 08:06, 22,559 checks) 0.669 M instead of 0.949 M
-//! at arrival and 0.138 M instead of 0.179 M with the look-ahead, every edge the same. Starting each
-//! request's legs from the walk's: 8.38 M legs asked instead of 12.46 M over 08:00–08:15 of
-//! that cell (one thread). In the paper grid's three `original` 10-seat Ω 300 rows, with
-//! the same `requests.csv`, the RV step took 0.70–0.78 of its time with 1,000 vehicles and
-//! 0.81–0.92 with 2,000 and 3,000 (runs before and after on a drifting host); on the full
-//! day's 4-seat vehicles, even (paired, 17:30–18:00).
+//! at arrival and 0.138 M instead of 0.179 M with the look-ahead, every edge the same.
+//! Starting each request's legs from the walk's: 8.38 M legs asked instead of 12.46 M over
+//! 08:00–08:15 of that cell (one thread). In the paper grid's three `original` 10-seat Ω 300
+//! rows, with the same `requests.csv`, the RV step took 0.70–0.78 of its time with 1,000
+//! vehicles and 0.81–0.92 with 2,000 and 3,000 (runs before and after on a drifting host).
+//! The full day's `speedup` runs its RV step partitioned into work packages, which plan each
+//! pair alone, so the shared search does not run there (`partition.rs`).
 //!
 //! Tried and dropped for searches of 8 stops or more (08:00–08:20 of the `original`
 //! 3,000-vehicle cell, the same `requests.csv`): a feasibility pass first (depth-first to the
@@ -674,12 +676,12 @@ impl<'a> Dfs<'a> {
 /// drop-offs, and possibly the pickups and drop-offs of requests the lists share) and then
 /// one request's pickup and drop-off: the RV step's checks of a vehicle with each candidate
 /// request alone (trips that extend one trip by one request each have this form too; the RTV
-/// step does not use it yet). Each of those searches, at every node before its last
-/// request's pickup, tries the shared stops first (their indices are lower) and that pickup
-/// last, so its nodes over the shared stops form the same tree in every one (the same stops,
-/// times and costs). Here that tree is walked once ([`Each::go`]), and at every node of it
-/// each request still alive there tries its pickup next, as its own search would after the
-/// shared stops, and searches on alone ([`Dfs::go`]). For each request the orders come in
+/// step does not use it: it did not pay there). Each of those searches, at every node before
+/// its last request's pickup, tries the shared stops first (their indices are lower) and
+/// that pickup last, so its nodes over the shared stops form the same tree in every one (the
+/// same stops, times and costs). Here that tree is walked once ([`Each::go`]), and at every
+/// node of it each request still alive there tries its pickup next, as its own search would
+/// after the shared stops, and searches on alone ([`Dfs::go`]). For each request the orders come in
 /// the order of its own search; every cut is one that search makes or one valid for it (a
 /// request is left out below a node by its own deadlines, best cost and cost bound; a
 /// dominance label over the shared stops holds for every request), so each returns the order
@@ -729,7 +731,6 @@ pub(crate) fn search_each(
             variant,
         );
         let mut e = Each {
-            cost_bound: requests[0].cost_bound,
             base_dropoffs: mask(&first[..m], |s| !s.pickup),
             base,
             requests,
@@ -775,8 +776,6 @@ struct Each<'a> {
     prefix: u32,
     /// The requests alive at each node on the current path, one range each (see [`Each::go`]).
     alive: Vec<u32>,
-    /// Whether the searches use the cost bound (all or none: they have as many stops).
-    cost_bound: bool,
     /// The drop-offs among the shared stops, as a bit mask.
     base_dropoffs: u32,
 }
@@ -836,12 +835,9 @@ impl Each<'_> {
             if self.base.look_ahead && !self.base.lookahead(i, t, next) {
                 continue;
             }
-            // The shared drop-offs' part of every request's cost bound.
-            let shared = if self.cost_bound {
-                self.base.delay_bound_over(i, t, next, self.base_dropoffs)
-            } else {
-                0
-            };
+            // The shared drop-offs' part of every request's cost bound, asked once the first
+            // request that has a best needs it (as a plain search asks its bound only then).
+            let mut shared = None;
             let from = self.alive.len();
             for k in lo..hi {
                 let r = self.alive[k];
@@ -852,11 +848,13 @@ impl Each<'_> {
                 if d.look_ahead && !d.lookahead_from(i, t, next, m) {
                     continue;
                 }
-                if self.cost_bound
-                    && d.best < i64::MAX
-                    && c + shared + d.delay_bound_over(i, t, next, 1 << (m + 1)) >= d.best
-                {
-                    continue;
+                if d.cost_bound && d.best < i64::MAX {
+                    let shared = *shared.get_or_insert_with(|| {
+                        self.base.delay_bound_over(i, t, next, self.base_dropoffs)
+                    });
+                    if c + shared + d.delay_bound_over(i, t, next, 1 << (m + 1)) >= d.best {
+                        continue;
+                    }
                 }
                 self.alive.push(r);
             }
