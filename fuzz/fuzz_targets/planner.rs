@@ -99,7 +99,7 @@ fuzz_target!(|data: &[u8]| {
     let want = brute(o, &v, &stops);
     for pruning in [Pruning::AtArrival, Pruning::LookAhead] {
         let mut nodes = 0;
-        let got = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12 }, pruning).plan(&v, &refs, &mut nodes);
+        let got = Planner::new(o, PlannerConfig { exhaustive_max_stops: 12, ..PlannerConfig::default() }, pruning).plan(&v, &refs, &mut nodes);
         assert_eq!(got.as_ref().map(|r| r.cost), want, "{pruning:?}");
         if let Some(r) = got {
             // Independent re-check of the route.

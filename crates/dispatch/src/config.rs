@@ -134,12 +134,18 @@ pub struct Techniques {
 pub struct PlannerConfig {
     /// Exhaustive search when a route has at most this many stops; insertion heuristic above.
     pub exhaustive_max_stops: usize,
+    /// Before planning a trip for a vehicle with passengers on board, test its own stops
+    /// without them, and skip the trip if they cannot be served in time (exact: such a trip
+    /// is infeasible; it changes only the work, `crate::planner` `relaxed`). Off only to
+    /// show that.
+    pub refute_without_passengers: bool,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             exhaustive_max_stops: 12,
+            refute_without_passengers: true,
         }
     }
 }

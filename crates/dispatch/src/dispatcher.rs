@@ -73,6 +73,9 @@ pub struct EpochStats {
     pub search_nodes: u64,
     /// RTV candidates skipped because the feasibility cache knew them to be infeasible.
     pub rtv_known_infeasible: u64,
+    /// RTV candidates not planned because the planner's test without the passengers on board
+    /// refuted them.
+    pub rtv_refuted: u64,
     /// Request pairs the RR scan did not plan because the cache knew them to be unshareable.
     pub rr_known_unshareable: u64,
     /// Requests assigned this epoch.
@@ -138,6 +141,7 @@ impl EpochStats {
         self.infeasible_base = rtvg.vehicles.iter().filter(|v| !v.base_feasible).count();
         self.search_nodes = rvg.search_nodes + rtvg.search_nodes();
         self.rtv_known_infeasible = rtvg.known_infeasible();
+        self.rtv_refuted = rtvg.refuted();
         self.rr_known_unshareable = rvg.known_unshareable;
         self.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
             std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {

@@ -43,6 +43,8 @@ pub struct VehicleTrips {
     pub search_nodes: u64,
     /// Candidates skipped because the feasibility cache knew them to be infeasible.
     pub known_infeasible: u64,
+    /// Candidates not planned because the quick test refuted them ([`Planner::may_serve`]).
+    pub refuted: u64,
 }
 
 /// The RTV graph.
@@ -74,6 +76,10 @@ impl RtvGraph {
     /// Candidates skipped as known infeasible, over all vehicles.
     pub fn known_infeasible(&self) -> u64 {
         self.vehicles.iter().map(|v| v.known_infeasible).sum()
+    }
+    /// Candidates refuted by the planner's quick test, over all vehicles.
+    pub fn refuted(&self) -> u64 {
+        self.vehicles.iter().map(|v| v.refuted).sum()
     }
 }
 
@@ -147,6 +153,18 @@ fn vehicle_trips(
             level.push(vec![r]);
         }
     }
+    // For the planner's quick test (only with passengers on board): the bound of the time
+    // to each request's pickup, by the requests of size 1 (sorted, as `level` is now).
+    let singles: Vec<PoolIdx> = level.iter().map(|t| t[0]).collect();
+    let first_bounds: Vec<Seconds> = if v.onboard.is_empty() {
+        Vec::new()
+    } else {
+        singles
+            .iter()
+            .map(|&r| planner.first_bound(v, snap.request(r)))
+            .collect()
+    };
+    let mut first: Vec<Seconds> = Vec::with_capacity(max_k);
     // One buffer each for the candidate, its subsets and its requests, reused (most
     // candidates are infeasible and need no copy).
     let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
@@ -205,6 +223,7 @@ fn vehicle_trips(
                     ids.extend(cand.iter().map(|&r| snap.request(r).id));
                 }
                 let skip = cursor.as_mut().is_some_and(|c| c.contains(&ids));
+                let mut refuted = false;
                 let route = if skip {
                     out.known_infeasible += 1;
                     None
@@ -214,7 +233,22 @@ fn vehicle_trips(
                     }
                     batch.clear();
                     batch.extend(cand.iter().map(|&r| snap.request(r)));
-                    planner.plan(v, &batch, &mut nodes)
+                    first.clear();
+                    if !first_bounds.is_empty() {
+                        first.extend(cand.iter().map(|r| {
+                            singles
+                                .binary_search(r)
+                                .map_or(Seconds::ZERO, |i| first_bounds[i])
+                        }));
+                    }
+                    if planner.may_serve(v, &batch, &first) {
+                        planner.plan(v, &batch, &mut nodes)
+                    } else {
+                        // Refuted: the plan would be `None` (and that is a proof).
+                        out.refuted += 1;
+                        refuted = true;
+                        None
+                    }
                 };
                 match route {
                     Some(route) => {
@@ -224,7 +258,9 @@ fn vehicle_trips(
                         });
                         next.push(cand.clone());
                     }
-                    None if (skip || proves) && lasts(&cand) => infeasible.push(&ids),
+                    None if (skip || proves || (refuted && known.is_some())) && lasts(&cand) => {
+                        infeasible.push(&ids)
+                    }
                     None => {}
                 }
             }

@@ -126,6 +126,7 @@ fn planner_agrees_with_brute_force(
             o,
             PlannerConfig {
                 exhaustive_max_stops: 12,
+                ..PlannerConfig::default()
             },
             pruning,
         );
@@ -143,6 +144,11 @@ fn planner_agrees_with_brute_force(
                 valid(o, v, &refs, r)
             );
         }
+        // The test without the passengers refutes only infeasible trips.
+        if want.is_some() {
+            let first: Vec<Seconds> = refs.iter().map(|r| p.first_bound(v, r)).collect();
+            prop_assert!(p.may_serve(v, &refs, &first), "a feasible trip refuted");
+        }
         results.push(got);
     }
     prop_assert_eq!(&results[0], &results[1]);
@@ -150,6 +156,7 @@ fn planner_agrees_with_brute_force(
         o,
         PlannerConfig {
             exhaustive_max_stops: 2,
+            ..PlannerConfig::default()
         },
         Pruning::AtArrival,
     );
@@ -255,6 +262,7 @@ fn proactive_pruning_searches_fewer_nodes() {
                 &Times::fixed(o),
                 PlannerConfig {
                     exhaustive_max_stops: 12,
+                    ..PlannerConfig::default()
                 },
                 pruning,
             )
@@ -266,6 +274,55 @@ fn proactive_pruning_searches_fewer_nodes() {
         100.0 * b as f64 / a as f64
     );
     assert!(b < a, "proactive {b} vs at-arrival {a}");
+}
+
+/// The test without the passengers on board (`Planner::may_serve`) refutes a good part of
+/// the infeasible trips of two and three requests for vehicles with passengers (here, with
+/// random passengers whose deadlines often decide, about half), and no feasible one (brute
+/// force decides); it is not run for vehicles without passengers or when switched off.
+#[test]
+fn the_test_without_passengers_refutes_infeasible_trips_only() {
+    let o = grid_oracle_cached();
+    let times = Times::fixed(o);
+    let mut rng = Lcg(11);
+    let now = Seconds::new(10_000);
+    let on = Planner::new(&times, PlannerConfig::default(), Pruning::AtArrival);
+    let off = Planner::new(
+        &times,
+        PlannerConfig {
+            refute_without_passengers: false,
+            ..PlannerConfig::default()
+        },
+        Pruning::AtArrival,
+    );
+    let (mut infeasible, mut refuted, mut feasible) = (0, 0, 0);
+    for i in 0..3000 {
+        let v = vehicle(o, &mut rng, 0, now, 6, 1 + i % 3);
+        let reqs: Vec<PoolRequest> = (0..2 + i % 2)
+            .map(|k| request(o, &mut rng, k as u32, now, 300, 600))
+            .collect();
+        let refs: Vec<&PoolRequest> = reqs.iter().collect();
+        let first: Vec<Seconds> = refs.iter().map(|r| on.first_bound(&v, r)).collect();
+        let passes = on.may_serve(&v, &refs, &first);
+        assert!(off.may_serve(&v, &refs, &first), "switched off, it refuted");
+        match brute_force(&times, &v, &refs) {
+            Some(_) => {
+                feasible += 1;
+                assert!(passes, "instance {i}: a feasible trip refuted");
+            }
+            None if !v.onboard.is_empty() => {
+                infeasible += 1;
+                refuted += usize::from(!passes);
+            }
+            None => assert!(passes, "no passengers: nothing to test without"),
+        }
+    }
+    eprintln!("feasible {feasible}, infeasible {infeasible}, refuted {refuted}");
+    assert!(feasible > 100, "feasible {feasible}");
+    assert!(
+        infeasible > 100 && 3 * refuted > infeasible,
+        "refuted {refuted} of {infeasible} infeasible"
+    );
 }
 
 #[test]

@@ -137,6 +137,10 @@ pub struct EpochRecord {
     /// Request pairs not planned as known unshareable (the feasibility cache's pairs).
     #[serde(default)]
     pub rr_known_unshareable: u64,
+    /// RTV candidates not planned because the planner's test without the passengers on board
+    /// refuted them (each infeasible).
+    #[serde(default)]
+    pub rtv_refuted: u64,
 }
 
 /// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
@@ -174,6 +178,7 @@ impl EpochRecord {
             search_nodes,
             rtv_known_infeasible,
             rr_known_unshareable,
+            rtv_refuted,
             assigned,
             idle_vehicles,
             rebalancing_moves,
@@ -236,6 +241,7 @@ impl EpochRecord {
             travel_time_fallbacks,
             rtv_known_infeasible,
             rr_known_unshareable,
+            rtv_refuted,
         }
     }
 }

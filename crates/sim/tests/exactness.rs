@@ -159,3 +159,75 @@ fn speedup_equals_original_under_hourly_link_times() {
     });
     assert_ne!(hb, db, "hourly times changed nothing");
 }
+
+/// The planner's test without the passengers on board (`PlannerConfig`'s
+/// `refute_without_passengers`) changes no trip: with it and without, every epoch has the
+/// same trip sets, assignment and objective and `requests.csv` is byte-identical, while it
+/// refutes candidates (each then not searched, so fewer search nodes). `original` at ten
+/// seats, where vehicles carry several passengers while trips of several requests are
+/// searched; on Manhattan too with the shared data, under `speedup` (look-ahead and cache).
+fn compare_refutation(base: &Scenario) {
+    let off = Scenario {
+        dispatch: ridepool_dispatch::DispatchTuning {
+            planner: ridepool_dispatch::config::PlannerConfig {
+                refute_without_passengers: false,
+                ..base.dispatch.planner.clone()
+            },
+            ..base.dispatch.clone()
+        },
+        ..base.clone()
+    };
+    let (a, ab) = run(base);
+    let (b, bb) = run(&off);
+    common::assert_same_epochs(&a, &b, "with vs without the test without passengers");
+    assert_eq!(ab, bb, "requests.csv differs");
+    let refuted = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rtv_refuted).sum::<u64>();
+    let nodes = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.search_nodes).sum::<u64>();
+    assert_eq!(refuted(&b), 0, "switched off, it refuted");
+    assert!(refuted(&a) > 100, "refuted only {}", refuted(&a));
+    assert!(
+        nodes(&a) < nodes(&b),
+        "search nodes {} vs {}",
+        nodes(&a),
+        nodes(&b)
+    );
+    eprintln!(
+        "refuted {} candidates; search nodes {} instead of {}",
+        refuted(&a),
+        nodes(&a),
+        nodes(&b)
+    );
+}
+
+#[test]
+fn the_test_without_passengers_changes_no_trip() {
+    compare_refutation(&Scenario {
+        vehicles: 20,
+        capacity: 10,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        method: Method::Original,
+        ..Default::default()
+    });
+}
+
+#[test]
+fn the_test_without_passengers_changes_no_trip_on_manhattan() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let manhattan = Scenario {
+        window: "07:30-07:45".into(),
+        vehicles: 150,
+        capacity: 10,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
+    };
+    for method in [Method::Original, Method::Speedup] {
+        compare_refutation(&Scenario {
+            method,
+            ..manhattan.clone()
+        });
+    }
+}

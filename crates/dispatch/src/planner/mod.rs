@@ -21,6 +21,7 @@
 
 pub mod exhaustive;
 pub mod insertion;
+mod relaxed;
 
 use crate::config::{PlannerConfig, Pruning};
 use crate::route::{Route, Stop, StopKind};
@@ -214,6 +215,24 @@ impl<'a> Planner<'a> {
         stops <= MAX_STOPS
             && stops <= self.cfg.exhaustive_max_stops
             && v.load() <= u32::from(v.capacity)
+    }
+
+    /// Whether `reqs` pass the quick test of [`relaxed`] for `v`: `false` proves that
+    /// [`Planner::plan`] answers `None` (no feasible route exists). `first[i]` is
+    /// [`Planner::first_bound`] of `reqs[i]`. With no passenger on board the test would
+    /// repeat the search's own problem, and it answers `true` unasked, as it does when
+    /// [`PlannerConfig::refute_without_passengers`] is off.
+    pub fn may_serve(&self, v: &VehicleState, reqs: &[&PoolRequest], first: &[Seconds]) -> bool {
+        !self.cfg.refute_without_passengers
+            || v.onboard.is_empty()
+            || 2 * reqs.len() > MAX_STOPS
+            || relaxed::may_serve(self.times, v, reqs, first)
+    }
+
+    /// The lower bound of the time from `v` to `r`'s pickup that [`Planner::may_serve`] is
+    /// given (asked once per vehicle and request, not once per trip).
+    pub fn first_bound(&self, v: &VehicleState, r: &PoolRequest) -> Seconds {
+        relaxed::first_bound(self.times, v, r)
     }
 
     /// The cheapest feasible route for `v` serving its passengers and `reqs`, or `None`.
