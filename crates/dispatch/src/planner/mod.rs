@@ -220,12 +220,13 @@ impl<'a> Planner<'a> {
     /// Whether `reqs` pass the quick test of [`relaxed`] for `v`: `false` proves that
     /// [`Planner::plan`] answers `None` (no feasible route exists). `first[i]` is
     /// [`Planner::first_bound`] of `reqs[i]`. With no passenger on board the test would
-    /// repeat the search's own problem, and it answers `true` unasked, as it does when
+    /// repeat the search's own problem, and it answers `true` unasked, as it does for trips of
+    /// more than [`relaxed::MAX_REQUESTS`] requests and when
     /// [`PlannerConfig::refute_without_passengers`] is off.
     pub fn may_serve(&self, v: &VehicleState, reqs: &[&PoolRequest], first: &[Seconds]) -> bool {
         !self.cfg.refute_without_passengers
             || v.onboard.is_empty()
-            || 2 * reqs.len() > MAX_STOPS
+            || reqs.len() > relaxed::MAX_REQUESTS
             || relaxed::may_serve(self.times, v, reqs, first)
     }
 

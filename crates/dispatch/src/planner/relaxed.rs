@@ -37,12 +37,20 @@
 //! the pickups alone refuted 2.28 M and 0.10 M.
 
 use crate::snapshot::{PoolRequest, VehicleState};
+
+/// Trips of more requests are not tested: they are candidates only when every subset is
+/// feasible, so nearly all of them are feasible, and the test's walk over their many stops
+/// costs more than it saves. Measured on 07:00–07:40 of the same cell (one thread, temporary
+/// timers, every size tested): the test of the 81 k candidates of six requests took 0.14 s
+/// and refuted 1.2 k, which would have taken the planner about 0.01 s; of seven, 0.15 s
+/// for 17. Of five requests it refuted 11 k of 185 k in 0.17 s, saving about 0.27 s.
+pub(crate) const MAX_REQUESTS: usize = 5;
 use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle};
 
 /// Whether some order of `reqs`' pickups and drop-offs meets their deadlines for `v` without
 /// its passengers (see the module docs); `false` proves that `v` cannot serve `reqs` with
 /// its passengers. `first[i]` is [`first_bound`] of `reqs[i]`; `reqs` has at most 16
-/// requests.
+/// requests (the planner gives it at most [`MAX_REQUESTS`]).
 pub(crate) fn may_serve(
     times: &Times<'_>,
     v: &VehicleState,
