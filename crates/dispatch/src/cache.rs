@@ -40,7 +40,8 @@
 //! (size − 1)-subsets are feasible trips, so the list holds exactly the candidates met this
 //! epoch that are infeasible — planned and found so, or skipped because they were known to
 //! be — and requests that left the pool drop out with it. The same conditions hold: only a
-//! "none" of the exhaustive planner counts (not one of the insertion heuristic), one
+//! proof counts — a "none" of the exhaustive planner or a refutation by its test without the
+//! passengers (`planner/relaxed.rs`), not a "none" of the insertion heuristic — one
 //! travel-time version, and with hourly times one metric over the trip's window
 //! ([`trip_infeasibility_survives`], the latest drop-off deadline of its requests in place of
 //! `r`'s). Skipping a trip the planner would reject changes no trip set and no route: the

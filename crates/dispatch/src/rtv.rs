@@ -4,7 +4,9 @@
 //! size k ≥ 3 from two size-(k−1) trips sharing their first k−2 requests (apriori join, so each
 //! candidate is generated once) whose every (k−1)-subset is feasible. Every candidate is
 //! checked by the route planner — unless the feasibility cache knows it to be infeasible
-//! from the last epoch ([`crate::cache`]: skipping it changes nothing but the work). A
+//! from the last epoch ([`crate::cache`]), or the planner's quick test of its own stops
+//! without the passengers refutes it ([`Planner::may_serve`]; then it is infeasible, and
+//! with a cache it is stored as such): skipping either changes nothing but the work. A
 //! per-vehicle time budget makes the search anytime; without one it is exhaustive. Vehicles
 //! are processed in parallel; results are in vehicle order.
 
