@@ -155,16 +155,15 @@ fn vehicle_trips(
             level.push(vec![r]);
         }
     }
-    // For the planner's quick test (only with passengers on board): the bound of the time
-    // to each request's pickup, by the requests of size 1 (sorted, as `level` is now).
-    let singles: Vec<PoolIdx> = level.iter().map(|t| t[0]).collect();
-    let first_bounds: Vec<Seconds> = if v.onboard.is_empty() {
-        Vec::new()
+    // For the planner's quick test (only with passengers on board): the requests of size 1
+    // (sorted, as `level` is now) and the bound of the time to each one's pickup.
+    let (singles, first_bounds): (Vec<PoolIdx>, Vec<Seconds>) = if v.onboard.is_empty() {
+        (Vec::new(), Vec::new())
     } else {
-        singles
+        level
             .iter()
-            .map(|&r| planner.first_bound(v, snap.request(r)))
-            .collect()
+            .map(|t| (t[0], planner.first_bound(v, snap.request(t[0]))))
+            .unzip()
     };
     let mut first: Vec<Seconds> = Vec::with_capacity(max_k);
     // One buffer each for the candidate, its subsets and its requests, reused (most
@@ -235,14 +234,14 @@ fn vehicle_trips(
                     }
                     batch.clear();
                     batch.extend(cand.iter().map(|&r| snap.request(r)));
+                    // Every request of a candidate is one of the singles (0 would be a
+                    // valid bound anyway).
                     first.clear();
-                    if !first_bounds.is_empty() {
-                        first.extend(cand.iter().map(|r| {
-                            singles
-                                .binary_search(r)
-                                .map_or(Seconds::ZERO, |i| first_bounds[i])
-                        }));
-                    }
+                    first.extend(cand.iter().map(|r| {
+                        singles
+                            .binary_search(r)
+                            .map_or(Seconds::ZERO, |i| first_bounds[i])
+                    }));
                     if planner.may_serve(v, &batch, &first) {
                         planner.plan(v, &batch, &mut nodes)
                     } else {
