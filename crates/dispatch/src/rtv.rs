@@ -165,7 +165,6 @@ fn vehicle_trips(
             .map(|t| (t[0], planner.first_bound(v, snap.request(t[0]))))
             .unzip()
     };
-    let mut first: Vec<Seconds> = Vec::with_capacity(max_k);
     // One buffer each for the candidate, its subsets and its requests, reused (most
     // candidates are infeasible and need no copy).
     let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
@@ -236,13 +235,12 @@ fn vehicle_trips(
                     batch.extend(cand.iter().map(|&r| snap.request(r)));
                     // Every request of a candidate is one of the singles (0 would be a
                     // valid bound anyway).
-                    first.clear();
-                    first.extend(cand.iter().map(|r| {
+                    let first = |j: usize| {
                         singles
-                            .binary_search(r)
+                            .binary_search(&cand[j])
                             .map_or(Seconds::ZERO, |i| first_bounds[i])
-                    }));
-                    if planner.may_serve(v, &batch, &first) {
+                    };
+                    if planner.may_serve(v, &batch, first) {
                         planner.plan(v, &batch, &mut nodes)
                     } else {
                         // Refuted: the plan would be `None` (and that is a proof).
@@ -259,7 +257,8 @@ fn vehicle_trips(
                         });
                         next.push(cand.clone());
                     }
-                    None if (skip || proves || (refuted && known.is_some())) && lasts(&cand) => {
+                    // Known, proved by the planner, or refuted: infeasible for certain.
+                    None if known.is_some() && (skip || proves || refuted) && lasts(&cand) => {
                         infeasible.push(&ids)
                     }
                     None => {}

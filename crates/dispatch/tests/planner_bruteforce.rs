@@ -146,8 +146,8 @@ fn planner_agrees_with_brute_force(
         }
         // The test without the passengers refutes only infeasible trips.
         if want.is_some() {
-            let first: Vec<Seconds> = refs.iter().map(|r| p.first_bound(v, r)).collect();
-            prop_assert!(p.may_serve(v, &refs, &first), "a feasible trip refuted");
+            let first = |j: usize| p.first_bound(v, refs[j]);
+            prop_assert!(p.may_serve(v, &refs, first), "a feasible trip refuted");
         }
         results.push(got);
     }
@@ -302,9 +302,9 @@ fn the_test_without_passengers_refutes_infeasible_trips_only() {
             .map(|k| request(o, &mut rng, k as u32, now, 300, 600))
             .collect();
         let refs: Vec<&PoolRequest> = reqs.iter().collect();
-        let first: Vec<Seconds> = refs.iter().map(|r| on.first_bound(&v, r)).collect();
-        let passes = on.may_serve(&v, &refs, &first);
-        assert!(off.may_serve(&v, &refs, &first), "switched off, it refuted");
+        let first = |j: usize| on.first_bound(&v, refs[j]);
+        let passes = on.may_serve(&v, &refs, first);
+        assert!(off.may_serve(&v, &refs, first), "switched off, it refuted");
         match brute_force(&times, &v, &refs) {
             Some(_) => {
                 feasible += 1;

@@ -10,7 +10,13 @@ mod common;
 use common::run_to_bytes as run;
 use ridepool_dispatch::config::RebalancerKind;
 use ridepool_sim::config::TechniqueOverrides;
-use ridepool_sim::{Method, Scenario};
+use ridepool_sim::metrics::EpochRecord;
+use ridepool_sim::{Method, Scenario, SimResult};
+
+/// A per-epoch count summed over a run.
+fn total(r: &SimResult, count: impl Fn(&EpochRecord) -> u64) -> u64 {
+    r.epochs.iter().map(count).sum()
+}
 
 fn compare(base: &Scenario) {
     let orig = Scenario {
@@ -34,8 +40,8 @@ fn compare(base: &Scenario) {
         assert!(y.shipped_kmeans > 0 || y.pool == 0 || y.rv_checks == 0);
     }
     assert_eq!(ab, bb, "requests.csv differs");
-    let nodes = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.search_nodes).sum::<u64>();
-    let checks = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rv_checks).sum::<usize>();
+    let nodes = |r: &SimResult| total(r, |e| e.search_nodes);
+    let checks = |r: &SimResult| r.epochs.iter().map(|e| e.rv_checks).sum::<usize>();
     assert!(
         nodes(&b) < nodes(&a),
         "search nodes {} vs {}",
@@ -48,12 +54,10 @@ fn compare(base: &Scenario) {
         checks(&b),
         checks(&a)
     );
-    let skipped =
-        |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rtv_known_infeasible).sum::<u64>();
+    let skipped = |r: &SimResult| total(r, |e| e.rtv_known_infeasible);
     assert_eq!(skipped(&a), 0, "original has no cache");
     assert!(skipped(&b) > 0, "the trip cache skipped no candidate");
-    let pairs =
-        |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rr_known_unshareable).sum::<u64>();
+    let pairs = |r: &SimResult| total(r, |e| e.rr_known_unshareable);
     assert_eq!(pairs(&a), 0, "original has no cache");
     assert!(pairs(&b) > 0, "the pair cache skipped no pair");
 }
@@ -181,8 +185,8 @@ fn compare_refutation(base: &Scenario) {
     let (b, bb) = run(&off);
     common::assert_same_epochs(&a, &b, "with vs without the test without passengers");
     assert_eq!(ab, bb, "requests.csv differs");
-    let refuted = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.rtv_refuted).sum::<u64>();
-    let nodes = |r: &ridepool_sim::SimResult| r.epochs.iter().map(|e| e.search_nodes).sum::<u64>();
+    let refuted = |r: &SimResult| total(r, |e| e.rtv_refuted);
+    let nodes = |r: &SimResult| total(r, |e| e.search_nodes);
     assert_eq!(refuted(&b), 0, "switched off, it refuted");
     assert!(refuted(&a) > 100, "refuted only {}", refuted(&a));
     assert!(

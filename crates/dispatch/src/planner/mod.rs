@@ -218,12 +218,17 @@ impl<'a> Planner<'a> {
     }
 
     /// Whether `reqs` pass the quick test of [`relaxed`] for `v`: `false` proves that
-    /// [`Planner::plan`] answers `None` (no feasible route exists). `first[i]` is
-    /// [`Planner::first_bound`] of `reqs[i]`. With no passenger on board the test would
-    /// repeat the search's own problem, and it answers `true` unasked, as it does for trips of
-    /// more than [`relaxed::MAX_REQUESTS`] requests and when
-    /// [`PlannerConfig::refute_without_passengers`] is off.
-    pub fn may_serve(&self, v: &VehicleState, reqs: &[&PoolRequest], first: &[Seconds]) -> bool {
+    /// [`Planner::plan`] answers `None` (no feasible route exists). `first(j)` is
+    /// [`Planner::first_bound`] of `reqs[j]`, asked only if the test runs. With no passenger
+    /// on board the test would repeat the search's own problem, and it answers `true`
+    /// unasked, as it does for trips of more than [`relaxed::MAX_REQUESTS`] requests and
+    /// when [`PlannerConfig::refute_without_passengers`] is off.
+    pub fn may_serve(
+        &self,
+        v: &VehicleState,
+        reqs: &[&PoolRequest],
+        first: impl Fn(usize) -> Seconds,
+    ) -> bool {
         !self.cfg.refute_without_passengers
             || v.onboard.is_empty()
             || reqs.len() > relaxed::MAX_REQUESTS

@@ -26,9 +26,10 @@
 //! order, and leaves one only where a stop misses its deadline or a pickup still to come
 //! would miss it even by the direct leg; along this order, where each stop is reached no
 //! later than in the route and the direct leg to a later pickup is no longer than the way
-//! the route goes there, neither happens, so it finds an order. A refuted trip is therefore one the planner would answer "none"
-//! for; a trip not refuted is planned as before. No trip and no route changes, only the
-//! work; with no passenger on board the test is the search's own problem and is not run.
+//! the route goes there, neither happens, so it finds an order. A refuted trip is therefore
+//! one the planner would answer "none" for; a trip not refuted is planned as before. No trip
+//! and no route changes, only the work; with no passenger on board the test is the search's
+//! own problem and is not run.
 //!
 //! Measured (temporary counters, one thread, 08:00–08:20 of the paper grid's `original`
 //! 3,000 vehicles × 10 seats at Ω 300 from a cold start): of the 3.11 M two-request candidates
@@ -37,6 +38,7 @@
 //! the pickups alone refuted 2.28 M and 0.10 M.
 
 use crate::snapshot::{PoolRequest, VehicleState};
+use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle};
 
 /// Trips of more requests are not tested: they are candidates only when every subset is
 /// feasible, so nearly all of them are feasible, and the test's walk over their many stops
@@ -45,36 +47,36 @@ use crate::snapshot::{PoolRequest, VehicleState};
 /// and refuted 1.2 k, which would have taken the planner about 0.01 s; of seven, 0.15 s
 /// for 17. Of five requests it refuted 11 k of 185 k in 0.17 s, saving about 0.27 s.
 pub(crate) const MAX_REQUESTS: usize = 5;
-use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle};
+
+/// The arrival at each pickup of the walk (by request), if it comes next.
+type Reach = [Seconds; MAX_REQUESTS];
 
 /// Whether some order of `reqs`' pickups and drop-offs meets their deadlines for `v` without
 /// its passengers (see the module docs); `false` proves that `v` cannot serve `reqs` with
-/// its passengers. `first[i]` is [`first_bound`] of `reqs[i]`; `reqs` has at most 16
-/// requests (the planner gives it at most [`MAX_REQUESTS`]).
+/// its passengers. `first(j)` is [`first_bound`] of `reqs[j]`; `reqs` has at most
+/// [`MAX_REQUESTS`] requests.
 pub(crate) fn may_serve(
     times: &Times<'_>,
     v: &VehicleState,
     reqs: &[&PoolRequest],
-    first: &[Seconds],
+    first: impl Fn(usize) -> Seconds,
 ) -> bool {
-    let k = reqs.len();
-    debug_assert!(2 * k <= super::MAX_STOPS && first.len() == k);
+    debug_assert!(reqs.len() <= MAX_REQUESTS);
     let walk = Walk {
         tt: times.lower(),
         reqs,
-        k,
-        pickups: (1u32 << k) - 1,
+        k: reqs.len(),
         cap: u32::from(v.capacity),
     };
-    // The pickups' arrivals from the start: the vehicle's next node at its time.
-    let mut reach = [Seconds::ZERO; super::MAX_STOPS / 2];
-    for (j, f) in first.iter().enumerate() {
-        reach[j] = v.time + *f;
-        if reach[j] > reqs[j].pickup_deadline {
+    // From the start (the vehicle's next node at its time) only the pickups are ready.
+    let mut reach = [Seconds::ZERO; MAX_REQUESTS];
+    for (j, r) in reqs.iter().enumerate() {
+        reach[j] = v.time + first(j);
+        if reach[j] > r.pickup_deadline {
             return false;
         }
     }
-    walk.from(v.node, v.time, 0, walk.pickups, &reach)
+    walk.from(v.node, v.time, 0, walk.pickups(), &reach)
 }
 
 /// The lower bound of the time from `v`'s next node to `r`'s origin that [`may_serve`] takes.
@@ -88,24 +90,20 @@ struct Walk<'a> {
     tt: &'a dyn TravelTimeOracle,
     reqs: &'a [&'a PoolRequest],
     k: usize,
-    pickups: u32,
     cap: u32,
 }
 
 impl Walk<'_> {
-    /// Whether the stops not yet visited can all be reached in time from node `at` (the
-    /// vehicle's next node at the start, where only pickups are ready), reached at `time` with `load` of the trip's seats taken; `ready` holds
-    /// the stops that may come next (unvisited pickups and the drop-offs of visited ones),
-    /// empty once all are visited, and `reach[j]` the arrival at each unvisited pickup `j`
-    /// if it comes next.
-    fn from(
-        &self,
-        at: NodeId,
-        time: Seconds,
-        load: u32,
-        ready: u32,
-        reach: &[Seconds; super::MAX_STOPS / 2],
-    ) -> bool {
+    /// The bits of the pickups.
+    fn pickups(&self) -> u32 {
+        (1u32 << self.k) - 1
+    }
+
+    /// Whether the stops not yet visited can all be reached in time from node `at`, reached
+    /// at `time` with `load` of the trip's seats taken; `ready` holds the stops that may come
+    /// next (unvisited pickups and the drop-offs of visited ones), empty once all are
+    /// visited, and `reach` the arrival at each unvisited pickup if it comes next.
+    fn from(&self, at: NodeId, time: Seconds, load: u32, ready: u32, reach: &Reach) -> bool {
         if ready == 0 {
             return true;
         }
@@ -114,44 +112,45 @@ impl Walk<'_> {
             let i = rest.trailing_zeros() as usize;
             let bit = 1u32 << i;
             rest &= !bit;
-            let (node, t, load) = if i < self.k {
+            let (node, t, load, ready) = if i < self.k {
                 let r = self.reqs[i];
                 let load = load + u32::from(r.seats);
                 if load > self.cap {
                     continue;
                 }
-                (r.origin, reach[i], load)
+                (r.origin, reach[i], load, (ready & !bit) | 1 << (self.k + i))
             } else {
                 let r = self.reqs[i - self.k];
                 let t = time + self.tt.tt(at, r.destination);
                 if t > r.dropoff_deadline {
                     continue;
                 }
-                (r.destination, t, load - u32::from(r.seats))
+                (r.destination, t, load - u32::from(r.seats), ready & !bit)
             };
-            let ready = if i < self.k {
-                (ready & !bit) | 1 << (self.k + i)
-            } else {
-                ready & !bit
-            };
-            // Every pickup still to come must be reachable in time from here directly (a
-            // later arrival is no earlier): else nothing below this stop completes.
-            let mut next = [Seconds::ZERO; super::MAX_STOPS / 2];
-            let mut waiting = ready & self.pickups;
-            let mut alive = true;
-            while waiting != 0 {
-                let j = waiting.trailing_zeros() as usize;
-                waiting &= waiting - 1;
-                next[j] = t + self.tt.tt(node, self.reqs[j].origin);
-                if next[j] > self.reqs[j].pickup_deadline {
-                    alive = false;
-                    break;
+            if let Some(next) = self.pickups_in_time(node, t, ready) {
+                if self.from(node, t, load, ready, &next) {
+                    return true;
                 }
-            }
-            if alive && self.from(node, t, load, ready, &next) {
-                return true;
             }
         }
         false
+    }
+
+    /// The arrival at every pickup still to come (in `ready`) by its direct leg from `node`,
+    /// left at `t`; `None` if one of them misses its deadline even so (a later arrival, through
+    /// other stops, is no earlier): then nothing from here completes.
+    fn pickups_in_time(&self, node: NodeId, t: Seconds, ready: u32) -> Option<Reach> {
+        let mut next = [Seconds::ZERO; MAX_REQUESTS];
+        let mut waiting = ready & self.pickups();
+        while waiting != 0 {
+            let j = waiting.trailing_zeros() as usize;
+            waiting &= waiting - 1;
+            let r = self.reqs[j];
+            next[j] = t + self.tt.tt(node, r.origin);
+            if next[j] > r.pickup_deadline {
+                return None;
+            }
+        }
+        Some(next)
     }
 }
