@@ -45,7 +45,9 @@ use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle};
 /// costs more than it saves. Measured on 07:00–07:40 of the same cell (one thread, temporary
 /// timers, every size tested): the test of the 81 k candidates of six requests took 0.14 s
 /// and refuted 1.2 k, which would have taken the planner about 0.01 s; of seven, 0.15 s
-/// for 17. Of five requests it refuted 11 k of 185 k in 0.17 s, saving about 0.27 s.
+/// for 17. Of five requests it refuted 11 k of 185 k in 0.17 s, saving about 0.27 s. (The
+/// savings are estimates: the refuted candidates times the average search of an infeasible
+/// candidate of that size.)
 pub(crate) const MAX_REQUESTS: usize = 5;
 
 /// The arrival at each pickup of the walk (by request), if it comes next.
