@@ -491,8 +491,9 @@ impl Dispatcher {
         rtvg: &RtvGraph,
         st: &mut EpochStats,
     ) -> (AssignmentProblem, Vec<bool>) {
-        let mut columns = Vec::new();
-        let mut keep = Vec::new();
+        let trips = rtvg.vehicles.iter().map(|vt| vt.trips.len()).sum();
+        let mut columns = Vec::with_capacity(trips);
+        let mut keep = Vec::with_capacity(trips);
         let mut coverable = vec![false; snap.requests.len()];
         // A vehicle whose passengers-only route would miss a deadline must keep a trip. With
         // fixed times this never arises (removing stops only makes the rest earlier). With

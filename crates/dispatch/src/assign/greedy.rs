@@ -4,6 +4,7 @@
 //! times) and then fills in greedily. The better valid selection is returned.
 
 use super::{AssignmentProblem, Selection};
+use rayon::prelude::*;
 
 fn fill(p: &AssignmentProblem, order: &[usize], sel: Vec<usize>) -> Selection {
     fill_where(p, order, sel, |_, _| true)
@@ -50,25 +51,37 @@ fn total_order_key(x: f64) -> i64 {
     bits ^ (((bits >> 63) as u64) >> 1) as i64
 }
 
-/// Greedy preference as a sort key: larger trips first, then cheaper, then column order.
-/// Keys are distinct (the column breaks ties), so an unstable sort by them is the stable
-/// order; the key is computed once per column instead of twice per comparison, and the sort
-/// reads no column while comparing (comparisons that read the columns were 2.3 % of the
-/// instructions of 17:00–17:10 of the full day, callgrind, docs/results.md).
-fn size_then_cost_key(p: &AssignmentProblem, c: usize) -> (std::cmp::Reverse<usize>, i64, usize) {
+/// Bits of a [`size_then_cost_key`] that hold the column.
+const COLUMN_BITS: u32 = 56;
+
+/// Greedy preference as a sort key: larger trips first, then cheaper, then column order, as
+/// one integer (the trip size inverted in the top 8 bits, the cost's [`total_order_key`] made
+/// unsigned in the next 64, the column in the low 56). Keys are distinct (the column breaks
+/// ties), so an unstable sort by them is the stable order, and any sort gives the same one;
+/// the key is computed once per column instead of twice per comparison, and the sort reads
+/// no column while comparing (comparisons that read the columns were 2.3 % of the
+/// instructions of 17:00–17:10 of the full day, callgrind, docs/results.md). One integer
+/// instead of a tuple of three: see [`by_size_then_cost`].
+fn size_then_cost_key(p: &AssignmentProblem, c: usize) -> u128 {
     let col = &p.columns[c];
-    (
-        std::cmp::Reverse(col.requests.len()),
-        total_order_key(col.cost),
-        c,
-    )
+    let larger_first = u128::from(u8::MAX - col.requests.len().min(usize::from(u8::MAX)) as u8);
+    let cheaper_first = u128::from(total_order_key(col.cost) as u64 ^ (1 << 63));
+    debug_assert!((c as u128) < 1 << COLUMN_BITS);
+    larger_first << (64 + COLUMN_BITS) | cheaper_first << COLUMN_BITS | c as u128
 }
 
-/// `columns` in greedy preference order ([`size_then_cost_key`]).
+/// The column of a [`size_then_cost_key`].
+fn key_column(key: u128) -> usize {
+    (key & ((1 << COLUMN_BITS) - 1)) as usize
+}
+
+/// `columns` in greedy preference order ([`size_then_cost_key`]). The sort runs on the
+/// thread pool: the assignment step is otherwise serial, so the other cores are idle
+/// then, and with distinct keys the order is the same however the sort runs.
 fn by_size_then_cost(p: &AssignmentProblem, columns: impl Iterator<Item = usize>) -> Vec<usize> {
-    let mut keyed: Vec<_> = columns.map(|c| size_then_cost_key(p, c)).collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, _, c)| c).collect()
+    let mut keyed: Vec<u128> = columns.map(|c| size_then_cost_key(p, c)).collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(key_column).collect()
 }
 
 /// The greedy selection; `keep[c]` marks columns that repeat a vehicle's earlier assignment.
@@ -103,7 +116,7 @@ pub fn lp_guided(p: &AssignmentProblem, values: &[f64]) -> Selection {
         })
         .collect();
     keyed.sort_unstable();
-    let mut order: Vec<usize> = keyed.into_iter().map(|(_, (_, _, c))| c).collect();
+    let mut order: Vec<usize> = keyed.into_iter().map(|(_, key)| key_column(key)).collect();
     // Then every other column, as the plain greedy orders them, to fill what is left.
     order.extend(by_size_then_cost(
         p,
