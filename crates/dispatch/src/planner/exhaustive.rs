@@ -609,7 +609,11 @@ fn search_with(
 }
 
 impl<'a> Dfs<'a> {
-    /// A search of `specs` for `v` writing into `legs` (and `memo`), not yet started.
+    /// A search of `specs` for `v` writing into `legs` (and `memo`), not yet started. Inlined
+    /// and built as one expression, so that the search is built in its caller's frame
+    /// rather than copied there (the copy was 1.6 % of RTV's instructions over 17:30–17:33
+    /// of the full day, callgrind).
+    #[inline(always)]
     fn new(
         times: &'a Times<'a>,
         v: &'a VehicleState,
@@ -620,7 +624,15 @@ impl<'a> Dfs<'a> {
     ) -> Self {
         let n = specs.len();
         let cost_bound = variant.cost_bound && times.is_fixed() && n >= COST_MIN_STOPS;
-        let mut d = Dfs {
+        let mut unlocks = [0; MAX_STOPS];
+        for (j, s) in specs.iter().enumerate() {
+            if s.requires != 0 {
+                // A drop-off waits for one stop, its pickup.
+                debug_assert_eq!(s.requires.count_ones(), 1);
+                unlocks[s.requires.trailing_zeros() as usize] |= 1 << j;
+            }
+        }
+        Dfs {
             times,
             specs,
             v,
@@ -640,7 +652,7 @@ impl<'a> Dfs<'a> {
             look_ahead: pruning == Pruning::LookAhead,
             through_pickups: variant.through_pickups,
             memo,
-            unlocks: [0; MAX_STOPS],
+            unlocks,
             dropoffs: if cost_bound {
                 mask(specs, |s| !s.pickup)
             } else {
@@ -653,15 +665,7 @@ impl<'a> Dfs<'a> {
             found: false,
             nodes: 0,
             asked: 0,
-        };
-        for (j, s) in specs.iter().enumerate() {
-            if s.requires != 0 {
-                // A drop-off waits for one stop, its pickup.
-                debug_assert_eq!(s.requires.count_ones(), 1);
-                d.unlocks[s.requires.trailing_zeros() as usize] |= 1 << j;
-            }
         }
-        d
     }
 
     /// The stops that may come first: those that wait for no other.

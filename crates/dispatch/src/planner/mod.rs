@@ -32,6 +32,11 @@ use ridepool_network::{NodeId, Seconds, Times};
 /// Most stops one route may have (bitmask width).
 pub const MAX_STOPS: usize = 32;
 
+thread_local! {
+    /// Each thread's stop list, reused by its plans ([`Planner::with_order`]).
+    static SPECS: std::cell::RefCell<Vec<Spec>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// One stop to be placed, with everything the search needs about it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Spec {
@@ -100,11 +105,24 @@ pub(crate) fn specs(
     v: &VehicleState,
     reqs: &[&PoolRequest],
 ) -> Option<Vec<Spec>> {
+    let mut s = Vec::new();
+    fill_specs(&mut s, times, v, reqs).then_some(s)
+}
+
+/// [`specs`] into `s` (cleared first); `false` where there would be more than
+/// [`MAX_STOPS`] stops.
+pub(crate) fn fill_specs(
+    s: &mut Vec<Spec>,
+    times: &Times<'_>,
+    v: &VehicleState,
+    reqs: &[&PoolRequest],
+) -> bool {
+    s.clear();
     let n = v.onboard.len() + 2 * reqs.len();
     if n > MAX_STOPS {
-        return None;
+        return false;
     }
-    let mut s = Vec::with_capacity(n);
+    s.reserve(n);
     for p in &v.onboard {
         s.push(Spec {
             node: p.destination,
@@ -147,7 +165,7 @@ pub(crate) fn specs(
             seats: r.seats,
         });
     }
-    Some(s)
+    true
 }
 
 /// Materialises a stop order into a [`Route`] with arrival times.
@@ -244,8 +262,9 @@ impl<'a> Planner<'a> {
     /// The cheapest feasible route for `v` serving its passengers and `reqs`, or `None`.
     /// `nodes` is increased by the number of search nodes (stops tried) spent.
     pub fn plan(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> Option<Route> {
-        let (specs, order) = self.order(v, reqs, nodes)?;
-        Some(materialise(self.times, v, &specs, &order[..specs.len()]))
+        self.with_order(v, reqs, nodes, |specs, order| {
+            materialise(self.times, v, specs, &order[..specs.len()])
+        })
     }
 
     /// [`Planner::plan`] of `v` with each of `reqs` alone, in the order given: the same
@@ -280,31 +299,51 @@ impl<'a> Planner<'a> {
 
     /// Whether [`Planner::plan`] would find a route, without building it.
     pub fn feasible(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> bool {
-        self.order(v, reqs, nodes).is_some()
+        self.with_order(v, reqs, nodes, |_, _| ()).is_some()
     }
 
-    /// The stops of `v` and `reqs` and the best feasible order of them found (indices into
-    /// the stops, the first `stops.len()` entries): exhaustive up to
-    /// `exhaustive_max_stops` stops, the insertion heuristic's beyond.
-    fn order(
+    /// `then` of the stops of `v` and `reqs` and the best feasible order of them found, if
+    /// any ([`Planner::order`]). The stops are written into a buffer of the thread's, reused
+    /// by its plans (the RTV step plans millions of candidates an hour at the peak, and a
+    /// stop list of its own for each was 2.8 % of RTV's instructions over 17:30–17:33 of
+    /// the full day, callgrind).
+    fn with_order<R>(
         &self,
         v: &VehicleState,
         reqs: &[&PoolRequest],
         nodes: &mut u64,
-    ) -> Option<(Vec<Spec>, [u8; MAX_STOPS])> {
-        let specs = specs(self.times, v, reqs)?;
+        then: impl FnOnce(&[Spec], &[u8; MAX_STOPS]) -> R,
+    ) -> Option<R> {
+        let run = |specs: &mut Vec<Spec>| {
+            if !fill_specs(specs, self.times, v, reqs) {
+                return None;
+            }
+            let order = self.order(specs, v, nodes)?;
+            Some(then(specs, &order))
+        };
+        SPECS.with(|cell| match cell.try_borrow_mut() {
+            Ok(mut specs) => run(&mut specs),
+            // A plan inside a plan on this thread (none today): a list of its own.
+            Err(_) => run(&mut Vec::new()),
+        })
+    }
+
+    /// The best feasible order of `specs` (`v`'s stops) found (indices into the stops, the
+    /// first `specs.len()` entries): exhaustive up to `exhaustive_max_stops` stops, the
+    /// insertion heuristic's beyond.
+    fn order(&self, specs: &[Spec], v: &VehicleState, nodes: &mut u64) -> Option<[u8; MAX_STOPS]> {
         if v.load() > u32::from(v.capacity) {
             return None;
         }
         let order = if specs.len() <= self.cfg.exhaustive_max_stops {
-            exhaustive::search(self.times, v, &specs, self.pruning, nodes)?
+            exhaustive::search(self.times, v, specs, self.pruning, nodes)?
         } else {
             let found =
-                insertion::search(self.times, v, &specs, self.cfg.exhaustive_max_stops, nodes)?;
+                insertion::search(self.times, v, specs, self.cfg.exhaustive_max_stops, nodes)?;
             let mut order = [0; MAX_STOPS];
             order[..found.len()].copy_from_slice(&found);
             order
         };
-        Some((specs, order))
+        Some(order)
     }
 }
