@@ -18,7 +18,6 @@ use crate::rtv::{self, RtvGraph};
 use crate::rv::{self, RvGraph, RvStats};
 use crate::snapshot::{PoolIdx, Snapshot, VehicleId};
 use crate::DispatchError;
-use rayon::prelude::*;
 use ridepool_demand::history::HistoryModel;
 use ridepool_demand::RequestId;
 use ridepool_network::{Seconds, Times};
@@ -492,6 +491,10 @@ impl Dispatcher {
         rtvg: &RtvGraph,
         st: &mut EpochStats,
     ) -> (AssignmentProblem, Vec<bool>) {
+        let trips = rtvg.vehicles.iter().map(|vt| vt.trips.len()).sum();
+        let mut columns = Vec::with_capacity(trips);
+        let mut keep = Vec::with_capacity(trips);
+        let mut coverable = vec![false; snap.requests.len()];
         // A vehicle whose passengers-only route would miss a deadline must keep a trip. With
         // fixed times this never arises (removing stops only makes the rest earlier). With
         // hourly times it can: removing a pickup moves the later legs into an earlier,
@@ -499,38 +502,28 @@ impl Dispatcher {
         // same) is still feasible. Every column of such a vehicle gets a bonus no trade-off
         // outweighs, so "no trip" is never chosen while it has one.
         let must_keep = self.must_weight();
-        // The columns vehicle by vehicle on the thread pool (the other threads are idle once
-        // the trips are known), collected in vehicle order.
-        let (columns, keep): (Vec<Column>, Vec<bool>) = snap
-            .vehicles
-            .par_iter()
-            .zip(&rtvg.vehicles)
-            .flat_map_iter(|(v, vt)| {
-                let mut prev: Vec<RequestId> = v.assigned.clone();
-                prev.sort_unstable();
-                let bonus = if vt.base_feasible { 0.0 } else { must_keep };
-                vt.trips.iter().enumerate().map(move |(ti, trip)| {
-                    let repeats = !prev.is_empty()
-                        && trip.requests.len() == prev.len()
-                        && trip
-                            .requests
-                            .iter()
-                            .zip(&prev)
-                            .all(|(&r, id)| snap.request(r).id == *id);
-                    let column = Column {
-                        vehicle: v.id.0,
-                        trip: ti as u32,
-                        requests: trip.requests.iter().map(|r| r.0).collect(),
-                        cost: (trip.route.cost - vt.base.cost).as_secs_f64() - bonus,
-                    };
-                    (column, repeats)
-                })
-            })
-            .unzip();
-        let mut coverable = vec![false; snap.requests.len()];
-        for c in &columns {
-            for &r in &c.requests {
-                coverable[r as usize] = true;
+        for (v, vt) in snap.vehicles.iter().zip(&rtvg.vehicles) {
+            let mut prev: Vec<RequestId> = v.assigned.clone();
+            prev.sort_unstable();
+            let bonus = if vt.base_feasible { 0.0 } else { must_keep };
+            for (ti, trip) in vt.trips.iter().enumerate() {
+                for &r in &trip.requests {
+                    coverable[r.idx()] = true;
+                }
+                let repeats = !prev.is_empty()
+                    && trip.requests.len() == prev.len()
+                    && trip
+                        .requests
+                        .iter()
+                        .zip(&prev)
+                        .all(|(&r, id)| snap.request(r).id == *id);
+                keep.push(repeats);
+                columns.push(Column {
+                    vehicle: v.id.0,
+                    trip: ti as u32,
+                    requests: trip.requests.iter().map(|r| r.0).collect(),
+                    cost: (trip.route.cost - vt.base.cost).as_secs_f64() - bonus,
+                });
             }
         }
         let c_ko = self.cfg.tuning.c_ko_s;

@@ -149,10 +149,8 @@ fn part(
         local.request[r as usize] = i as u32;
     }
     let (vehicle_local, request_local) = (&local.vehicle, &local.request);
-    // On the thread pool: the columns are renumbered independently, in order.
     let columns: Vec<Column> = cols
-        .par_iter()
-        .with_min_len(super::PAR_MIN_COLUMNS)
+        .iter()
         .map(|&ci| {
             let c = &p.columns[ci];
             Column {

@@ -4,7 +4,6 @@
 //! times) and then fills in greedily. The better valid selection is returned.
 
 use super::{AssignmentProblem, Selection};
-use rayon::prelude::*;
 
 fn fill(p: &AssignmentProblem, order: &[usize], sel: Vec<usize>) -> Selection {
     fill_where(p, order, sel, |_, _| true)
@@ -75,12 +74,12 @@ fn key_column(key: u128) -> usize {
     (key & ((1 << COLUMN_BITS) - 1)) as usize
 }
 
-/// `columns` in greedy preference order ([`size_then_cost_key`]). The sort runs on the
-/// thread pool: the assignment step is otherwise serial, so the other cores are idle
-/// then, and with distinct keys the order is the same however the sort runs.
+/// `columns` in greedy preference order ([`size_then_cost_key`]). On the calling thread:
+/// builds that also sorted on the thread pool (and built the problem there) took more CPU
+/// time over the whole day (docs/results.md, "The assignment step's own work").
 fn by_size_then_cost(p: &AssignmentProblem, columns: impl Iterator<Item = usize>) -> Vec<usize> {
     let mut keyed: Vec<u128> = columns.map(|c| size_then_cost_key(p, c)).collect();
-    keyed.par_sort_unstable();
+    keyed.sort_unstable();
     keyed.into_iter().map(key_column).collect()
 }
 

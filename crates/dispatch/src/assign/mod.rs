@@ -19,11 +19,6 @@ pub mod highs_solver;
 
 use serde::{Deserialize, Serialize};
 
-/// The assignment step is serial but for loops over the columns that run on the thread pool
-/// (its other threads are idle then), each column's result the same however they are shared
-/// out; below this many columns per share they do not pay for the hand-over.
-pub(crate) const PAR_MIN_COLUMNS: usize = 2048;
-
 /// One column: vehicle `vehicle` takes trip `trip` (index into its trips).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Column {
