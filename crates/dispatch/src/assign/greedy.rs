@@ -60,7 +60,8 @@ const COLUMN_BITS: u32 = 56;
 /// the key is computed once per column instead of twice per comparison, and the sort reads
 /// no column while comparing (comparisons that read the columns were 2.3 % of the
 /// instructions of 17:00–17:10 of the full day, callgrind, docs/results.md). One integer
-/// instead of a tuple of three: see [`by_size_then_cost`].
+/// instead of a tuple of three: sorting the tuples was 150 M of the assignment step's
+/// 1,048 M instructions over 17:30–17:33 of the full day, the whole greedy 37 M after.
 fn size_then_cost_key(p: &AssignmentProblem, c: usize) -> u128 {
     let col = &p.columns[c];
     let larger_first = u128::from(u8::MAX - col.requests.len().min(usize::from(u8::MAX)) as u8);

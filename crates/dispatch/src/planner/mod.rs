@@ -314,6 +314,9 @@ impl<'a> Planner<'a> {
         nodes: &mut u64,
         then: impl FnOnce(&[Spec], &[u8; MAX_STOPS]) -> R,
     ) -> Option<R> {
+        if v.load() > u32::from(v.capacity) {
+            return None;
+        }
         let run = |specs: &mut Vec<Spec>| {
             if !fill_specs(specs, self.times, v, reqs) {
                 return None;
@@ -330,11 +333,8 @@ impl<'a> Planner<'a> {
 
     /// The best feasible order of `specs` (`v`'s stops) found (indices into the stops, the
     /// first `specs.len()` entries): exhaustive up to `exhaustive_max_stops` stops, the
-    /// insertion heuristic's beyond.
+    /// insertion heuristic's beyond. `v` is not over capacity ([`Planner::with_order`]).
     fn order(&self, specs: &[Spec], v: &VehicleState, nodes: &mut u64) -> Option<[u8; MAX_STOPS]> {
-        if v.load() > u32::from(v.capacity) {
-            return None;
-        }
         let order = if specs.len() <= self.cfg.exhaustive_max_stops {
             exhaustive::search(self.times, v, specs, self.pruning, nodes)?
         } else {
