@@ -139,6 +139,11 @@ pub struct PlannerConfig {
     /// is infeasible; it changes only the work, `crate::planner` `relaxed`). Off only to
     /// show that.
     pub refute_without_passengers: bool,
+    /// Where a vehicle's state moved on from the last epoch in a way that provably keeps a
+    /// trip's cheapest order (same passengers, no stop reached earlier, that order starting
+    /// where the least shift is), take that order again instead of searching (exact: the
+    /// search would return it; fixed times only; `crate::reuse`). Off only to show that.
+    pub reuse_orders: bool,
 }
 
 impl Default for PlannerConfig {
@@ -146,6 +151,7 @@ impl Default for PlannerConfig {
         PlannerConfig {
             exhaustive_max_stops: 12,
             refute_without_passengers: true,
+            reuse_orders: true,
         }
     }
 }

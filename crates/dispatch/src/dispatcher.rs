@@ -13,6 +13,7 @@ use crate::cache::FeasibilityCache;
 use crate::config::DispatchConfig;
 use crate::planner::Planner;
 use crate::rebalance::{self, Move, RebalanceInput, Rebalancer};
+use crate::reuse::OrderMemory;
 use crate::route::Route;
 use crate::rtv::{self, RtvGraph};
 use crate::rv::{self, RvGraph, RvStats};
@@ -76,6 +77,9 @@ pub struct EpochStats {
     /// RTV candidates not planned because the planner's test without the passengers on board
     /// refuted them.
     pub rtv_refuted: u64,
+    /// RTV candidates not searched because the last epoch's cheapest order provably still
+    /// is the cheapest (`reuse_orders`).
+    pub rtv_reused: u64,
     /// Request pairs the RR scan did not plan because the cache knew them to be unshareable.
     pub rr_known_unshareable: u64,
     /// Requests assigned this epoch.
@@ -142,6 +146,7 @@ impl EpochStats {
         self.search_nodes = rvg.search_nodes + rtvg.search_nodes();
         self.rtv_known_infeasible = rtvg.known_infeasible();
         self.rtv_refuted = rtvg.refuted();
+        self.rtv_reused = rtvg.reused();
         self.rr_known_unshareable = rvg.known_unshareable;
         self.trips_digest = fnv(rtvg.vehicles.iter().enumerate().flat_map(|(v, vt)| {
             std::iter::once(u32::MAX - v as u32).chain(vt.trips.iter().flat_map(|t| {
@@ -202,6 +207,8 @@ pub struct Dispatcher {
     rebalancer: Box<dyn Rebalancer>,
     cache: Mutex<FeasibilityCache>,
     prices: Mutex<PriceMemory>,
+    /// The last epoch's RTV graph (with `reuse_orders`).
+    orders: Mutex<OrderMemory>,
 }
 
 /// The row prices of the last epoch's LP relaxation, by vehicle and by request id: the next
@@ -285,6 +292,7 @@ impl Dispatcher {
             rebalancer,
             cache: Mutex::new(FeasibilityCache::default()),
             prices: Mutex::new(PriceMemory::default()),
+            orders: Mutex::new(OrderMemory::default()),
         }
     }
 
@@ -316,12 +324,27 @@ impl Dispatcher {
     }
 
     fn rtv(&self, planner: &Planner<'_>, snap: &Snapshot, rvg: &RvGraph) -> RtvGraph {
+        let orders = self.orders.lock().unwrap_or_else(|p| p.into_inner());
+        let memory = self.cfg.tuning.planner.reuse_orders.then_some(&*orders);
         if self.cfg.techniques.cache {
             let mut guard = self.cache.lock().unwrap_or_else(|p| p.into_inner());
-            rtv::build_cached(planner, snap, rvg, &self.cfg, &mut guard)
+            rtv::build_cached(planner, snap, rvg, &self.cfg, &mut guard, memory)
         } else {
-            rtv::build(planner, snap, rvg, &self.cfg)
+            rtv::build(planner, snap, rvg, &self.cfg, memory)
         }
+    }
+
+    /// Keeps this epoch's RTV graph for the next one (with `reuse_orders` and fixed times;
+    /// otherwise there is nothing to keep) and frees what is no longer needed.
+    fn keep_orders(&self, snap: &Snapshot, times: &Times<'_>, rvg: RvGraph, rtvg: RtvGraph) {
+        let mut orders = self.orders.lock().unwrap_or_else(|p| p.into_inner());
+        let old = if self.cfg.tuning.planner.reuse_orders && times.is_fixed() {
+            orders.remember(snap, rtvg)
+        } else {
+            free_in_background(rtvg);
+            orders.forget()
+        };
+        free_in_background((rvg, old));
     }
 
     /// RV and RTV graphs (for tests and benchmarks; uses and updates the cache like an epoch).
@@ -347,7 +370,7 @@ impl Dispatcher {
         let rtvg = self.rtv(&planner, snap, &rvg);
         st.rtv_s = t.elapsed().as_secs_f64();
         let plan = self.finish(snap, times, &rvg, &rtvg, st);
-        free_in_background((rvg, rtvg));
+        self.keep_orders(snap, times, rvg, rtvg);
         plan
     }
 

@@ -8,8 +8,9 @@
 //!   table) and Ω/Δ;
 //! * [`planner`]: pickup-and-delivery route search (exhaustive with pluggable pruning, or
 //!   insertion);
-//! * `rv`, `rtv`: the RV and RTV graphs of Alonso-Mora et al. (PNAS 2017) (public only as
-//!   benchmark hooks);
+//! * `rv`, `rtv`: the RV and RTV graphs of Alonso-Mora et al. (PNAS 2017), and `reuse`, the
+//!   last epoch's cheapest orders taken again where they provably stay cheapest (public only
+//!   as benchmark and test hooks);
 //! * [`assign`]: the assignment ILP (HiGHS) with a greedy warm start and fallback;
 //! * [`rebalance`]: rebalancing policies behind the [`Rebalancer`] trait;
 //! * [`dispatcher`]: one epoch end to end.
@@ -26,6 +27,8 @@ pub mod dispatcher;
 pub(crate) mod partition;
 pub mod planner;
 pub mod rebalance;
+#[doc(hidden)]
+pub mod reuse;
 mod route;
 #[doc(hidden)]
 pub mod rtv;

@@ -13,6 +13,7 @@
 use crate::cache::{self, FeasibilityCache, InfeasibleTrips};
 use crate::config::DispatchConfig;
 use crate::planner::Planner;
+use crate::reuse::{self, OrderMemory};
 use crate::route::Route;
 use crate::rv::RvGraph;
 use crate::snapshot::{PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
@@ -47,6 +48,9 @@ pub struct VehicleTrips {
     pub known_infeasible: u64,
     /// Candidates not planned because the quick test refuted them ([`Planner::may_serve`]).
     pub refuted: u64,
+    /// Candidates not planned because the last epoch's cheapest order provably still is
+    /// the cheapest ([`crate::reuse`]).
+    pub reused: u64,
 }
 
 /// The RTV graph.
@@ -83,6 +87,10 @@ impl RtvGraph {
     pub fn refuted(&self) -> u64 {
         self.vehicles.iter().map(|v| v.refuted).sum()
     }
+    /// Candidates whose last epoch's order was reused, over all vehicles.
+    pub fn reused(&self) -> u64 {
+        self.vehicles.iter().map(|v| v.reused).sum()
+    }
 }
 
 /// A route that delivers the passengers in deadline order, ignoring feasibility: the fallback
@@ -104,6 +112,17 @@ fn best_effort(planner: &Planner<'_>, v: &VehicleState) -> Route {
     planner.plan(&relaxed, &[], &mut n).unwrap_or_default()
 }
 
+/// What the last epoch knew of one vehicle ([`OrderMemory::vehicle`]) and, per single
+/// request (in the order of the vehicle's trips of one request), its index in the last epoch's pool and the shift of its pickup
+/// ([`reuse::Known`]); each worked out when a candidate first asks.
+#[derive(Default)]
+struct LazyPrior<'a> {
+    asked: bool,
+    known: Option<reuse::Known<'a>>,
+    prior: Vec<Option<Option<PoolIdx>>>,
+    shift: Vec<Option<Seconds>>,
+}
+
 /// The trips of vehicle `vi`. With `known` (the feasibility cache's infeasible trips of this
 /// vehicle), candidates in it are not planned, and the infeasible candidates met this epoch
 /// are returned for the next one; without, the second result is empty.
@@ -114,6 +133,7 @@ fn vehicle_trips(
     cfg: &DispatchConfig,
     vi: VehicleId,
     known: Option<&InfeasibleTrips>,
+    memory: Option<&OrderMemory>,
 ) -> (VehicleTrips, InfeasibleTrips) {
     let v = snap.vehicle(vi);
     let times = planner.times();
@@ -165,6 +185,15 @@ fn vehicle_trips(
             .map(|t| (t[0], planner.first_bound(v, snap.request(t[0]))))
             .unzip()
     };
+    // The last epoch's orders, looked up only for trips long enough to pay for it
+    // ([`reuse::MIN_STOPS`]), and so only for vehicles that can have such trips.
+    let long = |k: usize| v.onboard.len() + 2 * k >= reuse::MIN_STOPS;
+    // The singles are the first trips, in `level`'s order.
+    let n_singles = level.len();
+    let looks_up = memory.is_some() && long(max_k.min(n_singles));
+    let mut prior = LazyPrior::default();
+    let mut then_ids: Vec<PoolIdx> = Vec::new();
+    let mut at: Vec<usize> = Vec::new();
     // One buffer each for the candidate, its subsets and its requests, reused (most
     // candidates are infeasible and need no copy).
     let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
@@ -233,6 +262,39 @@ fn vehicle_trips(
                     }
                     batch.clear();
                     batch.extend(cand.iter().map(|&r| snap.request(r)));
+                    let reused = if looks_up && long(k) {
+                        if !prior.asked {
+                            prior.asked = true;
+                            prior.known = memory.and_then(|m| m.vehicle(snap, times, vi));
+                            prior.prior = vec![None; n_singles];
+                            prior.shift = vec![None; n_singles];
+                        }
+                        let LazyPrior {
+                            known,
+                            prior: prior_idx,
+                            shift,
+                            ..
+                        } = &mut prior;
+                        known.as_ref().and_then(|o| {
+                            then_ids.clear();
+                            at.clear();
+                            for (j, r) in cand.iter().enumerate() {
+                                let i = out.trips[..n_singles]
+                                    .binary_search_by_key(r, |t| t.requests[0])
+                                    .ok()?;
+                                let p =
+                                    *prior_idx[i].get_or_insert_with(|| o.prior_index(batch[j]));
+                                then_ids.push(p?);
+                                at.push(i);
+                            }
+                            o.route(planner, v, &batch, &then_ids, |j| {
+                                *shift[at[j]]
+                                    .get_or_insert_with(|| o.pickup_shift(times, v, batch[j]))
+                            })
+                        })
+                    } else {
+                        None
+                    };
                     // Every request of a candidate is one of the singles (0 would be a
                     // valid bound anyway).
                     let first = |j: usize| {
@@ -240,7 +302,10 @@ fn vehicle_trips(
                             .binary_search(&cand[j])
                             .map_or(Seconds::ZERO, |i| first_bounds[i])
                     };
-                    if planner.may_serve(v, &batch, first) {
+                    if reused.is_some() {
+                        out.reused += 1;
+                        reused
+                    } else if planner.may_serve(v, &batch, first) {
                         planner.plan(v, &batch, &mut nodes)
                     } else {
                         // Refuted: the plan would be `None` (and that is a proof).
@@ -298,10 +363,11 @@ pub fn build(
     snap: &Snapshot,
     rv: &RvGraph,
     cfg: &DispatchConfig,
+    memory: Option<&OrderMemory>,
 ) -> RtvGraph {
     let vehicles = (0..snap.vehicles.len())
         .into_par_iter()
-        .map(|vi| vehicle_trips(planner, snap, rv, cfg, VehicleId(vi as u32), None).0)
+        .map(|vi| vehicle_trips(planner, snap, rv, cfg, VehicleId(vi as u32), None, memory).0)
         .collect();
     RtvGraph { vehicles }
 }
@@ -315,6 +381,7 @@ pub fn build_cached(
     rv: &RvGraph,
     cfg: &DispatchConfig,
     cache: &mut FeasibilityCache,
+    memory: Option<&OrderMemory>,
 ) -> RtvGraph {
     let known: &FeasibilityCache = cache;
     let (vehicles, infeasible): (Vec<VehicleTrips>, Vec<InfeasibleTrips>) =
@@ -322,7 +389,8 @@ pub fn build_cached(
             .into_par_iter()
             .map(|vi| {
                 let vi = VehicleId(vi as u32);
-                vehicle_trips(planner, snap, rv, cfg, vi, Some(known.infeasible_trips(vi)))
+                let known = Some(known.infeasible_trips(vi));
+                vehicle_trips(planner, snap, rv, cfg, vi, known, memory)
             })
             .unzip();
     cache.store_trips(infeasible);

@@ -87,13 +87,13 @@ fn bench(c: &mut Criterion) {
         );
         let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
         let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
-        let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
+        let rtvg = rtv::build(&planner, &snap, &rvg, &cfg, None);
         let disp = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
         g.bench_function(format!("{name}/rv"), |b| {
             b.iter(|| rv::build(&planner, &snap, &cfg, None))
         });
         g.bench_function(format!("{name}/rtv"), |b| {
-            b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
+            b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg, None))
         });
         g.bench_function(format!("{name}/ilp_and_rebalancing"), |b| {
             b.iter(|| disp.finish(&snap, o, &rvg, &rtvg, Default::default()))
@@ -127,7 +127,7 @@ fn peak(c: &mut Criterion) {
     let cfg = base.dispatch_config().expect("config");
     let planner = Planner::new(o, cfg.tuning.planner.clone(), cfg.techniques.pruning);
     let (rvg, _) = rv::build(&planner, &snap, &cfg, None);
-    let rtvg = rtv::build(&planner, &snap, &rvg, &cfg);
+    let rtvg = rtv::build(&planner, &snap, &rvg, &cfg, None);
     let current = Dispatcher::new(cfg.clone(), None).expect("dispatcher");
     let stock = Dispatcher::with_solver(
         cfg.clone(),
@@ -151,7 +151,7 @@ fn peak(c: &mut Criterion) {
         b.iter(|| rv::build(&planner, &snap, &cfg, None))
     });
     g.bench_function("speedup/rtv", |b| {
-        b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg))
+        b.iter(|| rtv::build(&planner, &snap, &rvg, &cfg, None))
     });
     g.bench_function("speedup/ilp_and_rebalancing", |b| {
         b.iter(|| current.finish(&snap, o, &rvg, &rtvg, Default::default()))

@@ -141,6 +141,10 @@ pub struct EpochRecord {
     /// refuted them (each infeasible).
     #[serde(default)]
     pub rtv_refuted: u64,
+    /// RTV candidates not searched because the last epoch's cheapest order provably still
+    /// is the cheapest (`[dispatch.planner] reuse_orders`).
+    #[serde(default)]
+    pub rtv_reused: u64,
 }
 
 /// What the epoch loop itself knows of an epoch (beyond the dispatcher's statistics).
@@ -179,6 +183,7 @@ impl EpochRecord {
             rtv_known_infeasible,
             rr_known_unshareable,
             rtv_refuted,
+            rtv_reused,
             assigned,
             idle_vehicles,
             rebalancing_moves,
@@ -242,6 +247,7 @@ impl EpochRecord {
             rtv_known_infeasible,
             rr_known_unshareable,
             rtv_refuted,
+            rtv_reused,
         }
     }
 }

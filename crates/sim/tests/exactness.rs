@@ -235,3 +235,94 @@ fn the_test_without_passengers_changes_no_trip_on_manhattan() {
         });
     }
 }
+
+/// The last epoch's cheapest orders taken again where they provably stay cheapest
+/// (`PlannerConfig`'s `reuse_orders`, `ridepool_dispatch::reuse`) change no trip: with and
+/// without, every epoch has the same trip sets, assignment and objective and `requests.csv`
+/// is byte-identical, while candidates are reused (each then not searched). `original` at
+/// ten seats and `speedup` at four; on Manhattan too with the shared data; with hourly
+/// times the rule is not used.
+fn compare_reuse(base: &Scenario, least: u64) {
+    let off = Scenario {
+        dispatch: ridepool_dispatch::DispatchTuning {
+            planner: ridepool_dispatch::config::PlannerConfig {
+                reuse_orders: false,
+                ..base.dispatch.planner.clone()
+            },
+            ..base.dispatch.clone()
+        },
+        ..base.clone()
+    };
+    let (a, ab) = run(base);
+    let (b, bb) = run(&off);
+    common::assert_same_epochs(&a, &b, "with vs without the last epoch's orders");
+    assert_eq!(ab, bb, "requests.csv differs");
+    let reused = |r: &SimResult| total(r, |e| e.rtv_reused);
+    let nodes = |r: &SimResult| total(r, |e| e.search_nodes);
+    assert_eq!(reused(&b), 0, "switched off, it reused");
+    if least > 0 {
+        assert!(reused(&a) >= least, "reused only {}", reused(&a));
+        assert!(
+            nodes(&a) < nodes(&b),
+            "search nodes {} vs {}",
+            nodes(&a),
+            nodes(&b)
+        );
+    } else {
+        assert_eq!(reused(&a), 0, "reused with hourly times");
+    }
+    eprintln!(
+        "reused {} candidates; search nodes {} instead of {}",
+        reused(&a),
+        nodes(&a),
+        nodes(&b)
+    );
+}
+
+#[test]
+fn the_last_epochs_orders_change_no_trip() {
+    for (method, capacity) in [(Method::Original, 10), (Method::Speedup, 4)] {
+        compare_reuse(
+            &Scenario {
+                vehicles: 20,
+                capacity,
+                max_wait_s: 300.0,
+                max_delay_s: 600.0,
+                method,
+                ..Default::default()
+            },
+            100,
+        );
+    }
+}
+
+#[test]
+fn the_last_epochs_orders_change_no_trip_on_manhattan() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let manhattan = Scenario {
+        window: "07:30-07:45".into(),
+        vehicles: 150,
+        capacity: 10,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
+    };
+    for method in [Method::Original, Method::Speedup] {
+        compare_reuse(
+            &Scenario {
+                method,
+                ..manhattan.clone()
+            },
+            200,
+        );
+    }
+    compare_reuse(
+        &Scenario {
+            link_times: ridepool_sim::config::LinkTimes::Hourly,
+            ..manhattan
+        },
+        0,
+    );
+}
