@@ -26,10 +26,11 @@
 //! least shift `δ_min` of all of `T`'s possible first stops. If `o*` is feasible now, every
 //! feasible `o` costs `cost_then(o) + D · δ_s ≥ C + D · δ_min = cost_now(o*)`; equality needs
 //! `cost_then(o) = C` with `o` feasible then, and so `o` after `o*` in the enumeration. So
-//! `o*` is again the first cheapest: the search would return it, and it is not run. The
-//! route is timed anew ([`Planner::retime`]), and its cost is checked to be `C + D · δ_min`
-//! (were it not, the trip is planned as usual). Where any condition fails, the trip is
-//! planned as usual; the rule changes only the work, never a trip or a route.
+//! `o*` is again the first cheapest: the search would return it, and it is not run. Its
+//! route now is the old one with every stop `δ_min` later and the cost `C + D · δ_min`
+//! (integer times: exactly what the planner's own timing of that order gives), kept where
+//! every stop still meets its deadline. Where any condition fails, the trip is planned as
+//! usual; the rule changes only the work, never a trip or a route.
 //!
 //! When does it apply? A vehicle driving on along its path to its first stop `s1` arrives
 //! there as it would have (`δ_{s1} = 0`) and nowhere earlier than before (the triangle
@@ -225,9 +226,49 @@ impl<'a> Known<'a> {
         if least < Seconds::ZERO || first_shift? != least {
             return None;
         }
-        let route = planner.retime(now, batch, before)?;
-        let dropoffs = (now.onboard.len() + k) as i64;
-        (route.cost == before.cost + Seconds::from_millis(dropoffs * least.millis()))
-            .then_some(route)
+        shifted(now, batch, before, least)
     }
+}
+
+/// `before` with every stop `by` later, if each still meets its deadline: the route the
+/// planner builds from that order for `now` when the order's first stop is reached `by`
+/// later than before (every later leg takes the same time; the seats are as before, with
+/// the same passengers and requests). Its cost grows by `by` per drop-off (no delay is
+/// floored, module docs).
+fn shifted(
+    now: &VehicleState,
+    batch: &[&PoolRequest],
+    before: &Route,
+    by: Seconds,
+) -> Option<Route> {
+    let deadline = |s: &crate::route::Stop| match s.kind {
+        StopKind::Pickup => batch
+            .iter()
+            .find(|r| r.id == s.request)
+            .map(|r| r.pickup_deadline),
+        StopKind::Dropoff => now
+            .onboard
+            .iter()
+            .find(|p| p.request == s.request)
+            .map(|p| p.deadline)
+            .or_else(|| {
+                batch
+                    .iter()
+                    .find(|r| r.id == s.request)
+                    .map(|r| r.dropoff_deadline)
+            }),
+    };
+    let mut stops = before.stops.clone();
+    let mut dropoffs = 0;
+    for s in &mut stops {
+        s.time += by;
+        if s.time > deadline(s)? {
+            return None;
+        }
+        dropoffs += i64::from(s.kind == StopKind::Dropoff);
+    }
+    Some(Route {
+        stops,
+        cost: before.cost + Seconds::from_millis(dropoffs * by.millis()),
+    })
 }

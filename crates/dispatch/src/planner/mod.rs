@@ -297,56 +297,6 @@ impl<'a> Planner<'a> {
             .collect()
     }
 
-    /// `before`'s stop order for `v` serving its passengers and `reqs`, timed from `v`'s
-    /// state, if it has exactly their stops and meets every deadline and the seats
-    /// throughout (the route [`Planner::plan`] builds from that order: `crate::reuse`).
-    pub fn retime(&self, v: &VehicleState, reqs: &[&PoolRequest], before: &Route) -> Option<Route> {
-        if v.load() > u32::from(v.capacity) {
-            return None;
-        }
-        let m = v.onboard.len();
-        let run = |specs: &mut Vec<Spec>| {
-            if !fill_specs(specs, self.times, v, reqs) || before.stops.len() != specs.len() {
-                return None;
-            }
-            let mut order = [0u8; MAX_STOPS];
-            let mut seen = 0u32;
-            for (k, s) in before.stops.iter().enumerate() {
-                let i = match s.kind {
-                    StopKind::Dropoff => {
-                        match v.onboard.iter().position(|p| p.request == s.request) {
-                            Some(p) => p,
-                            None => m + 2 * reqs.iter().position(|r| r.id == s.request)? + 1,
-                        }
-                    }
-                    StopKind::Pickup => m + 2 * reqs.iter().position(|r| r.id == s.request)?,
-                };
-                let bit = 1u32 << i;
-                if seen & bit != 0 || specs[i].requires & !seen != 0 {
-                    return None;
-                }
-                seen |= bit;
-                order[k] = i as u8;
-            }
-            let route = materialise(self.times, v, specs, &order[..specs.len()]);
-            let mut load = v.load();
-            let ok = route.stops.iter().zip(&order).all(|(stop, &i)| {
-                let s = &specs[i as usize];
-                load = if s.pickup {
-                    load + u32::from(s.seats)
-                } else {
-                    load - u32::from(s.seats)
-                };
-                stop.time <= s.deadline && load <= u32::from(v.capacity)
-            });
-            ok.then_some(route)
-        };
-        SPECS.with(|cell| match cell.try_borrow_mut() {
-            Ok(mut specs) => run(&mut specs),
-            Err(_) => run(&mut Vec::new()),
-        })
-    }
-
     /// Whether [`Planner::plan`] would find a route, without building it.
     pub fn feasible(&self, v: &VehicleState, reqs: &[&PoolRequest], nodes: &mut u64) -> bool {
         self.with_order(v, reqs, nodes, |_, _| ()).is_some()
