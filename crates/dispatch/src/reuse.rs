@@ -39,6 +39,13 @@
 //! still serve keeps its order. A pickup or drop-off between the epochs changes the
 //! passengers, and the vehicle's trips are planned afresh. With hourly times a leg's time
 //! depends on when it departs and the rule is not used.
+//!
+//! **Measured** (docs/results.md, "The last epoch's cheapest orders"): over 07:00–07:40 of
+//! the paper grid's `original` 3,000 × 10 Ω 300 cell, 267 k candidates taken again, search
+//! nodes 773.1 M → 700.3 M, RTV 0.940 of its time (four alternating pairs) and 0.934 of its
+//! instructions over 07:00–07:15 (callgrind, one thread); at the full day's four seats
+//! hardly any trip has the stops to pay for the lookup ([`MIN_STOPS`]). Keeping the last
+//! graph costs memory: 36 MB more at the peak of the full day.
 
 use crate::planner::{first_leg, Planner};
 use crate::route::{Route, StopKind};
@@ -51,7 +58,8 @@ use ridepool_network::{Seconds, Times};
 /// instructions (callgrind, one thread) against the code without the rule, from 4 / 6 / 8
 /// stops: 1.016 / 1.002 / 1.001 over 17:30–17:33 of the full day (4 seats, `speedup`);
 /// 0.936 / 0.936 over 07:00–07:15 of the paper grid's `original` 3,000 × 10 Ω 300 cell
-/// (from 8 stops, with a lookup that asked more travel times, 0.957).
+/// (from 8 stops, with a lookup that asked more travel times, 0.957), all with each route
+/// timed anew (shifted instead, from 6 stops: 0.934).
 pub const MIN_STOPS: usize = 6;
 
 /// The last epoch's RTV graph with the state it was built on.
