@@ -338,13 +338,12 @@ impl Dispatcher {
     /// otherwise there is nothing to keep) and frees what is no longer needed.
     fn keep_orders(&self, snap: &Snapshot, times: &Times<'_>, rvg: RvGraph, rtvg: RtvGraph) {
         let mut orders = self.orders.lock().unwrap_or_else(|p| p.into_inner());
-        let old = if self.cfg.tuning.planner.reuse_orders && times.is_fixed() {
-            orders.remember(snap, rtvg)
+        let unused = if self.cfg.tuning.planner.reuse_orders && times.is_fixed() {
+            (orders.remember(snap, rtvg), None)
         } else {
-            free_in_background(rtvg);
-            orders.forget()
+            (orders.forget(), Some(rtvg))
         };
-        free_in_background((rvg, old));
+        free_in_background((rvg, unused));
     }
 
     /// RV and RTV graphs (for tests and benchmarks; uses and updates the cache like an epoch).

@@ -185,7 +185,7 @@ impl<'a> Known<'a> {
     /// The route of the trip of `batch` (the requests in id order, `prior[j]` being
     /// `batch[j]`'s index in the last epoch's pool, `shift(j)` its [`Known::pickup_shift`]),
     /// if the argument of the module docs shows that the search would return the order it
-    /// had: that order, timed anew for `now`.
+    /// had: that route with every stop shifted to `now`'s times ([`shifted`]).
     pub fn route(
         &self,
         planner: &Planner<'_>,

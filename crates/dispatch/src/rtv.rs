@@ -113,14 +113,53 @@ fn best_effort(planner: &Planner<'_>, v: &VehicleState) -> Route {
 }
 
 /// What the last epoch knew of one vehicle ([`OrderMemory::vehicle`]) and, per single
-/// request (in the order of the vehicle's trips of one request), its index in the last epoch's pool and the shift of its pickup
-/// ([`reuse::Known`]); each worked out when a candidate first asks.
-#[derive(Default)]
+/// request (in the order of the vehicle's trips of one request), its index in the last
+/// epoch's pool and the shift of its pickup ([`reuse::Known`]), each worked out when a
+/// candidate first asks; with the buffers of a lookup.
 struct LazyPrior<'a> {
-    asked: bool,
     known: Option<reuse::Known<'a>>,
     prior: Vec<Option<Option<PoolIdx>>>,
     shift: Vec<Option<Seconds>>,
+    ids: Vec<PoolIdx>,
+    at: Vec<usize>,
+}
+
+impl<'a> LazyPrior<'a> {
+    fn new(known: Option<reuse::Known<'a>>, n_singles: usize) -> Self {
+        LazyPrior {
+            known,
+            prior: vec![None; n_singles],
+            shift: vec![None; n_singles],
+            ids: Vec::new(),
+            at: Vec::new(),
+        }
+    }
+
+    /// The last epoch's route of `cand` (`batch` its requests) for `v`, where
+    /// [`reuse::Known::route`] shows it still is the search's; `singles` are `v`'s trips of
+    /// one request.
+    fn route(
+        &mut self,
+        planner: &Planner<'_>,
+        v: &VehicleState,
+        singles: &[Trip],
+        cand: &[PoolIdx],
+        batch: &[&PoolRequest],
+    ) -> Option<Route> {
+        let known = self.known.as_ref()?;
+        self.ids.clear();
+        self.at.clear();
+        for (j, r) in cand.iter().enumerate() {
+            let i = singles.binary_search_by_key(r, |t| t.requests[0]).ok()?;
+            let p = *self.prior[i].get_or_insert_with(|| known.prior_index(batch[j]));
+            self.ids.push(p?);
+            self.at.push(i);
+        }
+        let (shift, at) = (&mut self.shift, &self.at);
+        known.route(planner, v, batch, &self.ids, |j| {
+            *shift[at[j]].get_or_insert_with(|| known.pickup_shift(planner.times(), v, batch[j]))
+        })
+    }
 }
 
 /// The trips of vehicle `vi`. With `known` (the feasibility cache's infeasible trips of this
@@ -191,9 +230,7 @@ fn vehicle_trips(
     // The singles are the first trips, in `level`'s order.
     let n_singles = level.len();
     let looks_up = memory.is_some() && long(max_k.min(n_singles));
-    let mut prior = LazyPrior::default();
-    let mut then_ids: Vec<PoolIdx> = Vec::new();
-    let mut at: Vec<usize> = Vec::new();
+    let mut prior: Option<LazyPrior> = None;
     // One buffer each for the candidate, its subsets and its requests, reused (most
     // candidates are infeasible and need no copy).
     let mut cand: Vec<PoolIdx> = Vec::with_capacity(max_k);
@@ -263,35 +300,12 @@ fn vehicle_trips(
                     batch.clear();
                     batch.extend(cand.iter().map(|&r| snap.request(r)));
                     let reused = if looks_up && long(k) {
-                        if !prior.asked {
-                            prior.asked = true;
-                            prior.known = memory.and_then(|m| m.vehicle(snap, times, vi));
-                            prior.prior = vec![None; n_singles];
-                            prior.shift = vec![None; n_singles];
-                        }
-                        let LazyPrior {
-                            known,
-                            prior: prior_idx,
-                            shift,
-                            ..
-                        } = &mut prior;
-                        known.as_ref().and_then(|o| {
-                            then_ids.clear();
-                            at.clear();
-                            for (j, r) in cand.iter().enumerate() {
-                                let i = out.trips[..n_singles]
-                                    .binary_search_by_key(r, |t| t.requests[0])
-                                    .ok()?;
-                                let p =
-                                    *prior_idx[i].get_or_insert_with(|| o.prior_index(batch[j]));
-                                then_ids.push(p?);
-                                at.push(i);
-                            }
-                            o.route(planner, v, &batch, &then_ids, |j| {
-                                *shift[at[j]]
-                                    .get_or_insert_with(|| o.pickup_shift(times, v, batch[j]))
+                        prior
+                            .get_or_insert_with(|| {
+                                let known = memory.and_then(|m| m.vehicle(snap, times, vi));
+                                LazyPrior::new(known, n_singles)
                             })
-                        })
+                            .route(planner, v, &out.trips[..n_singles], &cand, &batch)
                     } else {
                         None
                     };

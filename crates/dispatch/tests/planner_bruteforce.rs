@@ -5,13 +5,15 @@
 
 mod common;
 
-use common::{brute_force, grid_oracle, leg_rule, request, seat_parties, vehicle, Lcg};
+use common::{
+    brute_force, grid_oracle, grid_oracle_cached, leg_rule, request, seat_parties, vehicle, Lcg,
+};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use ridepool_dispatch::config::{PlannerConfig, Pruning};
 use ridepool_dispatch::planner::Planner;
 use ridepool_dispatch::{PoolRequest, Route, StopKind, VehicleState};
-use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle, TravelTimes};
+use ridepool_network::{NodeId, Seconds, Times, TravelTimes};
 
 /// Re-derives a route's times and cost from scratch and checks every constraint.
 fn valid(
@@ -235,12 +237,6 @@ fn hourly_instance(
         });
     }
     (v, reqs)
-}
-
-fn grid_oracle_cached() -> &'static dyn TravelTimeOracle {
-    use std::sync::OnceLock;
-    static O: OnceLock<std::sync::Arc<dyn TravelTimeOracle>> = OnceLock::new();
-    O.get_or_init(grid_oracle).as_ref()
 }
 
 #[test]

@@ -7,7 +7,7 @@
 
 mod common;
 
-use common::{grid_oracle, request, vehicle, Lcg};
+use common::{grid_oracle_cached as oracle, request, vehicle, Lcg};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed};
 use ridepool_dispatch::config::{PlannerConfig, Pruning};
@@ -17,10 +17,14 @@ use ridepool_dispatch::rtv::{RtvGraph, Trip, VehicleTrips};
 use ridepool_dispatch::{Heading, PoolIdx, PoolRequest, Snapshot, VehicleId, VehicleState};
 use ridepool_network::{NodeId, Seconds, Times, TravelTimeOracle};
 
-fn oracle() -> &'static dyn TravelTimeOracle {
-    use std::sync::OnceLock;
-    static O: OnceLock<std::sync::Arc<dyn TravelTimeOracle>> = OnceLock::new();
-    O.get_or_init(grid_oracle).as_ref()
+/// A snapshot of the one vehicle `v` at `now`.
+fn snapshot(v: &VehicleState, now: Seconds, requests: &[PoolRequest]) -> Snapshot {
+    Snapshot {
+        now,
+        vehicles: vec![v.clone()],
+        requests: requests.to_vec(),
+        travel_time_version: 0,
+    }
 }
 
 /// Every subset of `0..n` of at least `min` elements, by size and then lexicographically
@@ -125,15 +129,9 @@ fn check(
     }
     let trips = trips_of(&a);
     let b = moved(o, &mut rng, &a, how, target);
-    let snap = |v: &VehicleState, now: Seconds| Snapshot {
-        now,
-        vehicles: vec![v.clone()],
-        requests: reqs.clone(),
-        travel_time_version: 0,
-    };
     let mut memory = OrderMemory::default();
     memory.remember(
-        &snap(&a, now),
+        &snapshot(&a, now, &reqs),
         RtvGraph {
             vehicles: vec![VehicleTrips {
                 trips,
@@ -141,7 +139,7 @@ fn check(
             }],
         },
     );
-    let later = snap(&b, now + Seconds::new(30));
+    let later = snapshot(&b, now + Seconds::new(30), &reqs);
     let known = memory
         .vehicle(&later, &times, VehicleId(0))
         .ok_or_else(|| TestCaseError::fail("the same passengers, yet nothing known"))?;
@@ -222,24 +220,22 @@ fn a_vehicle_with_other_passengers_is_not_known() {
     let mut b = a.clone();
     b.onboard.pop();
     b.time += Seconds::new(30);
-    let snap = |v: &VehicleState, now: Seconds| Snapshot {
-        now,
-        vehicles: vec![v.clone()],
-        requests: vec![],
-        travel_time_version: 0,
-    };
     let mut memory = OrderMemory::default();
     memory.remember(
-        &snap(&a, now),
+        &snapshot(&a, now, &[]),
         RtvGraph {
             vehicles: vec![VehicleTrips::default()],
         },
     );
     assert!(memory
-        .vehicle(&snap(&b, now + Seconds::new(30)), &times, VehicleId(0))
+        .vehicle(
+            &snapshot(&b, now + Seconds::new(30), &[]),
+            &times,
+            VehicleId(0)
+        )
         .is_none());
     // The same epoch again (a benchmark's iterations) is not an earlier one either.
     assert!(memory
-        .vehicle(&snap(&a, now), &times, VehicleId(0))
+        .vehicle(&snapshot(&a, now, &[]), &times, VehicleId(0))
         .is_none());
 }

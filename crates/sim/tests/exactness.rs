@@ -164,6 +164,35 @@ fn speedup_equals_original_under_hourly_link_times() {
     assert_ne!(hb, db, "hourly times changed nothing");
 }
 
+/// `base` and `base` with the planner's options changed by `off`, run: every epoch the same
+/// trip sets, assignment and objective, and `requests.csv` byte-identical (`what` names the
+/// switch in a failure). Returns the runs (with, without).
+fn same_with_and_without(
+    base: &Scenario,
+    what: &str,
+    off: impl FnOnce(&mut ridepool_dispatch::config::PlannerConfig),
+) -> (SimResult, SimResult) {
+    let mut without = base.clone();
+    off(&mut without.dispatch.planner);
+    let (a, ab) = run(base);
+    let (b, bb) = run(&without);
+    common::assert_same_epochs(&a, &b, &format!("with vs without {what}"));
+    assert_eq!(ab, bb, "requests.csv differs");
+    (a, b)
+}
+
+/// Manhattan at ten seats over 07:30–07:45 with the 10 % sample's trips.
+fn manhattan_ten_seats(data: &std::path::Path) -> Scenario {
+    Scenario {
+        window: "07:30-07:45".into(),
+        vehicles: 150,
+        capacity: 10,
+        max_wait_s: 300.0,
+        max_delay_s: 600.0,
+        ..common::manhattan(data, "nyc-2016-01/requests_10.csv")
+    }
+}
+
 /// The planner's test without the passengers on board (`PlannerConfig`'s
 /// `refute_without_passengers`) changes no trip: with it and without, every epoch has the
 /// same trip sets, assignment and objective and `requests.csv` is byte-identical, while it
@@ -171,20 +200,9 @@ fn speedup_equals_original_under_hourly_link_times() {
 /// seats, where vehicles carry several passengers while trips of several requests are
 /// searched; on Manhattan too with the shared data, under `speedup` (look-ahead and cache).
 fn compare_refutation(base: &Scenario) {
-    let off = Scenario {
-        dispatch: ridepool_dispatch::DispatchTuning {
-            planner: ridepool_dispatch::config::PlannerConfig {
-                refute_without_passengers: false,
-                ..base.dispatch.planner.clone()
-            },
-            ..base.dispatch.clone()
-        },
-        ..base.clone()
-    };
-    let (a, ab) = run(base);
-    let (b, bb) = run(&off);
-    common::assert_same_epochs(&a, &b, "with vs without the test without passengers");
-    assert_eq!(ab, bb, "requests.csv differs");
+    let (a, b) = same_with_and_without(base, "the test without passengers", |p| {
+        p.refute_without_passengers = false
+    });
     let refuted = |r: &SimResult| total(r, |e| e.rtv_refuted);
     let nodes = |r: &SimResult| total(r, |e| e.search_nodes);
     assert_eq!(refuted(&b), 0, "switched off, it refuted");
@@ -220,14 +238,7 @@ fn the_test_without_passengers_changes_no_trip_on_manhattan() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let manhattan = Scenario {
-        window: "07:30-07:45".into(),
-        vehicles: 150,
-        capacity: 10,
-        max_wait_s: 300.0,
-        max_delay_s: 600.0,
-        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
-    };
+    let manhattan = manhattan_ten_seats(&data);
     for method in [Method::Original, Method::Speedup] {
         compare_refutation(&Scenario {
             method,
@@ -243,20 +254,7 @@ fn the_test_without_passengers_changes_no_trip_on_manhattan() {
 /// ten seats and `speedup` at four; on Manhattan too with the shared data; with hourly
 /// times the rule is not used.
 fn compare_reuse(base: &Scenario, least: u64) {
-    let off = Scenario {
-        dispatch: ridepool_dispatch::DispatchTuning {
-            planner: ridepool_dispatch::config::PlannerConfig {
-                reuse_orders: false,
-                ..base.dispatch.planner.clone()
-            },
-            ..base.dispatch.clone()
-        },
-        ..base.clone()
-    };
-    let (a, ab) = run(base);
-    let (b, bb) = run(&off);
-    common::assert_same_epochs(&a, &b, "with vs without the last epoch's orders");
-    assert_eq!(ab, bb, "requests.csv differs");
+    let (a, b) = same_with_and_without(base, "the last epoch's orders", |p| p.reuse_orders = false);
     let reused = |r: &SimResult| total(r, |e| e.rtv_reused);
     let nodes = |r: &SimResult| total(r, |e| e.search_nodes);
     assert_eq!(reused(&b), 0, "switched off, it reused");
@@ -301,14 +299,7 @@ fn the_last_epochs_orders_change_no_trip_on_manhattan() {
     let Some(data) = common::shared_data() else {
         return;
     };
-    let manhattan = Scenario {
-        window: "07:30-07:45".into(),
-        vehicles: 150,
-        capacity: 10,
-        max_wait_s: 300.0,
-        max_delay_s: 600.0,
-        ..common::manhattan(&data, "nyc-2016-01/requests_10.csv")
-    };
+    let manhattan = manhattan_ten_seats(&data);
     for method in [Method::Original, Method::Speedup] {
         compare_reuse(
             &Scenario {

@@ -15,6 +15,13 @@ pub fn grid_oracle() -> Arc<dyn TravelTimeOracle> {
     oracle::build(Arc::new(net), Backend::Matrix)
 }
 
+/// [`grid_oracle`], built once per test binary.
+pub fn grid_oracle_cached() -> &'static dyn TravelTimeOracle {
+    use std::sync::OnceLock;
+    static O: OnceLock<Arc<dyn TravelTimeOracle>> = OnceLock::new();
+    O.get_or_init(grid_oracle).as_ref()
+}
+
 /// One stop for the brute force: (node, deadline, is_pickup, partner index, ideal).
 #[derive(Clone, Copy, Debug)]
 struct BStop {
