@@ -68,6 +68,10 @@ pub struct EpochStats {
     pub objective: f64,
     /// Requests assigned earlier that no trip could cover any more (should be 0).
     pub lost_assigned: usize,
+    /// Vehicles whose assigned requests (not yet picked up) were no trip of theirs any more,
+    /// so that the trip they drive was no column (should be 0 with fixed times: the planner
+    /// keeps the order a vehicle drives, [`crate::snapshot::VehicleState::planned`]).
+    pub lost_trips: usize,
     /// Vehicles whose passengers-only route missed a deadline (should be 0).
     pub infeasible_base: usize,
     /// Planner search nodes (RV + RTV).
@@ -528,6 +532,7 @@ impl Dispatcher {
             let mut prev: Vec<RequestId> = v.assigned.clone();
             prev.sort_unstable();
             let bonus = if vt.base_feasible { 0.0 } else { must_keep };
+            let mut kept = false;
             for (ti, trip) in vt.trips.iter().enumerate() {
                 for &r in &trip.requests {
                     coverable[r.idx()] = true;
@@ -539,6 +544,7 @@ impl Dispatcher {
                         .iter()
                         .zip(&prev)
                         .all(|(&r, id)| snap.request(r).id == *id);
+                kept |= repeats;
                 keep.push(repeats);
                 columns.push(Column {
                     vehicle: v.id.0,
@@ -546,6 +552,9 @@ impl Dispatcher {
                     requests: trip.requests.iter().map(|r| r.0).collect(),
                     cost: (trip.route.cost - vt.base.cost).as_secs_f64() - bonus,
                 });
+            }
+            if !prev.is_empty() && !kept {
+                st.lost_trips += 1;
             }
         }
         let c_ko = self.cfg.tuning.c_ko_s;

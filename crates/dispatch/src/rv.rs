@@ -259,6 +259,7 @@ fn rr_row(
         rebalancing: false,
         rebalance_target: None,
         heading: None,
+        planned: Vec::new(),
     };
     // Ids ascend with b, as the list does: one merge walk.
     let mut cursor = known.map(|k| TripCursor::over(k, 1));

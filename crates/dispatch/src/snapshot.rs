@@ -1,5 +1,6 @@
 //! The dispatcher's input: one consistent picture of vehicles and open requests at an epoch.
 
+use crate::route::Stop;
 use ridepool_demand::RequestId;
 use ridepool_network::{NodeId, Seconds};
 use serde::{Deserialize, Serialize};
@@ -80,6 +81,12 @@ pub struct VehicleState {
     /// The path it is driving, while it drives one.
     #[serde(default)]
     pub heading: Option<Heading>,
+    /// The stops still ahead on the route it is driving, in order (none while it rebalances
+    /// or has no route; the times are those planned). The planner keeps this order as one
+    /// candidate for its passengers with its assigned requests ([`crate::planner`]), so
+    /// the heuristic that plans long routes never loses the trip a vehicle is driving.
+    #[serde(default)]
+    pub planned: Vec<Stop>,
 }
 
 /// The end of the path a vehicle is driving (its plan's first stop, or its rebalancing

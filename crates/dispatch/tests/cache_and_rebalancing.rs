@@ -40,6 +40,7 @@ fn idle(id: u32, node: u32, now: Seconds) -> VehicleState {
         rebalancing: false,
         rebalance_target: None,
         heading: None,
+        planned: Vec::new(),
     }
 }
 

@@ -164,6 +164,11 @@ impl Vehicle {
                 arrive: self.plan[k].arrive,
                 since: self.plan[0].leg_start,
             }),
+            planned: if self.rebalancing {
+                Vec::new()
+            } else {
+                self.plan.iter().filter_map(|w| w.stop).collect()
+            },
         }
     }
 

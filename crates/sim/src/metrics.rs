@@ -97,6 +97,8 @@ pub struct EpochRecord {
     pub search_nodes: u64,
     /// Earlier assignments no trip could keep (should be 0).
     pub lost_assigned: usize,
+    /// Vehicles whose assigned requests were no trip of theirs (should be 0 with fixed times).
+    pub lost_trips: usize,
     /// Vehicles whose passengers-only route missed a deadline (should be 0).
     pub infeasible_base: usize,
     /// Vehicles whose RTV search hit the time budget.
@@ -178,6 +180,7 @@ impl EpochRecord {
             greedy_objective,
             objective,
             lost_assigned,
+            lost_trips,
             infeasible_base,
             search_nodes,
             rtv_known_infeasible,
@@ -228,6 +231,7 @@ impl EpochRecord {
             occupancy,
             search_nodes,
             lost_assigned,
+            lost_trips,
             infeasible_base,
             rtv_truncated,
             unserviceable,
@@ -333,6 +337,10 @@ pub struct Summary {
     /// Earlier assignments that no trip could keep (should be 0).
     #[serde(default)]
     pub lost_assigned: u64,
+    /// Vehicle-epochs whose assigned requests were no trip of theirs (should be 0 with fixed
+    /// times).
+    #[serde(default)]
+    pub lost_trips: u64,
     /// Total dispatch wall time of RV, RTV, ILP, rebalancing phases, s.
     #[serde(default)]
     pub phase_s: [f64; 4],
@@ -429,6 +437,7 @@ impl Summary {
             unserviceable: total(|e| e.unserviceable as u64),
             infeasible_base: total(|e| e.infeasible_base as u64),
             lost_assigned: total(|e| e.lost_assigned as u64),
+            lost_trips: total(|e| e.lost_trips as u64),
             phase_s: [
                 seconds(|e| e.rv_s),
                 seconds(|e| e.rtv_s),

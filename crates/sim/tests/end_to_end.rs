@@ -13,6 +13,45 @@ fn check(res: &ridepool_sim::SimResult) {
     assert_eq!(s.n_served + s.n_rejected, s.n_requests);
     assert_eq!(s.ilp_fallbacks, 0);
     assert!(res.epochs.iter().all(|e| e.lost_assigned == 0));
+    assert!(res.epochs.iter().all(|e| e.lost_trips == 0));
+}
+
+/// Ten-seat vehicles carry routes longer than the exhaustive search's 12 stops, which the
+/// insertion heuristic plans, and it can miss every order of a trip a vehicle is driving
+/// (typically after a pickup, when it plans the rest anew from the passengers' drop-offs).
+/// The planner keeps the vehicle's own order as a candidate (`VehicleState::planned`), so
+/// every vehicle's assigned requests stay a trip of its own in every epoch (`lost_trips`)
+/// and the assignment ILP always has a solution (no greedy fallback). Without the kept order
+/// (`kept_order` answering `None`) this run lost a trip in 2 epochs, and in both no other
+/// vehicle could take one of its requests: 2 greedy fallbacks.
+#[test]
+fn ten_seat_vehicles_keep_the_trips_they_drive() {
+    let Some(data) = common::shared_data() else {
+        return;
+    };
+    let res = run(&Scenario {
+        window: "07:00-09:00".into(),
+        vehicles: 60,
+        capacity: 10,
+        max_wait_s: 420.0,
+        max_delay_s: 840.0,
+        method: ridepool_sim::Method::Speedup,
+        ..common::manhattan(&data, "nyc-2016-01/requests_20.csv")
+    });
+    check(&res);
+    // The fullest vehicle of any epoch (`occupancy` counts vehicles by seats taken).
+    let fullest = res
+        .epochs
+        .iter()
+        .filter_map(|e| {
+            let counts: Vec<&str> = e.occupancy.split(';').collect();
+            counts.iter().rposition(|n| *n != "0")
+        })
+        .max();
+    assert!(
+        fullest >= Some(8),
+        "the fullest vehicle carried {fullest:?}"
+    );
 }
 
 #[test]

@@ -95,6 +95,7 @@ fn run_totals_of_the_should_be_zero_counters_reach_the_summary() {
     assert_eq!(s.unserviceable, per(stats.unserviceable));
     assert_eq!(s.infeasible_base, per(stats.infeasible_base));
     assert_eq!(s.lost_assigned, per(stats.lost_assigned));
+    assert_eq!(s.lost_trips, per(stats.lost_trips));
     assert_eq!(s.search_nodes, 3 * stats.search_nodes);
     assert_eq!(s.rv_checks, per(stats.rv_checks));
     assert_eq!(s.n_epochs, 3);
@@ -104,6 +105,7 @@ fn run_totals_of_the_should_be_zero_counters_reach_the_summary() {
         "unserviceable",
         "infeasible_base",
         "lost_assigned",
+        "lost_trips",
     ] {
         assert!(json.get(key).is_some(), "summary.json lacks `{key}`");
     }

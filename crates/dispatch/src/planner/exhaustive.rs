@@ -992,6 +992,7 @@ pub(crate) mod tests {
             rebalancing: false,
             rebalance_target: None,
             heading: None,
+            planned: Vec::new(),
         };
         let reqs = (0..1 + rng.below(max_reqs))
             .map(|k| {

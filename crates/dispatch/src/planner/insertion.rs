@@ -93,6 +93,21 @@ fn evaluate(legs: &mut Legs<'_>, order: &[u8]) -> Option<i64> {
     Some(cost)
 }
 
+/// The cost of `order` (indices into `specs`, `v`'s stops, every drop-off after its pickup),
+/// or `None` if it misses a deadline or exceeds the capacity: the planner's own check of an
+/// order, the route [`super::materialise`] builds from it.
+pub(crate) fn cost(
+    times: &Times<'_>,
+    v: &VehicleState,
+    specs: &[Spec],
+    order: &[u8],
+) -> Option<i64> {
+    evaluate(&mut Legs::new(times, v, specs, false), order)
+}
+
+/// A feasible order of `specs` (`v`'s stops), or `None` if the heuristic finds none: the
+/// passengers' drop-offs ordered (exhaustively up to `exhaustive_max` of them, else by
+/// deadline), then each request inserted at its cheapest pair of positions.
 pub(crate) fn search(
     times: &Times<'_>,
     v: &VehicleState,

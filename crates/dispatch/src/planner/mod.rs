@@ -335,15 +335,190 @@ impl<'a> Planner<'a> {
     /// first `specs.len()` entries): exhaustive up to `exhaustive_max_stops` stops, the
     /// insertion heuristic's beyond. `v` is not over capacity ([`Planner::with_order`]).
     fn order(&self, specs: &[Spec], v: &VehicleState, nodes: &mut u64) -> Option<[u8; MAX_STOPS]> {
-        let order = if specs.len() <= self.cfg.exhaustive_max_stops {
-            exhaustive::search(self.times, v, specs, self.pruning, nodes)?
-        } else {
-            let found =
-                insertion::search(self.times, v, specs, self.cfg.exhaustive_max_stops, nodes)?;
-            let mut order = [0; MAX_STOPS];
-            order[..found.len()].copy_from_slice(&found);
-            order
+        if specs.len() <= self.cfg.exhaustive_max_stops {
+            return exhaustive::search(self.times, v, specs, self.pruning, nodes);
+        }
+        // The heuristic's order, or the vehicle's own where that is feasible and cheaper.
+        let cost = |o: &[u8]| insertion::cost(self.times, v, specs, o);
+        let found = insertion::search(self.times, v, specs, self.cfg.exhaustive_max_stops, nodes);
+        let kept = kept_order(v, specs).and_then(|k| cost(&k).map(|c| (c, k)));
+        let chosen = match (found, kept) {
+            (Some(f), Some((kept_cost, k))) => {
+                if cost(&f).is_some_and(|c| c <= kept_cost) {
+                    f
+                } else {
+                    k
+                }
+            }
+            (Some(f), None) => f,
+            (None, Some((_, k))) => k,
+            (None, None) => return None,
         };
+        let mut order = [0; MAX_STOPS];
+        order[..chosen.len()].copy_from_slice(&chosen);
         Some(order)
+    }
+}
+
+/// `v`'s planned stops ([`VehicleState::planned`]) as an order of `specs`, if they are
+/// exactly `specs`' stops (each once, every drop-off after its pickup): the route the vehicle
+/// is driving, when `specs` are its passengers with its assigned requests. Feasibility is
+/// not checked here.
+///
+/// Why the planner keeps it: beyond `exhaustive_max_stops` the insertion heuristic plans,
+/// and it can miss every feasible order of a trip a vehicle is already driving. When a
+/// pickup turns a 14-stop trip into a 13-stop one, the heuristic plans the rest anew, from
+/// the passengers' drop-offs. In the paper grid's 1,000 × 10-seat Ω 300 `proactive` cell
+/// it found no route for such a trip in 5 epochs over 06:00–12:00, and in 3 of them no
+/// other vehicle could take one of its requests either, so the assignment ILP had no
+/// solution and the greedy warm start was applied (and once in the `speedup` cell). The
+/// vehicle's own order of those stops is feasible (with fixed times it is the route
+/// planned at the last epoch, with the same times), so with it the trip stays a column
+/// (none lost, no fallback in either cell since), and where it is cheaper than the
+/// heuristic's route it is the route.
+fn kept_order(v: &VehicleState, specs: &[Spec]) -> Option<Vec<u8>> {
+    if v.planned.len() != specs.len() {
+        return None;
+    }
+    let mut done = 0u32;
+    let mut order = Vec::with_capacity(specs.len());
+    for stop in &v.planned {
+        let pickup = stop.kind == StopKind::Pickup;
+        let i = specs.iter().enumerate().position(|(i, s)| {
+            done & (1 << i) == 0 && s.request == stop.request && s.pickup == pickup
+        })?;
+        if specs[i].requires & !done != 0 {
+            return None;
+        }
+        done |= 1 << i;
+        order.push(i as u8);
+    }
+    Some(order)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::exhaustive::tests::{grid, instance, Lcg};
+    use super::*;
+    use crate::snapshot::PoolRequest;
+
+    /// A planner whose search is exhaustive up to 4 stops, so that the heuristic plans every
+    /// instance here of 5 or more stops while the exhaustive search gives the best order.
+    fn planner<'a>(times: &'a Times<'a>) -> Planner<'a> {
+        let cfg = PlannerConfig {
+            exhaustive_max_stops: 4,
+            ..PlannerConfig::default()
+        };
+        Planner::new(times, cfg, Pruning::LookAhead)
+    }
+
+    /// The vehicle's kept order is a candidate of the heuristic: on 3,000 random instances of
+    /// 5 to 18 stops planned by the heuristic, a vehicle driving the best order (the
+    /// exhaustive search's) gets a route exactly when one exists, as cheap as the best; a
+    /// vehicle with no planned stops, or planned stops that are not exactly the trip's
+    /// (one more request, or one left out), gets the heuristic's route. The heuristic alone
+    /// misses a feasible instance, or is costlier, often enough for this to show.
+    #[test]
+    fn the_planned_order_is_kept_where_the_heuristic_misses_it() {
+        let o = grid();
+        let times = Times::fixed(o.as_ref());
+        let p = planner(&times);
+        let mut rng = Lcg(7);
+        let (mut planned, mut missed, mut costlier) = (0, 0, 0);
+        for i in 0..3_000 {
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (5, 7, 10));
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            let Some(specs) = specs(&times, &v, &refs) else {
+                continue;
+            };
+            if specs.len() <= 4 || v.load() > u32::from(v.capacity) {
+                continue;
+            }
+            let mut n = 0;
+            let heuristic = p.plan(&v, &refs, &mut n);
+            let best = exhaustive::search(&times, &v, &specs, Pruning::LookAhead, &mut n)
+                .map(|o| materialise(&times, &v, &specs, &o[..specs.len()]));
+            let Some(best) = best else {
+                assert_eq!(
+                    heuristic, None,
+                    "instance {i}: the heuristic found an infeasible trip"
+                );
+                continue;
+            };
+            planned += 1;
+            match &heuristic {
+                None => missed += 1,
+                Some(h) if h.cost > best.cost => costlier += 1,
+                Some(h) => assert_eq!(h.cost, best.cost, "instance {i}"),
+            }
+            let driving = VehicleState {
+                planned: best.stops.clone(),
+                ..v.clone()
+            };
+            let kept = p
+                .plan(&driving, &refs, &mut n)
+                .expect("the planned order is feasible");
+            assert_eq!(kept.cost, best.cost, "instance {i}");
+            // Not the trip's own stops: the heuristic's answer, untouched.
+            if refs.len() > 1 {
+                assert_eq!(
+                    p.plan(&driving, &refs[1..], &mut n),
+                    p.plan(&v, &refs[1..], &mut n)
+                );
+            }
+            let mut fewer = driving.clone();
+            fewer.planned.pop();
+            assert_eq!(p.plan(&fewer, &refs, &mut n), heuristic, "instance {i}");
+        }
+        assert!(planned > 500, "{planned} feasible instances");
+        assert!(
+            missed > 100 && costlier > 100,
+            "missed {missed}, costlier {costlier}"
+        );
+    }
+
+    /// A planned order that breaks the trip's rules is no candidate: a drop-off before its
+    /// pickup, or a stop twice.
+    #[test]
+    fn a_planned_order_against_the_rules_is_not_kept() {
+        let o = grid();
+        let times = Times::fixed(o.as_ref());
+        let mut rng = Lcg(11);
+        let mut checked = 0;
+        for i in 0..500 {
+            let (v, reqs) = instance(o.as_ref(), &mut rng, i, (3, 4, 10));
+            let refs: Vec<&PoolRequest> = reqs.iter().collect();
+            let Some(specs) = specs(&times, &v, &refs) else {
+                continue;
+            };
+            let mut n = 0;
+            let Some(order) = exhaustive::search(&times, &v, &specs, Pruning::LookAhead, &mut n)
+            else {
+                continue;
+            };
+            let best = materialise(&times, &v, &specs, &order[..specs.len()]);
+            let with = |stops: Vec<Stop>| VehicleState {
+                planned: stops,
+                ..v.clone()
+            };
+            assert!(kept_order(&with(best.stops.clone()), &specs).is_some());
+            // The first request's drop-off moved before its pickup.
+            let mut swapped = best.stops.clone();
+            let pick = swapped
+                .iter()
+                .position(|s| s.kind == StopKind::Pickup)
+                .expect("every instance has a request");
+            let drop = swapped
+                .iter()
+                .position(|s| s.kind == StopKind::Dropoff && s.request == swapped[pick].request)
+                .expect("its drop-off");
+            swapped.swap(pick, drop);
+            assert_eq!(kept_order(&with(swapped), &specs), None, "instance {i}");
+            let mut twice = best.stops.clone();
+            twice[0] = twice[1];
+            assert_eq!(kept_order(&with(twice), &specs), None, "instance {i}");
+            checked += 1;
+        }
+        assert!(checked > 100, "{checked} instances");
     }
 }

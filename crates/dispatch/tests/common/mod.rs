@@ -241,6 +241,7 @@ pub fn vehicle(
         rebalancing: false,
         rebalance_target: None,
         heading: None,
+        planned: Vec::new(),
     }
 }
 
