@@ -80,7 +80,7 @@ fuzz_target!(|data: &[u8]| {
             Passenger { request: RequestId(100 + j as u32), destination: d, deadline, ideal_dropoff: ideal }
         })
         .collect();
-    let v = VehicleState { id: VehicleId(0), node, time: now, capacity: cap, onboard, assigned: vec![], rebalancing: false, rebalance_target: None };
+    let v = VehicleState { id: VehicleId(0), node, time: now, capacity: cap, onboard, assigned: vec![], rebalancing: false, rebalance_target: None, heading: None, planned: vec![] };
     let reqs: Vec<PoolRequest> = (0..n_req)
         .map(|k| {
             let origin = NodeId((next() % n) as u32);
