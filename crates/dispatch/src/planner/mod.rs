@@ -10,7 +10,9 @@
 //! ([`Pruning`]): PNAS-style at arrival, or the paper's look-ahead ("proactive constraint
 //! checks"), which prunes only
 //! branches without any feasible completion and so returns the same route. Beyond that the
-//! [`insertion`] heuristic inserts requests one by one.
+//! [`insertion`] heuristic inserts requests one by one; for the trip a vehicle is driving
+//! (its passengers and assigned requests) its own order is kept where the heuristic's is
+//! not feasible or costlier (`kept_order`), so that trip is never lost.
 //!
 //! Travel times follow the leg rule of `ridepool_network::oracle::timed`: a leg takes the
 //! times of the hour it departs in ([`leg`]); the first leg of a route to where the vehicle's
@@ -333,7 +335,8 @@ impl<'a> Planner<'a> {
 
     /// The best feasible order of `specs` (`v`'s stops) found (indices into the stops, the
     /// first `specs.len()` entries): exhaustive up to `exhaustive_max_stops` stops, the
-    /// insertion heuristic's beyond. `v` is not over capacity ([`Planner::with_order`]).
+    /// insertion heuristic's beyond, or there the order `v` drives where it is feasible and
+    /// cheaper ([`kept_order`]). `v` is not over capacity ([`Planner::with_order`]).
     fn order(&self, specs: &[Spec], v: &VehicleState, nodes: &mut u64) -> Option<[u8; MAX_STOPS]> {
         if specs.len() <= self.cfg.exhaustive_max_stops {
             return exhaustive::search(self.times, v, specs, self.pruning, nodes);
