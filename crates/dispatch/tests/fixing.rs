@@ -209,7 +209,8 @@ fn odd_cycle_problem(rng: &mut Lcg) -> AssignmentProblem {
 /// brute-force optimum, with and without a time limit, on problems whose LPs are fractional;
 /// each path is exercised: the MIP stages without cuts, triangle cuts alone (an integral LP
 /// after cuts), triangle cuts followed by the MIP stages (five-cycles), where fixing uses the
-/// cuts' prices, and the odd sets that make those five-cycles integral.
+/// cuts' prices and both MIPs hold the cuts as rows (`Steps::mip_cuts`; a cut row one below
+/// its right-hand side fails here), and the odd sets that make those five-cycles integral.
 #[test]
 fn highs_with_fixing_equals_brute_force_on_fractional_lps() {
     let mut rng = Lcg(77);

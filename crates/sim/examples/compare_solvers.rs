@@ -40,7 +40,9 @@ fn main() -> anyhow::Result<()> {
     // start chosen with (on) or without (off) the previous epoch's duals, a as the reference
     // and b as the candidate. COMPARE_SHARED_RUNS=1: the current solver with every round of
     // cuts in a HiGHS run of its own (`Steps::SEPARATE_RUNS`) as the reference, the current
-    // one as the candidate.
+    // one as the candidate. COMPARE_MIP_CUTS=1: the current solver with its MIP stages built
+    // without the LP's cuts (`Steps::MIP_WITHOUT_CUTS`) as the reference, the current one as
+    // the candidate.
     let odd_sets = std::env::var("COMPARE_ODD_SETS").is_ok();
     let current = current_pricing();
     let pricing_pair = if let Ok(v) = std::env::var("COMPARE_HINT") {
@@ -73,12 +75,17 @@ fn main() -> anyhow::Result<()> {
         Err(_) => None,
     };
     let shared_runs = std::env::var("COMPARE_SHARED_RUNS").is_ok();
+    let mip_cuts = std::env::var("COMPARE_MIP_CUTS").is_ok();
     let (reference, candidate): (Arc<dyn AssignmentSolver>, Arc<dyn AssignmentSolver>) = match (
         pricing_pair,
         pricing,
         odd_sets,
         std::env::var("COMPARE_CUT_ROUNDS"),
     ) {
+        _ if mip_cuts => (
+            Arc::new(Decomposing::new(HighsWith(Steps::MIP_WITHOUT_CUTS))),
+            Arc::new(Decomposing::new(HighsSolver)),
+        ),
         _ if shared_runs => (
             Arc::new(Decomposing::new(HighsWith(Steps::SEPARATE_RUNS))),
             Arc::new(Decomposing::new(HighsSolver)),

@@ -5,7 +5,8 @@
 //! (HiGHS's default MIP settings, the multi-vehicle components as one problem) and by the
 //! current one (each component on its own, in parallel; MIP stages without HiGHS's presolve
 //! and heuristics; triangle and odd-set cuts on fractional LPs; every LP solved by pricing, a
-//! round of cuts sharing a HiGHS run with the columns priced in),
+//! round of cuts sharing a HiGHS run with the columns priced in, the LP's cuts as rows of
+//! the MIP stages),
 //! and by each change alone; no limit is set, so every answer is optimal and the objectives
 //! must be equal. The current solver chooses its pricing start by the previous epoch's duals
 //! (the dispatcher's hint, here the deciding stock solver's), and the test checks that those
@@ -180,4 +181,13 @@ fn every_solver_change_keeps_every_epochs_objective() {
     });
     let shared = shadow(&s, &inputs, stock(), Decomposing::merged(shared));
     assert_same_objectives(&shared, "cuts and pricing in shared runs");
+    // The LP's cuts as rows of the MIPs needs the cuts; with the stock MIP.
+    let mip_cuts = HighsWith(Steps {
+        cut_rounds: Steps::CURRENT.cut_rounds,
+        odd_sets: true,
+        mip_cuts: true,
+        ..Steps::STOCK
+    });
+    let mip_cuts = shadow(&s, &inputs, stock(), Decomposing::merged(mip_cuts));
+    assert_same_objectives(&mip_cuts, "the LP's cuts in the MIPs");
 }

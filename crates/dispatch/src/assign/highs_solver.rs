@@ -23,6 +23,9 @@
 //! 4. Otherwise the MIP over the survivors; HiGHS's answer is used only if it is valid and no
 //!    worse than the incumbent.
 //!
+//! Both MIPs hold the LP's cuts as rows ([`Steps::mip_cuts`]): they are valid for every
+//! selection, so no optimum moves, and HiGHS's root starts from the bound they raised.
+//!
 //! Both MIPs start from an incumbent we hold, so they run without HiGHS's presolve and primal
 //! heuristics and with the incumbent's objective as a cutoff ([`MipStages::LEAN`]): HiGHS
 //! then only has to beat or refute it. [`HighsStockSolver`] runs the same steps with HiGHS's
@@ -159,6 +162,16 @@ pub struct Steps {
     /// objective in all): 0.952 and 0.958 of the ILP's time over 17:30–18:30 (two runs) and
     /// 0.963 over 08:00–09:00.
     pub shared_runs: bool,
+    /// Whether the cuts of the last LP ([`Steps::cut_rounds`]) are rows of both MIP stages.
+    ///
+    /// Why: they are valid for every selection, so they change no MIP's optimum, and a MIP
+    /// built without them starts from the LP bound without cuts, the one they were added
+    /// to raise. In the full day's slowest ILP (19:20, 57,922 columns, `solve_snapshot`
+    /// on its dumped snapshot, three runs each) the LP with 53 cuts lay 2,223 s below the
+    /// optimum, fixing kept 50,467 columns, and the MIP over them only had to prove the
+    /// support MIP's answer: 1.00–1.29 s without the cut rows, 0.65–0.76 s with them (the
+    /// support MIP 0.10–0.12 s against 0.05–0.06 s).
+    pub mip_cuts: bool,
 }
 
 /// How the pricing LP starts: from the warm start's columns and, for every vehicle and every
@@ -249,6 +262,13 @@ impl Steps {
             resolve: Resolve::DualAtUpper,
         }),
         shared_runs: true,
+        mip_cuts: true,
+    };
+    /// [`Steps::CURRENT`] with the MIP stages built without the LP's cuts: the solver
+    /// before [`Steps::mip_cuts`].
+    pub const MIP_WITHOUT_CUTS: Steps = Steps {
+        mip_cuts: false,
+        ..Steps::CURRENT
     };
     /// [`Steps::CURRENT`] with every round of cuts in a run of its own, after the LP is
     /// priced out: the solver before [`Steps::shared_runs`].
@@ -278,6 +298,7 @@ impl Steps {
         odd_sets: false,
         pricing: None,
         shared_runs: false,
+        mip_cuts: false,
     };
 }
 
@@ -456,6 +477,12 @@ fn solve(
     // to the LP's support (plus both greedy selections, so it is feasible). The LP is
     // usually nearly integral, so that small MIP is quick and close to the optimum, which
     // makes the reduced-cost fixing below strong.
+    // The LP's cuts, as rows of both MIPs ([`Steps::mip_cuts`]).
+    let mip_cuts: Vec<cuts::OddSet> = if steps.mip_cuts {
+        lp.prices.cuts.iter().map(|(t, _)| t.clone()).collect()
+    } else {
+        Vec::new()
+    };
     let guided = super::greedy::lp_guided(p, &lp.values);
     let mut best: Option<(Selection, f64)> = None;
     for sel in [guided, warm.clone()] {
@@ -493,7 +520,7 @@ fn solve(
     let mut support_optimal = false;
     let cutoffs = stages.cutoff && whole_milliseconds(p);
     let cutoff = |upper: f64| cutoffs.then_some(upper - 0.0005);
-    match solve_mip(p, &support, cfg, stages, cutoff(upper)) {
+    match solve_mip(p, &support, cfg, stages, cutoff(upper), &mip_cuts) {
         Ok(MipAnswer::Found(out)) => {
             let sel = Selection {
                 columns: out.columns,
@@ -535,43 +562,44 @@ fn solve(
     );
     // HiGHS's answer if it is valid and no worse than the incumbent, else the incumbent.
     // The incumbent's columns survive the fixing, so "none better" on `sub` proves it.
-    let (columns, status, obj, gap) = match solve_mip(p, &sub, cfg, stages, cutoff(upper))? {
-        MipAnswer::NoneBetter => (
-            incumbent.columns,
-            format!("Optimal ({note}; none better than the incumbent)"),
-            upper,
-            0.0,
-        ),
-        MipAnswer::Found(out) => match p.evaluate(&Selection {
-            columns: out.columns.clone(),
-        }) {
-            Some(o) if o <= upper + SAME_OBJECTIVE_S => {
-                (out.columns, format!("{} ({note})", out.status), o, out.gap)
-            }
-            Some(_) => (
+    let (columns, status, obj, gap) =
+        match solve_mip(p, &sub, cfg, stages, cutoff(upper), &mip_cuts)? {
+            MipAnswer::NoneBetter => (
                 incumbent.columns,
-                format!("{} ({note}; incumbent kept)", out.status),
+                format!("Optimal ({note}; none better than the incumbent)"),
                 upper,
-                f64::INFINITY,
+                0.0,
             ),
-            None => (
-                incumbent.columns,
-                format!(
-                    "{} ({note}; no valid solution from HiGHS; incumbent kept)",
-                    out.status
+            MipAnswer::Found(out) => match p.evaluate(&Selection {
+                columns: out.columns.clone(),
+            }) {
+                Some(o) if o <= upper + SAME_OBJECTIVE_S => {
+                    (out.columns, format!("{} ({note})", out.status), o, out.gap)
+                }
+                Some(_) => (
+                    incumbent.columns,
+                    format!("{} ({note}; incumbent kept)", out.status),
+                    upper,
+                    f64::INFINITY,
                 ),
+                None => (
+                    incumbent.columns,
+                    format!(
+                        "{} ({note}; no valid solution from HiGHS; incumbent kept)",
+                        out.status
+                    ),
+                    upper,
+                    f64::INFINITY,
+                ),
+            },
+            // No solution from HiGHS (e.g. a time limit hit first): keep ours.
+            MipAnswer::Stopped => (
+                incumbent.columns,
+                format!("MIP stopped without a solution ({note}; incumbent kept)"),
                 upper,
                 f64::INFINITY,
             ),
-        },
-        // No solution from HiGHS (e.g. a time limit hit first): keep ours.
-        MipAnswer::Stopped => (
-            incumbent.columns,
-            format!("MIP stopped without a solution ({note}; incumbent kept)"),
-            upper,
-            f64::INFINITY,
-        ),
-    };
+        };
     // A limit may stop HiGHS before it has a bound: report the gap to the LP bound.
     let gap = if gap.is_finite() {
         gap
@@ -641,6 +669,7 @@ fn highs_model(
     columns: &[usize],
     cfg: &SolverConfig,
     integer: Option<MipStages>,
+    cut_rows: &[cuts::OddSet],
 ) -> Result<(highs::Model, Rows), SolverError> {
     let mut pb = ColProblem::default();
     let mut vehicle = vec![None; p.n_vehicles];
@@ -658,6 +687,17 @@ fn highs_model(
         vehicle_rows,
         request,
     };
+    // Each cut's row, and per column its coefficients in them.
+    let mut in_cuts: Vec<Vec<(highs::Row, f64)>> = Vec::new();
+    if !cut_rows.is_empty() {
+        in_cuts.resize(p.columns.len(), Vec::new());
+        for t in cut_rows {
+            let row = pb.add_row(..=f64::from(t.rhs()));
+            for (&j, &a) in t.columns().iter().zip(t.coefficients()) {
+                in_cuts[j as usize].push((row, f64::from(a)));
+            }
+        }
+    }
     // Upper bounds x ≤ 1 are implied by the rows (every column has a row with right-hand side
     // 1), so the LP leaves them out of its first columns: every reduced cost is ≥ 0 at the
     // first LP's optimum. Priced columns may get them ([`Resolve`]).
@@ -670,7 +710,8 @@ fn highs_model(
         pb.add_column_with_integrality(
             p.columns[c].cost,
             0.0..=upper,
-            rows.of(p, c),
+            rows.of(p, c)
+                .chain(in_cuts.get(c).into_iter().flatten().copied()),
             integer.is_some(),
         );
     }
@@ -750,7 +791,7 @@ fn solve_lp(
     } else {
         sub.columns.clone()
     };
-    let (model, rows) = highs_model(p, sub, &start, cfg, None)?;
+    let (model, rows) = highs_model(p, sub, &start, cfg, None, &[])?;
     let mut lp_model = LpModel::new(p, sub, &start, rows, steps);
     let (solved, lp) = lp_model.solve(p, sub, model, &mut |_| Vec::new())?;
     let first_duals = lp_model.row_prices(&lp.prices);
@@ -1135,8 +1176,9 @@ fn solve_mip(
     cfg: &SolverConfig,
     stages: MipStages,
     cutoff: Option<f64>,
+    cut_rows: &[cuts::OddSet],
 ) -> Result<MipAnswer, SolverError> {
-    let (mut model, _) = highs_model(p, sub, &sub.columns, cfg, Some(stages))?;
+    let (mut model, _) = highs_model(p, sub, &sub.columns, cfg, Some(stages), cut_rows)?;
     if let Some(bound) = cutoff {
         set_option(&mut model, "objective_bound", bound)?;
     }
