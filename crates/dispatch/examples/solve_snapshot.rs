@@ -1,6 +1,8 @@
 //! Dispatches a dumped snapshot (see `RIDEPOOL_DUMP_SNAPSHOT` in ridepool-sim) with the given
 //! network and prints each phase's time: a tool for studying one hard epoch.
 //! `cargo run --release -p ridepool-dispatch --example solve_snapshot -- NETWORK SNAPSHOT.json`
+//! (`NO_MIP_CUTS=1`: the solver with its MIP stages built without the LP's cuts,
+//! `Steps::MIP_WITHOUT_CUTS`).
 #![allow(missing_docs)]
 
 use ridepool_dispatch::{DispatchConfig, Dispatcher, Snapshot};
@@ -27,7 +29,18 @@ fn main() {
     if let Some(t) = args.get(4) {
         tuning.solver.time_limit_s = t.parse().expect("time");
     }
-    let d = Dispatcher::new(cfg, None).expect("dispatcher");
+    let d = if std::env::var("NO_MIP_CUTS").is_ok() {
+        use ridepool_dispatch::assign::decompose::Decomposing;
+        use ridepool_dispatch::assign::highs_solver::{HighsWith, Steps};
+        Dispatcher::with_solver(
+            cfg,
+            None,
+            Box::new(Decomposing::new(HighsWith(Steps::MIP_WITHOUT_CUTS))),
+        )
+        .expect("dispatcher")
+    } else {
+        Dispatcher::new(cfg, None).expect("dispatcher")
+    };
     let p = d.dispatch(&snap, &ridepool_network::Times::fixed(o.as_ref()));
     let s = &p.stats;
     println!(
