@@ -473,16 +473,16 @@ fn solve(
             prices: Some(first_duals),
         });
     }
+    // The LP's cuts, as rows of both MIPs ([`Steps::mip_cuts`]).
+    let mip_cuts: Vec<&cuts::OddSet> = if steps.mip_cuts {
+        lp.prices.cuts.iter().map(|(t, _)| t).collect()
+    } else {
+        Vec::new()
+    };
     // Incumbent: the best of the warm start, the LP-guided greedy and the MIP restricted
     // to the LP's support (plus both greedy selections, so it is feasible). The LP is
     // usually nearly integral, so that small MIP is quick and close to the optimum, which
     // makes the reduced-cost fixing below strong.
-    // The LP's cuts, as rows of both MIPs ([`Steps::mip_cuts`]).
-    let mip_cuts: Vec<cuts::OddSet> = if steps.mip_cuts {
-        lp.prices.cuts.iter().map(|(t, _)| t.clone()).collect()
-    } else {
-        Vec::new()
-    };
     let guided = super::greedy::lp_guided(p, &lp.values);
     let mut best: Option<(Selection, f64)> = None;
     for sel in [guided, warm.clone()] {
@@ -562,44 +562,44 @@ fn solve(
     );
     // HiGHS's answer if it is valid and no worse than the incumbent, else the incumbent.
     // The incumbent's columns survive the fixing, so "none better" on `sub` proves it.
-    let (columns, status, obj, gap) =
-        match solve_mip(p, &sub, cfg, stages, cutoff(upper), &mip_cuts)? {
-            MipAnswer::NoneBetter => (
+    let answer = solve_mip(p, &sub, cfg, stages, cutoff(upper), &mip_cuts)?;
+    let (columns, status, obj, gap) = match answer {
+        MipAnswer::NoneBetter => (
+            incumbent.columns,
+            format!("Optimal ({note}; none better than the incumbent)"),
+            upper,
+            0.0,
+        ),
+        MipAnswer::Found(out) => match p.evaluate(&Selection {
+            columns: out.columns.clone(),
+        }) {
+            Some(o) if o <= upper + SAME_OBJECTIVE_S => {
+                (out.columns, format!("{} ({note})", out.status), o, out.gap)
+            }
+            Some(_) => (
                 incumbent.columns,
-                format!("Optimal ({note}; none better than the incumbent)"),
-                upper,
-                0.0,
-            ),
-            MipAnswer::Found(out) => match p.evaluate(&Selection {
-                columns: out.columns.clone(),
-            }) {
-                Some(o) if o <= upper + SAME_OBJECTIVE_S => {
-                    (out.columns, format!("{} ({note})", out.status), o, out.gap)
-                }
-                Some(_) => (
-                    incumbent.columns,
-                    format!("{} ({note}; incumbent kept)", out.status),
-                    upper,
-                    f64::INFINITY,
-                ),
-                None => (
-                    incumbent.columns,
-                    format!(
-                        "{} ({note}; no valid solution from HiGHS; incumbent kept)",
-                        out.status
-                    ),
-                    upper,
-                    f64::INFINITY,
-                ),
-            },
-            // No solution from HiGHS (e.g. a time limit hit first): keep ours.
-            MipAnswer::Stopped => (
-                incumbent.columns,
-                format!("MIP stopped without a solution ({note}; incumbent kept)"),
+                format!("{} ({note}; incumbent kept)", out.status),
                 upper,
                 f64::INFINITY,
             ),
-        };
+            None => (
+                incumbent.columns,
+                format!(
+                    "{} ({note}; no valid solution from HiGHS; incumbent kept)",
+                    out.status
+                ),
+                upper,
+                f64::INFINITY,
+            ),
+        },
+        // No solution from HiGHS (e.g. a time limit hit first): keep ours.
+        MipAnswer::Stopped => (
+            incumbent.columns,
+            format!("MIP stopped without a solution ({note}; incumbent kept)"),
+            upper,
+            f64::INFINITY,
+        ),
+    };
     // A limit may stop HiGHS before it has a bound: report the gap to the LP bound.
     let gap = if gap.is_finite() {
         gap
@@ -669,7 +669,7 @@ fn highs_model(
     columns: &[usize],
     cfg: &SolverConfig,
     integer: Option<MipStages>,
-    cut_rows: &[cuts::OddSet],
+    cut_rows: &[&cuts::OddSet],
 ) -> Result<(highs::Model, Rows), SolverError> {
     let mut pb = ColProblem::default();
     let mut vehicle = vec![None; p.n_vehicles];
@@ -1176,7 +1176,7 @@ fn solve_mip(
     cfg: &SolverConfig,
     stages: MipStages,
     cutoff: Option<f64>,
-    cut_rows: &[cuts::OddSet],
+    cut_rows: &[&cuts::OddSet],
 ) -> Result<MipAnswer, SolverError> {
     let (mut model, _) = highs_model(p, sub, &sub.columns, cfg, Some(stages), cut_rows)?;
     if let Some(bound) = cutoff {
